@@ -1,0 +1,163 @@
+//! `cullbench render`: one mesh, one mode, one image; wall time and counters.
+
+use crate::cli::{AngleFormArg, ModeArg, RenderArgs};
+use crate::{scene_file, source};
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+use std::process::ExitCode;
+use std::time::Instant;
+use tracer::{AngleForm, Counters, CullMode, PreparedMesh, Renderer};
+
+#[derive(Serialize)]
+struct CountersJson {
+    rays_primary: u64,
+    rays_shadow: u64,
+    rays_reflection: u64,
+    rays_refraction: u64,
+    rays_total: u64,
+    cull_tests: u64,
+    triangle_tests: u64,
+    triangle_hits: u64,
+    object_tests: u64,
+}
+
+impl From<Counters> for CountersJson {
+    fn from(c: Counters) -> Self {
+        CountersJson {
+            rays_primary: c.rays_primary,
+            rays_shadow: c.rays_shadow,
+            rays_reflection: c.rays_reflection,
+            rays_refraction: c.rays_refraction,
+            rays_total: c.rays_total(),
+            cull_tests: c.cull_tests,
+            triangle_tests: c.triangle_tests,
+            triangle_hits: c.triangle_hits,
+            object_tests: c.object_tests,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct RenderReport {
+    mesh: String,
+    triangles: usize,
+    mode: &'static str,
+    angle_deg: Option<f32>,
+    angle_form: Option<&'static str>,
+    width: u32,
+    height: u32,
+    threads: usize,
+    /// Wall time of the timed render (no counting), seconds.
+    time_s: f64,
+    /// The mode's per-mesh pre-computation (edges; longest sides for `distance`), seconds.
+    preprocess_s: f64,
+    /// Wall time of the separate counting render, seconds (null with --no-counters).
+    count_time_s: Option<f64>,
+    counters: Option<CountersJson>,
+    out: String,
+}
+
+pub fn mode_from_args(mode: ModeArg, angle_deg: f32, form: AngleFormArg) -> Result<CullMode> {
+    Ok(match mode {
+        ModeArg::None => CullMode::None,
+        ModeArg::Distance => CullMode::Distance,
+        ModeArg::Angle => {
+            if !(angle_deg > 0.0 && angle_deg <= 180.0) {
+                bail!("--angle-deg {angle_deg}: the angle must be in (0, 180] degrees");
+            }
+            let form = match form {
+                AngleFormArg::Acos => AngleForm::Acos,
+                AngleFormArg::Cosine => AngleForm::Cosine,
+            };
+            CullMode::Angle { angle_deg, form }
+        }
+    })
+}
+
+pub fn run(a: &RenderArgs) -> Result<ExitCode> {
+    let mode = mode_from_args(a.mode, a.angle_deg, a.angle_form)?;
+    if a.width == 0 || a.height == 0 {
+        bail!("--width {} --height {}: the image must be at least 1x1", a.width, a.height);
+    }
+    let mesh = source::load_mesh(&a.mesh)?;
+    for w in &mesh.warnings {
+        eprintln!("cullbench: warning: {w}");
+    }
+    let scene_desc = a.scene.as_deref().map(scene_file::read).transpose()?;
+    let origin = a.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "default scene".into());
+    let (min, max) = mesh.bounds();
+    let scene = scene_file::build(scene_desc.as_ref(), &origin, min, max, a.width, a.height)?;
+    let renderer = Renderer::new(a.threads).context("cannot start the thread pool")?;
+
+    let t0 = Instant::now();
+    let prep = PreparedMesh::new(&mesh, mode);
+    let preprocess_s = t0.elapsed().as_secs_f64();
+
+    let t0 = Instant::now();
+    let frame = renderer.render(&scene, &mesh, &prep, false);
+    let time_s = t0.elapsed().as_secs_f64();
+
+    let (count_time_s, counters) = if a.no_counters {
+        (None, None)
+    } else {
+        let t0 = Instant::now();
+        let counted = renderer.render(&scene, &mesh, &prep, true);
+        let dt = t0.elapsed().as_secs_f64();
+        if counted.rgb != frame.rgb {
+            bail!("internal error: the counting render differs from the timed render");
+        }
+        (Some(dt), counted.counters)
+    };
+
+    let img = image::RgbImage::from_raw(frame.width, frame.height, frame.rgb).context("image buffer size")?;
+    img.save(&a.out).with_context(|| format!("{}: cannot write the image", a.out.display()))?;
+
+    let report = RenderReport {
+        mesh: mesh.name.clone(),
+        triangles: mesh.triangle_count(),
+        mode: mode.name(),
+        angle_deg: mode.angle_deg(),
+        angle_form: match mode {
+            CullMode::Angle { form, .. } => Some(form.name()),
+            _ => None,
+        },
+        width: a.width,
+        height: a.height,
+        threads: renderer.threads(),
+        time_s,
+        preprocess_s,
+        count_time_s,
+        counters: counters.map(Into::into),
+        out: a.out.display().to_string(),
+    };
+    if a.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print_text(&report);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_text(r: &RenderReport) {
+    let mode = match (r.angle_deg, r.angle_form) {
+        (Some(d), Some(f)) => format!("angle {d} deg ({f})"),
+        _ => r.mode.to_string(),
+    };
+    println!("mesh        {} ({} triangles)", r.mesh, r.triangles);
+    println!("mode        {mode}");
+    println!("image       {}x{} -> {}", r.width, r.height, r.out);
+    println!("threads     {}", r.threads);
+    println!("render      {:.4} s", r.time_s);
+    println!("preprocess  {:.6} s", r.preprocess_s);
+    if let Some(c) = &r.counters {
+        println!("counting    {:.4} s (separate pass)", r.count_time_s.unwrap_or(0.0));
+        println!(
+            "rays        {} total: {} primary, {} shadow, {} reflection, {} refraction",
+            c.rays_total, c.rays_primary, c.rays_shadow, c.rays_reflection, c.rays_refraction
+        );
+        println!("cull tests  {}", c.cull_tests);
+        println!("tri tests   {}", c.triangle_tests);
+        println!("tri hits    {}", c.triangle_hits);
+        println!("obj tests   {}", c.object_tests);
+    }
+}

@@ -1,0 +1,120 @@
+//! Exact counters of rays and tests. The kernels are generic over [`Stats`]: timed renders use
+//! [`NoStats`], whose methods are empty and compile away; a separate counting pass uses
+//! [`Counters`], one per image row, summed in row order at the end (integer sums, so the totals are
+//! the same for any thread count).
+
+use crate::ray::RayKind;
+use std::ops::AddAssign;
+
+/// What a render did. Every field is an exact count.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub rays_primary: u64,
+    pub rays_shadow: u64,
+    pub rays_reflection: u64,
+    pub rays_refraction: u64,
+    /// Culling predicate evaluations (0 for mode `none`).
+    pub cull_tests: u64,
+    /// Full ray/triangle tests run (those the predicate let through).
+    pub triangle_tests: u64,
+    /// Full tests that found a hit inside the ray's current interval.
+    pub triangle_hits: u64,
+    /// Intersection tests against the other objects (spheres and planes).
+    pub object_tests: u64,
+}
+
+impl Counters {
+    pub fn rays_total(&self) -> u64 {
+        self.rays_primary + self.rays_shadow + self.rays_reflection + self.rays_refraction
+    }
+
+    /// Rays that look for the closest hit (every kind but shadow rays).
+    pub fn rays_closest(&self) -> u64 {
+        self.rays_primary + self.rays_reflection + self.rays_refraction
+    }
+}
+
+impl AddAssign for Counters {
+    fn add_assign(&mut self, o: Counters) {
+        self.rays_primary += o.rays_primary;
+        self.rays_shadow += o.rays_shadow;
+        self.rays_reflection += o.rays_reflection;
+        self.rays_refraction += o.rays_refraction;
+        self.cull_tests += o.cull_tests;
+        self.triangle_tests += o.triangle_tests;
+        self.triangle_hits += o.triangle_hits;
+        self.object_tests += o.object_tests;
+    }
+}
+
+/// Where the kernels report what they do. Implemented by [`Counters`] and by the no-op [`NoStats`].
+pub trait Stats {
+    fn ray(&mut self, kind: RayKind);
+    fn cull_tests(&mut self, n: u64);
+    fn triangle_test(&mut self);
+    fn triangle_hit(&mut self);
+    fn object_test(&mut self);
+    /// Full triangle tests so far (for per-pixel heatmaps); 0 for [`NoStats`].
+    fn triangle_tests_so_far(&self) -> u64;
+    /// The counts gathered (all zero for [`NoStats`]).
+    fn into_counters(self) -> Counters;
+}
+
+impl Stats for Counters {
+    #[inline(always)]
+    fn ray(&mut self, kind: RayKind) {
+        match kind {
+            RayKind::Primary => self.rays_primary += 1,
+            RayKind::Shadow => self.rays_shadow += 1,
+            RayKind::Reflection => self.rays_reflection += 1,
+            RayKind::Refraction => self.rays_refraction += 1,
+        }
+    }
+    #[inline(always)]
+    fn cull_tests(&mut self, n: u64) {
+        self.cull_tests += n;
+    }
+    #[inline(always)]
+    fn triangle_test(&mut self) {
+        self.triangle_tests += 1;
+    }
+    #[inline(always)]
+    fn triangle_hit(&mut self) {
+        self.triangle_hits += 1;
+    }
+    #[inline(always)]
+    fn object_test(&mut self) {
+        self.object_tests += 1;
+    }
+    #[inline(always)]
+    fn triangle_tests_so_far(&self) -> u64 {
+        self.triangle_tests
+    }
+    fn into_counters(self) -> Counters {
+        self
+    }
+}
+
+/// Counting compiled out, for timed renders.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoStats;
+
+impl Stats for NoStats {
+    #[inline(always)]
+    fn ray(&mut self, _kind: RayKind) {}
+    #[inline(always)]
+    fn cull_tests(&mut self, _n: u64) {}
+    #[inline(always)]
+    fn triangle_test(&mut self) {}
+    #[inline(always)]
+    fn triangle_hit(&mut self) {}
+    #[inline(always)]
+    fn object_test(&mut self) {}
+    #[inline(always)]
+    fn triangle_tests_so_far(&self) -> u64 {
+        0
+    }
+    fn into_counters(self) -> Counters {
+        Counters::default()
+    }
+}

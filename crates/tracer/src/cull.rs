@@ -1,0 +1,223 @@
+//! Culling: the paper's per-triangle pre-tests, decided before the full triangle test.
+//!
+//! Hot-kernel rules for this file: the predicates are `#[inline(always)]`, allocate nothing and have
+//! no `dyn`, `Result`, logging or locking. A mode is one [`CullMode`] value; the renderer matches on
+//! it once per render and runs a kernel monomorphised for that mode's [`Predicate`] type, so no
+//! per-ray or per-triangle dispatch happens.
+//!
+//! The modes:
+//! - `None`: every triangle gets the full test (the paper's baseline; no bound around the mesh).
+//! - `Angle`: the paper's angle comparison (its Equation 1, `A . B = |A| |B| cos a`): test a
+//!   triangle only when the angle between the ray direction and the vector from the ray origin to
+//!   the triangle's first vertex is at most `angle_deg`. Not conservative.
+//!   [`AngleForm::Acos`] is the paper's form (normalise, dot, `acos`, compare degrees);
+//!   [`AngleForm::Cosine`] is the same decision without square roots or `acos`.
+//! - `Distance`: the paper's distance comparison (its Equation 2 read as the distance from a point
+//!   to a line, `d = |dir x A| / |dir|`): test a triangle only when the distance from its first
+//!   vertex to the ray's line is at most the triangle's longest side, compared squared. Conservative:
+//!   a hit point `P` lies in the triangle, so `dist(A, line) <= |P - A| <= longest side`.
+
+use crate::ray::Ray;
+use glam::Vec3;
+
+/// How the angle comparison is computed. Both make the same decisions up to rounding exactly at
+/// the threshold (a test checks it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AngleForm {
+    /// The paper's: normalise both vectors, dot product, `acos`, compare in degrees.
+    #[default]
+    Acos,
+    /// `dir . a >= cos(angle) |dir| |a|`, squared with the sign checked: no sqrt, no acos.
+    Cosine,
+}
+
+impl AngleForm {
+    pub fn name(self) -> &'static str {
+        match self {
+            AngleForm::Acos => "acos",
+            AngleForm::Cosine => "cosine",
+        }
+    }
+}
+
+/// A culling mode: which pre-test runs before the full triangle test.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CullMode {
+    None,
+    Angle { angle_deg: f32, form: AngleForm },
+    Distance,
+}
+
+impl CullMode {
+    /// The mode's name as used on the command line and in tables.
+    pub fn name(&self) -> &'static str {
+        match self {
+            CullMode::None => "none",
+            CullMode::Angle { .. } => "angle",
+            CullMode::Distance => "distance",
+        }
+    }
+
+    /// Whether the mode promises the same closest hit as `None` on every ray.
+    pub fn is_conservative(&self) -> bool {
+        !matches!(self, CullMode::Angle { .. })
+    }
+
+    /// The angle parameter, for modes that have one.
+    pub fn angle_deg(&self) -> Option<f32> {
+        match self {
+            CullMode::Angle { angle_deg, .. } => Some(*angle_deg),
+            _ => None,
+        }
+    }
+}
+
+/// Relative inflation of the longest side before squaring, so that rounding in the predicate can
+/// never reject a triangle the full test hits. The distance from the ray to the vertex is computed
+/// from `a = v0 - origin`, whose rounding error grows with `|a|`; 1e-3 covers origins up to ~10^4
+/// longest sides away, far beyond any scene here, and changes how many triangles pass by a
+/// negligible amount (the counters show it).
+pub const REACH_MARGIN: f32 = 1e-3;
+
+/// Cold: each triangle's squared reach for the distance comparison: its longest side (the paper's
+/// pre-computation), inflated by [`REACH_MARGIN`], squared.
+pub fn reach_sq(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<f32> {
+    indices
+        .iter()
+        .map(|t| {
+            let a = positions[t[0] as usize];
+            let b = positions[t[1] as usize];
+            let c = positions[t[2] as usize];
+            let longest_sq = (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
+            let r = longest_sq.sqrt() * (1.0 + REACH_MARGIN);
+            r * r
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// The predicates as free functions: one per mode, the single source of truth that the kernels and
+// the table-driven tests both call.
+
+/// The paper's angle comparison, as the paper computes it. `dir` need not be unit length.
+/// A ray that starts exactly on the vertex (`|a| = 0`) passes: the angle is undefined and the
+/// triangle may be hit, so it is tested (the cosine form decides the same).
+#[inline(always)]
+pub fn angle_acos_pass(origin: Vec3, dir_unit: Vec3, v0: Vec3, angle_deg: f32) -> bool {
+    let a = v0 - origin;
+    let la = a.length();
+    if la == 0.0 {
+        return true;
+    }
+    let cos = (dir_unit.dot(a) / la).clamp(-1.0, 1.0);
+    cos.acos().to_degrees() <= angle_deg
+}
+
+/// The angle comparison without sqrt or acos: `dir . a >= k |dir| |a|` with `k = cos(angle)`,
+/// squared with the sign checked. `k2_dd = k * k * (dir . dir)` is computed once per ray.
+#[inline(always)]
+pub fn angle_cos_pass(origin: Vec3, dir: Vec3, v0: Vec3, k: f32, k2_dd: f32) -> bool {
+    let a = v0 - origin;
+    let dot = dir.dot(a);
+    let rhs = k2_dd * a.length_squared();
+    if k >= 0.0 { dot >= 0.0 && dot * dot >= rhs } else { dot >= 0.0 || dot * dot <= rhs }
+}
+
+/// The distance comparison: `|dir x a|^2 <= reach^2 |dir|^2` (no square root, no division).
+/// `dd = dir . dir` is computed once per ray.
+#[inline(always)]
+pub fn distance_pass(origin: Vec3, dir: Vec3, dd: f32, v0: Vec3, reach_sq: f32) -> bool {
+    let a = v0 - origin;
+    dir.cross(a).length_squared() <= reach_sq * dd
+}
+
+// ---------------------------------------------------------------------------------------------
+// The predicates as types, for monomorphised kernels.
+
+/// A per-triangle pre-test. `RayData` is computed once per ray; `pass` runs per triangle.
+pub trait Predicate: Sync {
+    /// False only for the no-op predicate: its evaluations are not counted as cull tests.
+    const CULLS: bool;
+    type RayData: Copy;
+    fn ray_data(&self, ray: &Ray) -> Self::RayData;
+    fn pass(&self, rd: &Self::RayData, i: usize, v0: Vec3) -> bool;
+}
+
+/// Mode `none`.
+#[derive(Clone, Copy, Debug)]
+pub struct NoCull;
+
+impl Predicate for NoCull {
+    const CULLS: bool = false;
+    type RayData = ();
+    #[inline(always)]
+    fn ray_data(&self, _ray: &Ray) {}
+    #[inline(always)]
+    fn pass(&self, _rd: &(), _i: usize, _v0: Vec3) -> bool {
+        true
+    }
+}
+
+/// Mode `angle`, the paper's form.
+#[derive(Clone, Copy, Debug)]
+pub struct AngleAcos {
+    pub angle_deg: f32,
+}
+
+impl Predicate for AngleAcos {
+    const CULLS: bool = true;
+    type RayData = (Vec3, Vec3);
+    #[inline(always)]
+    fn ray_data(&self, ray: &Ray) -> (Vec3, Vec3) {
+        (ray.origin, ray.dir.normalize())
+    }
+    #[inline(always)]
+    fn pass(&self, rd: &(Vec3, Vec3), _i: usize, v0: Vec3) -> bool {
+        angle_acos_pass(rd.0, rd.1, v0, self.angle_deg)
+    }
+}
+
+/// Mode `angle`, the sqrt-free form.
+#[derive(Clone, Copy, Debug)]
+pub struct AngleCosine {
+    /// `cos(angle_deg)`.
+    pub k: f32,
+}
+
+impl AngleCosine {
+    pub fn new(angle_deg: f32) -> Self {
+        AngleCosine { k: angle_deg.to_radians().cos() }
+    }
+}
+
+impl Predicate for AngleCosine {
+    const CULLS: bool = true;
+    type RayData = (Vec3, Vec3, f32);
+    #[inline(always)]
+    fn ray_data(&self, ray: &Ray) -> (Vec3, Vec3, f32) {
+        (ray.origin, ray.dir, self.k * self.k * ray.dir.length_squared())
+    }
+    #[inline(always)]
+    fn pass(&self, rd: &(Vec3, Vec3, f32), _i: usize, v0: Vec3) -> bool {
+        angle_cos_pass(rd.0, rd.1, v0, self.k, rd.2)
+    }
+}
+
+/// Mode `distance`; `reach_sq[i]` from [`reach_sq`].
+#[derive(Clone, Copy, Debug)]
+pub struct DistanceCull<'a> {
+    pub reach_sq: &'a [f32],
+}
+
+impl Predicate for DistanceCull<'_> {
+    const CULLS: bool = true;
+    type RayData = (Vec3, Vec3, f32);
+    #[inline(always)]
+    fn ray_data(&self, ray: &Ray) -> (Vec3, Vec3, f32) {
+        (ray.origin, ray.dir, ray.dir.length_squared())
+    }
+    #[inline(always)]
+    fn pass(&self, rd: &(Vec3, Vec3, f32), i: usize, v0: Vec3) -> bool {
+        distance_pass(rd.0, rd.1, rd.2, v0, self.reach_sq[i])
+    }
+}

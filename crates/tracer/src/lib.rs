@@ -1,0 +1,38 @@
+//! The paper's renderer: a brute-force Whitted ray tracer for one triangle mesh among primitive
+//! objects, with the paper's per-triangle culling pre-tests (angle and distance comparison).
+//!
+//! Codemap (see ARCHITECTURE.md at the workspace root):
+//! - [`ray`], [`camera`], [`material`], [`scene`]: the small value types of the Whitted part;
+//! - [`mesh`]: OBJ loading (cold code, returns `Result`);
+//! - [`triangle`], [`cull`], [`brute`]: the hot kernels (files with their own rules);
+//! - [`shapes`]: sphere and plane intersection;
+//! - [`render`]: the shading path and the parallel, deterministic frame loop;
+//! - [`counters`]: exact ray and test counters, compiled out of timed renders;
+//! - [`rng`]: a tiny seeded generator for tests and procedural meshes (no entropy anywhere).
+//!
+//! Conventions: right-handed, y up, counter-clockwise front faces (shading is two-sided, so winding
+//! only matters for which side of a closed mesh is "inside" for refraction); f32 everywhere; angles
+//! in identifiers carry their unit (`fov_deg`, `angle_deg`).
+
+pub mod brute;
+pub mod camera;
+pub mod counters;
+pub mod cull;
+pub mod material;
+pub mod mesh;
+pub mod procedural;
+pub mod ray;
+pub mod render;
+pub mod rng;
+pub mod scene;
+pub mod shapes;
+pub mod triangle;
+
+pub use camera::Camera;
+pub use counters::Counters;
+pub use cull::{AngleForm, CullMode};
+pub use material::{Light, Material};
+pub use mesh::{Mesh, MeshError};
+pub use ray::Ray;
+pub use render::{Frame, PreparedMesh, Renderer};
+pub use scene::{Plane, Scene, Sphere};

@@ -1,0 +1,328 @@
+//! The Whitted shading path and the frame loop.
+//!
+//! One file holds the whole shading path: closest hit, ambient + diffuse + Phong specular per lamp
+//! with a hard shadow ray, mirror reflection, refraction with total internal reflection, recursion
+//! up to `scene.max_depth`. Every ray kind goes through the same scene queries, and so through the
+//! same mesh kernel.
+//!
+//! The frame is rendered in parallel over rows with rayon; each pixel depends only on its own rays,
+//! and counters are summed per row in row order, so images and counters are identical for any
+//! thread count. The culling mode is matched once per render ([`Renderer::render`]) into a kernel
+//! monomorphised for its predicate; counting is a type parameter too, off in timed renders.
+
+use crate::brute::{BruteForce, MeshAccel};
+use crate::camera::CameraBasis;
+use crate::counters::{Counters, NoStats, Stats};
+use crate::cull::{AngleAcos, AngleCosine, AngleForm, CullMode, DistanceCull, NoCull, reach_sq};
+use crate::mesh::Mesh;
+use crate::ray::{Hit, NO_HIT_ID, ObjectId, Ray, RayKind};
+use crate::scene::Scene;
+use crate::shapes::{intersect_plane, intersect_sphere};
+use crate::triangle::TriangleSoA;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// A mesh with the per-triangle data its culling mode needs, computed once (the paper's
+/// "pre-processing", timed on its own by the caller).
+#[derive(Clone, Debug)]
+pub struct PreparedMesh {
+    pub mode: CullMode,
+    pub tris: TriangleSoA,
+    /// Squared reach per triangle (mode `distance` only; empty otherwise).
+    pub reach_sq: Vec<f32>,
+}
+
+impl PreparedMesh {
+    pub fn new(mesh: &Mesh, mode: CullMode) -> PreparedMesh {
+        let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+        let reach_sq = match mode {
+            CullMode::Distance => reach_sq(&mesh.positions, &mesh.indices),
+            _ => Vec::new(),
+        };
+        PreparedMesh { mode, tris, reach_sq }
+    }
+}
+
+/// A rendered image with its primary-ray ID buffer and, from a counting render, the counters and a
+/// per-pixel count of full triangle tests.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    /// RGB8, row-major, top row first.
+    pub rgb: Vec<u8>,
+    /// What each primary ray hit ([`ObjectId::to_id`], or [`NO_HIT_ID`]).
+    pub primary_ids: Vec<u32>,
+    pub counters: Option<Counters>,
+    /// Full triangle tests spent on each pixel (all its rays), from a counting render.
+    pub triangle_tests_per_pixel: Option<Vec<u32>>,
+}
+
+/// Owns the thread pool; rendering happens inside it.
+pub struct Renderer {
+    pool: rayon::ThreadPool,
+}
+
+impl Renderer {
+    /// `threads = 0` uses every core.
+    pub fn new(threads: usize) -> Result<Renderer, rayon::ThreadPoolBuildError> {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        Ok(Renderer { pool })
+    }
+
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Renders `scene` with `mesh` under the prepared mode. With `count`, the render also returns
+    /// exact counters (a counting render is slower; time renders with `count = false`).
+    pub fn render(&self, scene: &Scene, mesh: &Mesh, prep: &PreparedMesh, count: bool) -> Frame {
+        let tris = &prep.tris;
+        match prep.mode {
+            CullMode::None => self.run(scene, mesh, &BruteForce { tris, pred: NoCull }, count),
+            CullMode::Angle { angle_deg, form: AngleForm::Acos } => {
+                self.run(scene, mesh, &BruteForce { tris, pred: AngleAcos { angle_deg } }, count)
+            }
+            CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
+                self.run(scene, mesh, &BruteForce { tris, pred: AngleCosine::new(angle_deg) }, count)
+            }
+            CullMode::Distance => {
+                self.run(scene, mesh, &BruteForce { tris, pred: DistanceCull { reach_sq: &prep.reach_sq } }, count)
+            }
+        }
+    }
+
+    fn run<A: MeshAccel>(&self, scene: &Scene, mesh: &Mesh, accel: &A, count: bool) -> Frame {
+        let tracer = Tracer { scene, mesh, accel };
+        if count { self.frame::<A, Counters>(&tracer, true) } else { self.frame::<A, NoStats>(&tracer, false) }
+    }
+
+    fn frame<A: MeshAccel, S: Stats + Default + Send>(&self, tracer: &Tracer<'_, A>, count: bool) -> Frame {
+        let cam = tracer.scene.camera;
+        let (w, h) = (cam.width, cam.height);
+        let basis = cam.basis();
+        let rows: Vec<Row<S>> =
+            self.pool.install(|| (0..h).into_par_iter().map(|y| tracer.row(&basis, y, w, count)).collect());
+        let n = (w * h) as usize;
+        let mut rgb = Vec::with_capacity(3 * n);
+        let mut primary_ids = Vec::with_capacity(n);
+        let mut per_pixel = Vec::with_capacity(if count { n } else { 0 });
+        let mut total = Counters::default();
+        for row in rows {
+            rgb.extend_from_slice(&row.rgb);
+            primary_ids.extend_from_slice(&row.ids);
+            per_pixel.extend_from_slice(&row.tests);
+            total += row.counters;
+        }
+        Frame {
+            width: w,
+            height: h,
+            rgb,
+            primary_ids,
+            counters: count.then_some(total),
+            triangle_tests_per_pixel: count.then_some(per_pixel),
+        }
+    }
+}
+
+struct Row<S> {
+    rgb: Vec<u8>,
+    ids: Vec<u32>,
+    tests: Vec<u32>,
+    counters: Counters,
+    _stats: std::marker::PhantomData<S>,
+}
+
+/// Converts a linear colour in [0, 1] to RGB8 (clamped, rounded; no gamma, so the bytes depend
+/// only on the shading arithmetic).
+#[inline]
+fn to_rgb8(c: Vec3) -> [u8; 3] {
+    let q = |x: f32| (x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+    [q(c.x), q(c.y), q(c.z)]
+}
+
+struct Tracer<'a, A> {
+    scene: &'a Scene,
+    mesh: &'a Mesh,
+    accel: &'a A,
+}
+
+#[inline]
+fn reflect(d: Vec3, n: Vec3) -> Vec3 {
+    d - 2.0 * d.dot(n) * n
+}
+
+impl<A: MeshAccel> Tracer<'_, A> {
+    fn row<S: Stats + Default>(&self, basis: &CameraBasis, y: u32, w: u32, count: bool) -> Row<S> {
+        let mut stats = S::default();
+        let mut rgb = Vec::with_capacity(3 * w as usize);
+        let mut ids = Vec::with_capacity(w as usize);
+        let mut tests = Vec::with_capacity(if count { w as usize } else { 0 });
+        for x in 0..w {
+            let before = stats.triangle_tests_so_far();
+            let ray = basis.ray(x, y);
+            let (c, id) = self.trace_primary(&ray, &mut stats);
+            rgb.extend_from_slice(&to_rgb8(c));
+            ids.push(id);
+            if count {
+                tests.push((stats.triangle_tests_so_far() - before).min(u32::MAX as u64) as u32);
+            }
+        }
+        let counters = stats.into_counters();
+        Row { rgb, ids, tests, counters, _stats: std::marker::PhantomData }
+    }
+
+    fn trace_primary<S: Stats>(&self, ray: &Ray, stats: &mut S) -> (Vec3, u32) {
+        stats.ray(RayKind::Primary);
+        match self.intersect(ray, f32::INFINITY, stats) {
+            Some(hit) => (self.shade(ray, &hit, 0, stats), hit.object.to_id()),
+            None => (self.scene.background, NO_HIT_ID),
+        }
+    }
+
+    fn trace<S: Stats>(&self, ray: &Ray, depth: u32, kind: RayKind, stats: &mut S) -> Vec3 {
+        stats.ray(kind);
+        match self.intersect(ray, f32::INFINITY, stats) {
+            Some(hit) => self.shade(ray, &hit, depth, stats),
+            None => self.scene.background,
+        }
+    }
+
+    /// Closest hit over every object in `(0, t_max)`.
+    fn intersect<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut t_best = t_max;
+        for (i, s) in self.scene.spheres.iter().enumerate() {
+            stats.object_test();
+            if let Some(t) = intersect_sphere(ray, s.center, s.radius, 0.0, t_best) {
+                t_best = t;
+                best = Some(Hit { t, u: 0.0, v: 0.0, object: ObjectId::Sphere(i as u32) });
+            }
+        }
+        for (i, p) in self.scene.planes.iter().enumerate() {
+            stats.object_test();
+            if let Some(t) = intersect_plane(ray, p.point, p.normal, 0.0, t_best) {
+                t_best = t;
+                best = Some(Hit { t, u: 0.0, v: 0.0, object: ObjectId::Plane(i as u32) });
+            }
+        }
+        if let Some((t, u, v, tri)) = self.accel.intersect(ray, 0.0, t_best, stats) {
+            best = Some(Hit { t, u, v, object: ObjectId::Triangle(tri) });
+        }
+        best
+    }
+
+    /// Whether anything lies on the ray in `(0, t_max)`: the cheap objects first, then the mesh.
+    fn occluded<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> bool {
+        for s in &self.scene.spheres {
+            stats.object_test();
+            if intersect_sphere(ray, s.center, s.radius, 0.0, t_max).is_some() {
+                return true;
+            }
+        }
+        for p in &self.scene.planes {
+            stats.object_test();
+            if intersect_plane(ray, p.point, p.normal, 0.0, t_max).is_some() {
+                return true;
+            }
+        }
+        self.accel.occluded(ray, 0.0, t_max, stats)
+    }
+
+    /// Geometric normal, shading normal and material index at a hit.
+    fn surface(&self, hit: &Hit, p: Vec3) -> (Vec3, Vec3, u32) {
+        let scene = self.scene;
+        match hit.object {
+            ObjectId::Triangle(i) => {
+                let ng = self.mesh.geometric_normal(i as usize);
+                let ns = self.mesh.shading_normal(i as usize, hit.u, hit.v);
+                (ng, ns, scene.mesh_material)
+            }
+            ObjectId::Sphere(i) => {
+                let s = &scene.spheres[i as usize];
+                let n = (p - s.center) / s.radius;
+                (n, n, s.material)
+            }
+            ObjectId::Plane(i) => {
+                let pl = &scene.planes[i as usize];
+                let m = match pl.checker {
+                    Some((size, m2)) => {
+                        let t1 = pl.normal.any_orthonormal_vector();
+                        let t2 = pl.normal.cross(t1);
+                        let d = p - pl.point;
+                        let (a, b) = ((d.dot(t1) / size).floor() as i64, (d.dot(t2) / size).floor() as i64);
+                        if (a + b).rem_euclid(2) == 0 { pl.material } else { m2 }
+                    }
+                    None => pl.material,
+                };
+                (pl.normal, pl.normal, m)
+            }
+        }
+    }
+
+    fn shade<S: Stats>(&self, ray: &Ray, hit: &Hit, depth: u32, stats: &mut S) -> Vec3 {
+        let scene = self.scene;
+        let p = ray.at(hit.t);
+        let (ng, ns, mi) = self.surface(hit, p);
+        let mat = &scene.materials[mi as usize];
+        // Face the normals towards the ray; `front` says whether the ray enters the surface.
+        let front = ray.dir.dot(ng) < 0.0;
+        let (ng, mut ns) = if front { (ng, ns) } else { (-ng, -ns) };
+        if ns.dot(ng) <= 0.0 {
+            ns = ng;
+        }
+        let eps = scene.epsilon;
+        let p_out = p + eps * ng;
+
+        let mut local = scene.ambient_light * mat.ambient;
+        let view = -ray.dir;
+        for light in &scene.lights {
+            let to_light = light.position - p_out;
+            let dist = to_light.length();
+            if dist == 0.0 {
+                continue;
+            }
+            let l = to_light / dist;
+            let n_dot_l = ns.dot(l);
+            if n_dot_l <= 0.0 {
+                continue;
+            }
+            stats.ray(RayKind::Shadow);
+            if self.occluded(&Ray::new(p_out, l), dist, stats) {
+                continue;
+            }
+            let lc = light.color * light.intensity;
+            local += mat.diffuse * lc * n_dot_l;
+            let r = reflect(-l, ns);
+            let spec = r.dot(view).max(0.0).powf(mat.shininess);
+            local += mat.specular * lc * spec;
+        }
+
+        let (kr, kt) = (mat.reflectivity, mat.transparency);
+        let mut color = local * (1.0 - kr - kt).max(0.0);
+        if depth < scene.max_depth {
+            if kr > 0.0 {
+                let mut dir = reflect(ray.dir, ns);
+                if dir.dot(ng) <= 0.0 {
+                    dir = reflect(ray.dir, ng);
+                }
+                color += kr * self.trace(&Ray::new(p_out, dir.normalize()), depth + 1, RayKind::Reflection, stats);
+            }
+            if kt > 0.0 {
+                let eta = if front { 1.0 / mat.ior } else { mat.ior };
+                let cos_i = (-ray.dir.dot(ns)).min(1.0);
+                let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+                if k < 0.0 {
+                    // Total internal reflection: the transmitted share is reflected.
+                    let dir = reflect(ray.dir, ns);
+                    color += kt * self.trace(&Ray::new(p_out, dir.normalize()), depth + 1, RayKind::Reflection, stats);
+                } else {
+                    let dir = eta * ray.dir + (eta * cos_i - k.sqrt()) * ns;
+                    let p_in = p - eps * ng;
+                    color += kt * self.trace(&Ray::new(p_in, dir.normalize()), depth + 1, RayKind::Refraction, stats);
+                }
+            }
+        }
+        color
+    }
+}

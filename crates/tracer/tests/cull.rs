@@ -1,0 +1,127 @@
+//! Table-driven checks of every culling predicate against the full triangle test on seeded random
+//! rays and triangles, including rays that start on a triangle (as secondary rays do) and rays
+//! aimed exactly at a vertex (the paper's worst case, its Figure 3 (c)).
+
+use glam::Vec3;
+use tracer::cull::{angle_acos_pass, angle_cos_pass, distance_pass, reach_sq};
+use tracer::rng::SplitMix64;
+use tracer::triangle::intersect_triangle;
+
+struct Case {
+    origin: Vec3,
+    dir: Vec3,
+    v: [Vec3; 3],
+}
+
+/// Seeded cases: triangles of sizes 1e-3 to 1e2 at positions up to 100 away, rays from a random
+/// origin towards a random point of the triangle (or near it), from a point on the triangle in a
+/// random direction, in a random direction near it, or exactly at one of its vertices.
+fn cases(n: usize, seed: u64) -> Vec<Case> {
+    let mut rng = SplitMix64::new(seed);
+    (0..n)
+        .map(|k| {
+            let scale = 10f32.powf(rng.range(-3.0, 2.0));
+            let c = Vec3::new(rng.range(-100.0, 100.0), rng.range(-100.0, 100.0), rng.range(-100.0, 100.0));
+            let v = [c + scale * rng.unit_vec3(), c + scale * rng.unit_vec3(), c + scale * rng.unit_vec3()];
+            let (r1, r2) = (rng.next_f32(), rng.next_f32());
+            let (b1, b2) = if r1 + r2 > 1.0 { (1.0 - r1, 1.0 - r2) } else { (r1, r2) };
+            let on_tri = v[0] + b1 * (v[1] - v[0]) + b2 * (v[2] - v[0]);
+            match k % 5 {
+                // From far away towards a point of the triangle, jittered (some miss).
+                0 | 1 => {
+                    let origin = c + rng.range(0.5, 200.0) * scale * rng.unit_vec3();
+                    let target = on_tri + rng.range(0.0, 0.3) * scale * rng.unit_vec3();
+                    Case { origin, dir: (target - origin).normalize(), v }
+                }
+                // Starting on the triangle, random direction (a secondary ray off a neighbour).
+                2 => Case { origin: on_tri + 1e-4 * scale * rng.unit_vec3(), dir: rng.unit_vec3(), v },
+                // A random ray near the triangle, mostly missing it: what culling is for.
+                3 => Case { origin: c + rng.range(0.5, 50.0) * scale * rng.unit_vec3(), dir: rng.unit_vec3(), v },
+                // Aimed exactly at a vertex other than the first: the farthest a hit can be from it.
+                _ => {
+                    let origin = c + rng.range(0.5, 50.0) * scale * rng.unit_vec3();
+                    let target = v[1 + (rng.next_u64() % 2) as usize];
+                    Case { origin, dir: (target - origin).normalize(), v }
+                }
+            }
+        })
+        .collect()
+}
+
+fn full_hit(c: &Case) -> bool {
+    intersect_triangle(c.origin, c.dir, c.v[0], c.v[1] - c.v[0], c.v[2] - c.v[0], 0.0, f32::INFINITY).is_some()
+}
+
+#[test]
+fn distance_never_rejects_a_hit() {
+    let cs = cases(200_000, 1);
+    let (mut hits, mut rejected_misses) = (0, 0);
+    for c in &cs {
+        let r2 = reach_sq(&c.v, &[[0, 1, 2]])[0];
+        let pass = distance_pass(c.origin, c.dir, c.dir.length_squared(), c.v[0], r2);
+        if full_hit(c) {
+            hits += 1;
+            assert!(pass, "distance rejected a hit: origin {} dir {} tri {:?}", c.origin, c.dir, c.v);
+        } else if !pass {
+            rejected_misses += 1;
+        }
+    }
+    // The table is not vacuous: many hits, and the test does reject many misses.
+    assert!(hits > 40_000, "only {hits} hits");
+    assert!(rejected_misses > 10_000, "only {rejected_misses} rejections");
+}
+
+#[test]
+fn angle_forms_agree_except_at_the_threshold() {
+    let cs = cases(100_000, 2);
+    for angle_deg in [5.0f32, 30.0, 45.0, 60.0, 90.0, 120.0, 179.0, 180.0] {
+        let k = angle_deg.to_radians().cos();
+        let mut disagreements_off_threshold = 0;
+        let mut passes = 0;
+        for c in &cs {
+            let a = angle_acos_pass(c.origin, c.dir, c.v[0], angle_deg);
+            let b = angle_cos_pass(c.origin, c.dir, c.v[0], k, k * k * c.dir.length_squared());
+            passes += a as usize;
+            if a != b {
+                let to = c.v[0] - c.origin;
+                let true_angle =
+                    (c.dir.dot(to) as f64 / (c.dir.length() as f64 * to.length() as f64)).acos().to_degrees();
+                if (true_angle - angle_deg as f64).abs() > 1e-2 {
+                    disagreements_off_threshold += 1;
+                }
+            }
+        }
+        assert_eq!(disagreements_off_threshold, 0, "forms disagree at {angle_deg} deg");
+        assert!(passes > 0, "nothing passes at {angle_deg} deg");
+        if angle_deg == 180.0 {
+            assert_eq!(passes, cs.len(), "180 degrees must pass every triangle");
+        }
+    }
+}
+
+#[test]
+fn angle_30_loses_hits_and_is_not_conservative() {
+    let cs = cases(100_000, 3);
+    let lost = cs.iter().filter(|c| full_hit(c) && !angle_acos_pass(c.origin, c.dir, c.v[0], 30.0)).count();
+    assert!(lost > 100, "angle 30 should reject some triangles that the full test hits; lost {lost}");
+}
+
+#[test]
+fn predicate_edge_cases() {
+    let o = Vec3::ZERO;
+    // A ray starting exactly on the vertex: both angle forms and distance pass.
+    assert!(angle_acos_pass(o, Vec3::X, o, 1.0));
+    assert!(angle_cos_pass(o, Vec3::X, o, 1f32.to_radians().cos(), 1f32.to_radians().cos().powi(2)));
+    assert!(distance_pass(o, Vec3::X, 1.0, o, 0.0));
+    // A vertex straight behind: angle 180 passes, 90 does not.
+    let k90 = 90f32.to_radians().cos();
+    assert!(!angle_acos_pass(o, Vec3::X, -Vec3::X, 90.0));
+    assert!(!angle_cos_pass(o, Vec3::X, -Vec3::X, k90, k90 * k90));
+    assert!(angle_acos_pass(o, Vec3::X, -Vec3::X, 180.0));
+    // Distance: a vertex 2 away from the line passes with reach 2.1, fails with reach 1.9.
+    let v = Vec3::new(5.0, 2.0, 0.0);
+    assert!(distance_pass(o, Vec3::X, 1.0, v, 2.1 * 2.1));
+    assert!(!distance_pass(o, Vec3::X, 1.0, v, 1.9 * 1.9));
+    // Distance to the *line*: a vertex behind the origin but near the line passes.
+    assert!(distance_pass(o, Vec3::X, 1.0, Vec3::new(-5.0, 0.5, 0.0), 1.0));
+}

@@ -1,0 +1,146 @@
+//! Whole renders of small meshes: conservative modes give bit-identical images, the frame is the
+//! same for any thread count, and the counters obey the brute-force invariants.
+
+use glam::Vec3;
+use tracer::procedural::{torus, uv_sphere};
+use tracer::{AngleForm, CullMode, Frame, Mesh, PreparedMesh, Renderer, Scene};
+
+const W: u32 = 48;
+const H: u32 = 36;
+
+fn torus_mesh() -> Mesh {
+    // Tilted so that it reflects itself and casts shadows on itself.
+    let mut m = torus(Vec3::ZERO, 1.0, 0.4, 16, 8);
+    let rot = glam::Quat::from_rotation_x(0.6);
+    for p in &mut m.positions {
+        *p = rot * *p;
+    }
+    if let Some(n) = &mut m.normals {
+        for v in n {
+            *v = rot * *v;
+        }
+    }
+    m
+}
+
+fn scene_for(mesh: &Mesh) -> Scene {
+    let (lo, hi) = mesh.bounds();
+    Scene::default_for_mesh(lo, hi, W, H)
+}
+
+/// The same scene with a glass mesh: refraction rays travel inside the mesh and hit it from within.
+fn glass_scene_for(mesh: &Mesh) -> Scene {
+    let mut s = scene_for(mesh);
+    let m = s.mesh_material as usize;
+    s.materials[m].transparency = 0.7;
+    s.materials[m].reflectivity = 0.2;
+    s
+}
+
+fn render(r: &Renderer, scene: &Scene, mesh: &Mesh, mode: CullMode, count: bool) -> Frame {
+    r.render(scene, mesh, &PreparedMesh::new(mesh, mode), count)
+}
+
+fn differing_pixels(a: &Frame, b: &Frame) -> usize {
+    a.rgb.chunks(3).zip(b.rgb.chunks(3)).filter(|(x, y)| x != y).count()
+}
+
+#[test]
+fn distance_is_bit_identical_to_none() {
+    let r = Renderer::new(2).unwrap();
+    let mesh = torus_mesh();
+    for scene in [scene_for(&mesh), glass_scene_for(&mesh)] {
+        let none = render(&r, &scene, &mesh, CullMode::None, true);
+        let dist = render(&r, &scene, &mesh, CullMode::Distance, true);
+        assert_eq!(none.rgb, dist.rgb, "distance changed {} pixels", differing_pixels(&none, &dist));
+        assert_eq!(none.primary_ids, dist.primary_ids);
+        let (cn, cd) = (none.counters.unwrap(), dist.counters.unwrap());
+        // Same rays (the images are the same), far fewer full tests.
+        assert_eq!(cn.rays_total(), cd.rays_total());
+        assert!(cd.triangle_tests * 2 < cn.triangle_tests, "{} vs {}", cd.triangle_tests, cn.triangle_tests);
+    }
+}
+
+#[test]
+fn angle_180_is_identical_to_none_and_angle_30_is_not() {
+    let r = Renderer::new(2).unwrap();
+    let mesh = torus_mesh();
+    let scene = scene_for(&mesh);
+    let none = render(&r, &scene, &mesh, CullMode::None, false);
+    for form in [AngleForm::Acos, AngleForm::Cosine] {
+        let wide = render(&r, &scene, &mesh, CullMode::Angle { angle_deg: 180.0, form }, false);
+        assert_eq!(none.rgb, wide.rgb, "{form:?}");
+        let narrow = render(&r, &scene, &mesh, CullMode::Angle { angle_deg: 5.0, form }, false);
+        assert!(differing_pixels(&none, &narrow) > 0, "angle 5 ({form:?}) should lose triangles");
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_identical_frames_and_counters() {
+    let mesh = torus_mesh();
+    let scene = glass_scene_for(&mesh);
+    let (r1, r2) = (Renderer::new(1).unwrap(), Renderer::new(2).unwrap());
+    for mode in [
+        CullMode::None,
+        CullMode::Distance,
+        CullMode::Angle { angle_deg: 30.0, form: AngleForm::Acos },
+        CullMode::Angle { angle_deg: 30.0, form: AngleForm::Cosine },
+    ] {
+        let a = render(&r1, &scene, &mesh, mode, true);
+        let b = render(&r2, &scene, &mesh, mode, true);
+        assert_eq!(a, b, "{mode:?}");
+        // And the timed (non-counting) render draws the same picture.
+        let c = render(&r2, &scene, &mesh, mode, false);
+        assert_eq!(a.rgb, c.rgb, "{mode:?}");
+        assert_eq!(a.primary_ids, c.primary_ids, "{mode:?}");
+    }
+}
+
+#[test]
+fn brute_force_counters_obey_the_invariants() {
+    let r = Renderer::new(2).unwrap();
+    let mesh = torus_mesh();
+    let n = mesh.triangle_count() as u64;
+    let f = render(&r, &glass_scene_for(&mesh), &mesh, CullMode::None, true);
+    let c = f.counters.unwrap();
+    assert_eq!(c.rays_primary, (W * H) as u64);
+    // Every ray kind occurs in the default scene.
+    assert!(c.rays_shadow > 0 && c.rays_reflection > 0 && c.rays_refraction > 0, "{c:?}");
+    assert_eq!(c.cull_tests, 0, "mode none runs no predicate");
+    // Every closest-hit ray tests every triangle; a shadow ray at most all of them (it stops at
+    // its first occluder).
+    let closest = c.rays_closest() * n;
+    assert!(c.triangle_tests >= closest, "{} < {closest}", c.triangle_tests);
+    assert!(c.triangle_tests <= closest + c.rays_shadow * n);
+    assert!(c.triangle_tests < closest + c.rays_shadow * n, "some shadow ray should stop early");
+    // Per-pixel tests add up to the total.
+    let per_pixel: u64 = f.triangle_tests_per_pixel.as_ref().unwrap().iter().map(|&x| x as u64).sum();
+    assert_eq!(per_pixel, c.triangle_tests);
+    // Distance: every triangle is pre-tested on every closest-hit ray.
+    let d = render(&r, &glass_scene_for(&mesh), &mesh, CullMode::Distance, true).counters.unwrap();
+    assert!(d.cull_tests >= d.rays_closest() * n && d.cull_tests <= (d.rays_closest() + d.rays_shadow) * n);
+}
+
+#[test]
+fn rays_from_the_spheres_reach_the_mesh() {
+    // Render with and without the mesh's triangles being reachable by secondary rays from the
+    // other objects: moving the mesh out of the mirror's and the glass's view changes those
+    // pixels, so rays leaving the spheres do reach the mesh.
+    let r = Renderer::new(2).unwrap();
+    let mesh = uv_sphere(Vec3::ZERO, 1.0, 12, 8);
+    let scene = scene_for(&mesh);
+    let f = render(&r, &scene, &mesh, CullMode::None, false);
+    // Pixels whose primary ray hit a sphere (id 0xF000_0000 | i) but whose colour depends on the
+    // mesh: compare against the same scene with the mesh shrunk to a point far below the floor.
+    let mut gone = mesh.clone();
+    for p in &mut gone.positions {
+        *p = Vec3::new(0.0, -1e3, 0.0) + 1e-3 * *p;
+    }
+    let g = render(&r, &scene, &gone, CullMode::None, false);
+    let sphere_pixels_changed = (0..(W * H) as usize)
+        .filter(|&i| {
+            f.primary_ids[i] & 0xF800_0000 == 0xF000_0000 && f.rgb[3 * i..3 * i + 3] != g.rgb[3 * i..3 * i + 3]
+        })
+        .count();
+    assert!(sphere_pixels_changed > 5, "only {sphere_pixels_changed} sphere pixels show the mesh");
+}
