@@ -20,6 +20,27 @@ pub struct Cli {
 pub enum Command {
     /// Render one mesh in the default (or a given) scene with one culling mode; print time and counters.
     Render(RenderArgs),
+    /// Mesh statistics: the paper's properties (triangles, longest_side_avg, neighbors_avg) and more.
+    Stats(StatsArgs),
+    /// Regenerate the stand-in meshes (byte for byte) with their README and manifest.
+    Meshgen(MeshgenArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct StatsArgs {
+    /// OBJ files or generated specs (`generated:sphere:N`).
+    #[arg(required = true)]
+    pub files: Vec<String>,
+    /// Print one JSON array of objects instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct MeshgenArgs {
+    /// Output folder.
+    #[arg(long, default_value = "meshes")]
+    pub out: PathBuf,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,7 +60,7 @@ pub enum AngleFormArg {
 
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// The mesh: an OBJ file.
+    /// The mesh: an OBJ file or a generated spec (`generated:sphere:N`).
     #[arg(long)]
     pub mesh: String,
     /// Culling mode.
@@ -85,5 +106,7 @@ pub fn parse() -> Result<Cli, ExitCode> {
 pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Render(a) => crate::render_cmd::run(&a),
+        Command::Stats(a) => crate::mesh_cmds::stats(&a),
+        Command::Meshgen(a) => crate::mesh_cmds::meshgen(&a),
     }
 }

@@ -2,9 +2,12 @@
 //! but found a difference, 2 error (bad input, bad option, I/O).
 
 mod cli;
+mod mesh_cmds;
+mod meshgen;
 mod render_cmd;
 mod scene_file;
 mod source;
+mod stats;
 
 use std::process::ExitCode;
 
