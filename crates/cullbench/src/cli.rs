@@ -24,6 +24,53 @@ pub enum Command {
     Stats(StatsArgs),
     /// Regenerate the stand-in meshes (byte for byte) with their README and manifest.
     Meshgen(MeshgenArgs),
+    /// Run an experiment file: sweep meshes x modes, time, count, diff, write tables and a report.
+    Run(RunArgs),
+    /// Run the paper's Tables 1 and 2 (experiments/table1.toml, table2.toml) into results/latest/.
+    Reproduce(ReproduceArgs),
+    /// Merge the run folders of shards into one.
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// The experiment file (TOML).
+    pub file: PathBuf,
+    /// Output folder (default results/latest/<experiment name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Keep the finished cells in the output folder and run only the missing ones.
+    #[arg(long)]
+    pub resume: bool,
+    /// Smaller images and fewer repetitions (the file's [quick] section, or 64x48, 2 repetitions, no warm-up).
+    #[arg(long)]
+    pub quick: bool,
+    /// Run every N-th mesh, starting with the K-th (all modes of a mesh stay on one machine).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ReproduceArgs {
+    /// Output folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Smaller images and fewer repetitions (under a minute).
+    #[arg(long)]
+    pub quick: bool,
+    /// Keep finished cells from an interrupted reproduce.
+    #[arg(long)]
+    pub resume: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct MergeArgs {
+    /// Run folders of the shards.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where the merged folder goes.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -108,5 +155,8 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render(a) => crate::render_cmd::run(&a),
         Command::Stats(a) => crate::mesh_cmds::stats(&a),
         Command::Meshgen(a) => crate::mesh_cmds::meshgen(&a),
+        Command::Run(a) => crate::run_cmd::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref()),
+        Command::Reproduce(a) => crate::run_cmd::reproduce(a.out, a.quick, a.resume),
+        Command::Merge(a) => crate::run_cmd::merge(&a.dirs, &a.out),
     }
 }

@@ -2,12 +2,21 @@
 //! but found a difference, 2 error (bad input, bad option, I/O).
 
 mod cli;
+mod diff;
+mod experiment;
+mod manifest;
 mod mesh_cmds;
 mod meshgen;
+mod outputs;
+mod paper;
+mod plots;
+mod run_cmd;
+mod runner;
 mod render_cmd;
 mod scene_file;
 mod source;
 mod stats;
+mod stats_math;
 
 use std::process::ExitCode;
 

@@ -1,0 +1,66 @@
+//! Provenance written with every run: what ran, where, built how, from which commit and file.
+
+use serde::{Deserialize, Serialize};
+use std::process::Command;
+use std::time::SystemTime;
+
+#[derive(Clone, Debug, Serialize, Deserialize, Default)]
+pub struct Manifest {
+    pub cullbench_version: String,
+    pub commit: String,
+    pub dirty: bool,
+    pub rustc: String,
+    pub profile: String,
+    pub target_features: Vec<String>,
+    pub cpu_model: String,
+    pub cores: usize,
+    pub threads: usize,
+    pub experiment: String,
+    pub experiment_file: String,
+    pub experiment_sha256: String,
+    pub command_line: String,
+    pub started: String,
+    pub finished: String,
+    pub width: u32,
+    pub height: u32,
+    pub repetitions: u32,
+    pub warmup: u32,
+    pub quick: bool,
+    /// `K/N` when this run is one shard of a sweep.
+    pub shard: String,
+}
+
+pub fn now_rfc3339() -> String {
+    humantime::format_rfc3339_seconds(SystemTime::now()).to_string()
+}
+
+fn git(args: &[&str]) -> Option<String> {
+    let o = Command::new("git").args(args).output().ok()?;
+    o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
+}
+
+/// The machine and build facts (everything but the experiment's own fields).
+pub fn machine() -> Manifest {
+    let cpu_model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| "unknown".into());
+    let mut target_features = Vec::new();
+    macro_rules! feat {
+        ($($f:literal),*) => { $( if cfg!(target_feature = $f) { target_features.push($f.to_string()); } )* };
+    }
+    feat!("sse2", "sse4.1", "sse4.2", "avx", "avx2", "fma", "avx512f");
+    Manifest {
+        cullbench_version: env!("CARGO_PKG_VERSION").into(),
+        commit: git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into()),
+        dirty: git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty()),
+        rustc: env!("CULLBENCH_RUSTC_VERSION").into(),
+        profile: env!("CULLBENCH_PROFILE").into(),
+        target_features,
+        cpu_model,
+        cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        started: now_rfc3339(),
+        ..Manifest::default()
+    }
+}
