@@ -79,7 +79,8 @@ pub struct QuickSpec {
 }
 
 /// `--quick` defaults when the file has no `[quick]` section.
-pub const QUICK_DEFAULT: QuickSpec = QuickSpec { width: Some(64), height: Some(48), repetitions: Some(2), warmup: Some(0) };
+pub const QUICK_DEFAULT: QuickSpec =
+    QuickSpec { width: Some(64), height: Some(48), repetitions: Some(2), warmup: Some(0) };
 
 /// A validated experiment with paths resolved.
 #[derive(Debug, Clone)]
@@ -161,7 +162,10 @@ impl Experiment {
             } else {
                 let r = resolve(m);
                 if !r.is_file() {
-                    bail!("{p}: key `meshes[{i}]`: mesh file {} does not exist (paths are relative to the experiment file's folder)", r.display());
+                    bail!(
+                        "{p}: key `meshes[{i}]`: mesh file {} does not exist (paths are relative to the experiment file's folder)",
+                        r.display()
+                    );
                 }
                 meshes.push((m.clone(), r.display().to_string()));
             }
@@ -207,7 +211,11 @@ impl Experiment {
                 bail!("{p}: key `modes`: mode {} is listed twice", mode_label(m));
             }
         }
-        let q = if quick { f.quick.unwrap_or(QUICK_DEFAULT) } else { QuickSpec { width: None, height: None, repetitions: None, warmup: None } };
+        let q = if quick {
+            f.quick.unwrap_or(QUICK_DEFAULT)
+        } else {
+            QuickSpec { width: None, height: None, repetitions: None, warmup: None }
+        };
         let width = q.width.unwrap_or(f.width);
         let height = q.height.unwrap_or(f.height);
         let repetitions = q.repetitions.unwrap_or(f.repetitions);

@@ -105,11 +105,24 @@ pub fn table_md(g: &Group) -> (String, String) {
                         cell.push('*');
                     }
                     if r.corrupted {
-                        let _ = write!(cell, " <br> CORRUPTED: {} px ({:.2} %)", r.pixels_differing, 100.0 * r.pixels_differing_fraction);
+                        let _ = write!(
+                            cell,
+                            " <br> CORRUPTED: {} px ({:.2} %)",
+                            r.pixels_differing,
+                            100.0 * r.pixels_differing_fraction
+                        );
                     }
                     let _ = write!(md, " {cell} |");
                     let o = |x: Option<f64>| x.map(|v| format!("{v}")).unwrap_or_default();
-                    let _ = write!(csv, ",{},{},{},{},{}", r.time_median_s, r.ratio_vs_ref, o(r.paper_time_s), o(r.paper_ratio), r.corrupted);
+                    let _ = write!(
+                        csv,
+                        ",{},{},{},{},{}",
+                        r.time_median_s,
+                        r.ratio_vs_ref,
+                        o(r.paper_time_s),
+                        o(r.paper_ratio),
+                        r.corrupted
+                    );
                 }
                 None => {
                     md.push_str(" - |");
@@ -166,7 +179,14 @@ pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
     let ratio = |r: &SummaryRow| format!("{:.2}x", r.ratio_vs_ref);
     let cos_note = |a: f32| {
         let c = angle_rows(rows, a, "cosine");
-        if c.is_empty() { String::new() } else { format!(" Sqrt-free form: {}.", list(&c, |r| format!("{:.2}x{}", r.ratio_vs_ref, if r.corrupted { " corrupted" } else { "" }))) }
+        if c.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Sqrt-free form: {}.",
+                list(&c, |r| format!("{:.2}x{}", r.ratio_vs_ref, if r.corrupted { " corrupted" } else { "" }))
+            )
+        }
     };
 
     // 1. angle 30 faster, loses triangles.
@@ -188,17 +208,39 @@ pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
     // 2. angle 45 about the same time, no visible loss.
     let a45 = angle_rows(rows, 45.0, "acos");
     out.push(if a45.is_empty() {
-        Claim { number: 2, statement: "angle 45 degrees takes about the same time as no test (0.99 to 1.00), with no visible loss", verdict: Verdict::NotEvaluated, evidence: "no angle-45 cells in this run".into(), why: String::new() }
+        Claim {
+            number: 2,
+            statement: "angle 45 degrees takes about the same time as no test (0.99 to 1.00), with no visible loss",
+            verdict: Verdict::NotEvaluated,
+            evidence: "no angle-45 cells in this run".into(),
+            why: String::new(),
+        }
     } else {
         let same = a45.iter().all(|r| (r.ratio_vs_ref - 1.0).abs() <= 0.05);
         let clean = a45.iter().all(|r| r.pixels_differing_fraction < 0.001);
-        let verdict = match (same, clean) { (true, true) => Verdict::Holds, (false, false) => Verdict::DoesNotHold, _ => Verdict::HoldsInPart };
+        let verdict = match (same, clean) {
+            (true, true) => Verdict::Holds,
+            (false, false) => Verdict::DoesNotHold,
+            _ => Verdict::HoldsInPart,
+        };
         Claim {
             number: 2,
             statement: "angle 45 degrees takes about the same time as no test (0.99 to 1.00), with no visible loss",
             verdict,
-            evidence: format!("time ratios {}; differing pixels {}.{}", list(&a45, ratio), list(&a45, |r| format!("{} ({:.3} %)", r.pixels_differing, 100.0 * r.pixels_differing_fraction)), cos_note(45.0)),
-            why: format!("'same time' is read as within 5 % of none, 'no visible loss' as under 0.1 % of pixels differing; {}", if same { "the saved full tests balance the predicate's cost" } else { "the predicate's cost and the tests it saves do not balance on this machine" }),
+            evidence: format!(
+                "time ratios {}; differing pixels {}.{}",
+                list(&a45, ratio),
+                list(&a45, |r| format!("{} ({:.3} %)", r.pixels_differing, 100.0 * r.pixels_differing_fraction)),
+                cos_note(45.0)
+            ),
+            why: format!(
+                "'same time' is read as within 5 % of none, 'no visible loss' as under 0.1 % of pixels differing; {}",
+                if same {
+                    "the saved full tests balance the predicate's cost"
+                } else {
+                    "the predicate's cost and the tests it saves do not balance on this machine"
+                }
+            ),
         }
     });
     // 3. angle 60 slower.
@@ -259,10 +301,16 @@ pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
             continue;
         }
         // Least squares through the origin: time = k * triangles.
-        let k = rs.iter().map(|r| r.time_median_s * r.triangles as f64).sum::<f64>() / rs.iter().map(|r| (r.triangles as f64).powi(2)).sum::<f64>();
+        let k = rs.iter().map(|r| r.time_median_s * r.triangles as f64).sum::<f64>()
+            / rs.iter().map(|r| (r.triangles as f64).powi(2)).sum::<f64>();
         let dev = rs.iter().map(|r| (r.time_median_s / (k * r.triangles as f64) - 1.0).abs()).fold(0.0, f64::max);
         worst = worst.max(dev);
-        parts.push(format!("{e}: {:.3} us per triangle, largest deviation {:.0} % ({})", 1e6 * k, 100.0 * dev, rs.iter().map(|r| format!("{} {} s", r.triangles, fmt_s(r.time_median_s))).collect::<Vec<_>>().join(", ")));
+        parts.push(format!(
+            "{e}: {:.3} us per triangle, largest deviation {:.0} % ({})",
+            1e6 * k,
+            100.0 * dev,
+            rs.iter().map(|r| format!("{} {} s", r.triangles, fmt_s(r.time_median_s))).collect::<Vec<_>>().join(", ")
+        ));
     }
     out.push(if parts.is_empty() {
         Claim { number: 6, statement: "(implicit) time without a test grows linearly with the triangle count", verdict: Verdict::NotEvaluated, evidence: "fewer than two meshes".into(), why: String::new() }
@@ -279,7 +327,9 @@ pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
 }
 
 pub fn claims_md(rows: &[SummaryRow]) -> String {
-    let mut s = String::from("# The paper's claims, checked\n\nEach conclusion of the paper with our numbers from this run and a verdict. Ratios are median render time with the test over median time without it, on the same mesh, scene and machine.\n\n");
+    let mut s = String::from(
+        "# The paper's claims, checked\n\nEach conclusion of the paper with our numbers from this run and a verdict. Ratios are median render time with the test over median time without it, on the same mesh, scene and machine.\n\n",
+    );
     for c in claims(rows) {
         let _ = writeln!(s, "## {}. {}\n\n**Verdict: {}.** {}\n", c.number, c.statement, c.verdict.text(), c.evidence);
         if !c.why.is_empty() {
@@ -354,7 +404,8 @@ fn tests_grid(g: &Group) -> String {
         for m in &meshes {
             match g.rows.iter().find(|r| &r.mesh == m && &r.mode == mode && !r.tests_image.is_empty()) {
                 Some(r) => {
-                    let _ = write!(s, " ![tests]({}{}) {:.1} % |", g.prefix, r.tests_image, 100.0 * r.tests_ratio_vs_ref);
+                    let _ =
+                        write!(s, " ![tests]({}{}) {:.1} % |", g.prefix, r.tests_image, 100.0 * r.tests_ratio_vs_ref);
                 }
                 None => s.push_str(" - |"),
             }
@@ -370,14 +421,21 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
     std::fs::create_dir_all(&plots_dir)?;
     let all: Vec<SummaryRow> = groups.iter().flat_map(|g| g.rows.iter().cloned()).collect();
     let mut report = format!("# {title}\n\n");
-    let _ = writeln!(report, "Reproduction of the paper's brute-force ray tracing experiments by cullbench. Files in this folder: `summary.csv` (one row per cell) and `raw.csv` (every timing sample) per experiment, the tables below as Markdown and CSV, [claims.md](claims.md), plots in `plots/` (SVG and PNG) and renders in `images/`.\n");
+    let _ = writeln!(
+        report,
+        "Reproduction of the paper's brute-force ray tracing experiments by cullbench. Files in this folder: `summary.csv` (one row per cell) and `raw.csv` (every timing sample) per experiment, the tables below as Markdown and CSV, [claims.md](claims.md), plots in `plots/` (SVG and PNG) and renders in `images/`.\n"
+    );
     for (i, m) in manifests.iter().enumerate() {
         if i == 0 {
             report.push_str("## Machine and build\n\n");
         }
         let _ = writeln!(report, "{}", manifest_md(m));
     }
-    let warnings: Vec<String> = all.iter().filter(|r| !r.warnings.is_empty()).map(|r| format!("- {} {}: {}", r.mesh, r.mode, r.warnings)).collect();
+    let warnings: Vec<String> = all
+        .iter()
+        .filter(|r| !r.warnings.is_empty())
+        .map(|r| format!("- {} {}: {}", r.mesh, r.mode, r.warnings))
+        .collect();
     for g in groups {
         let (md, csv) = table_md(g);
         write_atomic(&dir.join(format!("{}.md", g.name)), md.as_bytes())?;
@@ -386,13 +444,23 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
         plots::time_bars(&plots_dir, &stem, &format!("{}: median render time per mesh and mode", g.name), g.rows)?;
         let _ = writeln!(report, "## {}\n\n{}\n", g.name, md.lines().skip(2).collect::<Vec<_>>().join("\n"));
         let _ = writeln!(report, "![{} times](plots/{stem}.png)\n", g.name);
-        if g.rows.iter().filter_map(|r| r.angle_deg).collect::<Vec<_>>().len() >= 6 {
+        if distinct(g.rows.iter().filter_map(|r| r.angle_deg.map(f32::to_bits))).len() >= 6 {
             let stem = format!("{}_angle_sweep", g.name);
             plots::angle_sweep(&plots_dir, &stem, g.rows)?;
             let _ = writeln!(report, "![{} angle sweep](plots/{stem}.png)\n", g.name);
         }
-        let _ = writeln!(report, "### Renders ({})\n\nEach mode's image; a corrupted cell also shows its difference from the reference (black = identical).\n\n{}\n", g.name, image_grid(g));
-        let _ = writeln!(report, "### Where each mode saves work ({})\n\nFull triangle tests per pixel, on one scale per mesh (the reference's busiest pixel is white); the number is the share of the reference's tests that remain.\n\n{}\n", g.name, tests_grid(g));
+        let _ = writeln!(
+            report,
+            "### Renders ({})\n\nEach mode's image; a corrupted cell also shows its difference from the reference (black = identical).\n\n{}\n",
+            g.name,
+            image_grid(g)
+        );
+        let _ = writeln!(
+            report,
+            "### Where each mode saves work ({})\n\nFull triangle tests per pixel, on one scale per mesh (the reference's busiest pixel is white); the number is the share of the reference's tests that remain.\n\n{}\n",
+            g.name,
+            tests_grid(g)
+        );
     }
     plots::ratio_vs_paper(&plots_dir, "ratio_vs_paper", &all)?;
     plots::tests_vs_time(&plots_dir, "tests_vs_time", &all)?;
@@ -418,7 +486,13 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
 }
 
 /// Outputs of a single run folder.
-pub fn write_experiment_outputs(dir: &Path, name: &str, description: &str, rows: &[SummaryRow], manifest: &Manifest) -> Result<()> {
+pub fn write_experiment_outputs(
+    dir: &Path,
+    name: &str,
+    description: &str,
+    rows: &[SummaryRow],
+    manifest: &Manifest,
+) -> Result<()> {
     let g = Group { name, description, rows, prefix: String::new() };
     write_outputs(dir, &format!("cullbench: {name}"), &[g], std::slice::from_ref(manifest))
 }

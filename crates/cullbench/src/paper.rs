@@ -32,7 +32,10 @@ impl PaperFigures {
                 rec.get(k).cloned().with_context(|| format!("{}: row {}: no column `{k}`", path.display(), i + 2))
             };
             let num = |k: &str| -> Result<f64> {
-                get(k)?.trim().parse::<f64>().with_context(|| format!("{}: row {}: `{k}` is not a number", path.display(), i + 2))
+                get(k)?
+                    .trim()
+                    .parse::<f64>()
+                    .with_context(|| format!("{}: row {}: `{k}` is not a number", path.display(), i + 2))
             };
             rows.push(PaperRow {
                 mesh: get("mesh")?,

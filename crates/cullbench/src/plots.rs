@@ -27,7 +27,6 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
-
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("plot: {e:?}")
 }
@@ -137,7 +136,8 @@ pub fn time_bars(dir: &Path, stem: &str, title: &str, rows: &[SummaryRow]) -> Re
 
 /// Our time ratio against the paper's, one point per cell that has a paper figure.
 pub fn ratio_vs_paper(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()> {
-    let pts: Vec<_> = rows.iter().filter(|r| r.mode_kind != "none").filter_map(|r| r.paper_ratio.map(|p| (p, r))).collect();
+    let pts: Vec<_> =
+        rows.iter().filter(|r| r.mode_kind != "none").filter_map(|r| r.paper_ratio.map(|p| (p, r))).collect();
     if pts.is_empty() {
         return Ok(());
     }
@@ -159,7 +159,11 @@ pub fn ratio_vs_paper(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()>
             .label_style(("sans-serif", 12))
             .draw()
             .map_err(err)?;
-        chart.draw_series(LineSeries::new(vec![(0.0, 0.0), (hi, hi)], BLACK.mix(0.4))).map_err(err)?.label("same ratio");
+        chart
+            .draw_series(LineSeries::new(vec![(0.0, 0.0), (hi, hi)], BLACK.mix(0.4)))
+            .map_err(err)?
+            .label("same ratio as the paper")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], BLACK.mix(0.4)));
         for (k, mode) in modes.iter().enumerate() {
             let c = COLORS[k % COLORS.len()];
             let these: Vec<_> = pts.iter().filter(|(_, r)| &r.mode == mode).collect();
@@ -188,8 +192,14 @@ pub fn ratio_vs_paper(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()>
 
 /// Full triangle tests against median time, one point per cell, coloured by mode.
 pub fn tests_vs_time(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()> {
-    let modes = distinct(rows.iter().map(|r| r.mode_kind.clone() + r.angle_form.as_deref().map(|f| if f == "cosine" { " (cosine)" } else { "" }).unwrap_or("")));
-    let key = |r: &SummaryRow| r.mode_kind.clone() + r.angle_form.as_deref().map(|f| if f == "cosine" { " (cosine)" } else { "" }).unwrap_or("");
+    let modes = distinct(rows.iter().map(|r| {
+        r.mode_kind.clone()
+            + r.angle_form.as_deref().map(|f| if f == "cosine" { " (cosine)" } else { "" }).unwrap_or("")
+    }));
+    let key = |r: &SummaryRow| {
+        r.mode_kind.clone()
+            + r.angle_form.as_deref().map(|f| if f == "cosine" { " (cosine)" } else { "" }).unwrap_or("")
+    };
     let xmax = rows.iter().map(|r| r.triangle_tests as f64).fold(1.0, f64::max) * 1.1;
     let ymax = rows.iter().map(|r| r.time_median_s).fold(1e-9, f64::max) * 1.1;
     both!(dir, stem, (800, 550), |root| {
@@ -212,7 +222,11 @@ pub fn tests_vs_time(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()> 
         for (k, mode) in modes.iter().enumerate() {
             let c = COLORS[k % COLORS.len()];
             chart
-                .draw_series(rows.iter().filter(|r| &key(r) == mode).map(|r| Circle::new((r.triangle_tests as f64, r.time_median_s), 5, c.filled())))
+                .draw_series(
+                    rows.iter()
+                        .filter(|r| &key(r) == mode)
+                        .map(|r| Circle::new((r.triangle_tests as f64, r.time_median_s), 5, c.filled())),
+                )
                 .map_err(err)?
                 .label(mode.clone())
                 .legend(move |(x, y)| Circle::new((x + 5, y), 5, c.filled()));
@@ -238,11 +252,16 @@ pub fn angle_sweep(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()> {
     let lmax = angle_rows.iter().map(|r| 100.0 * r.pixels_differing_fraction).fold(1.0, f64::max) * 1.1;
     both!(dir, stem, (1100, 450), |root| {
         root.fill(&WHITE).map_err(err)?;
-        let root = root.titled("angle comparison: the cost and the loss against the angle", ("sans-serif", 22)).map_err(err)?;
+        let root = root
+            .titled("angle comparison: the cost and the loss against the angle", ("sans-serif", 22))
+            .map_err(err)?;
         let panels = root.split_evenly((1, 2));
         for (pi, panel) in panels.iter().enumerate() {
-            let (ymax, desc) =
-                if pi == 0 { (rmax, "median time / median time of none") } else { (lmax, "pixels differing from none (%)") };
+            let (ymax, desc) = if pi == 0 {
+                (rmax, "median time / median time of none")
+            } else {
+                (lmax, "pixels differing from none (%)")
+            };
             let mut chart = ChartBuilder::on(panel)
                 .margin(12)
                 .x_label_area_size(40)
@@ -265,7 +284,10 @@ pub fn angle_sweep(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()> {
                     .iter()
                     .filter(|r| &r.mesh == mesh && r.angle_form.as_deref() == Some("acos"))
                     .map(|r| {
-                        (r.angle_deg.unwrap_or(0.0) as f64, if pi == 0 { r.ratio_vs_ref } else { 100.0 * r.pixels_differing_fraction })
+                        (
+                            r.angle_deg.unwrap_or(0.0) as f64,
+                            if pi == 0 { r.ratio_vs_ref } else { 100.0 * r.pixels_differing_fraction },
+                        )
                     })
                     .collect();
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));

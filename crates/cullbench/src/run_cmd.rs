@@ -98,8 +98,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
     let mut manifests: Vec<Manifest> = Vec::new();
     for d in dirs {
         let mp = d.join("manifest.toml");
-        let m: Manifest = toml::from_str(&std::fs::read_to_string(&mp).with_context(|| format!("{}: cannot read", mp.display()))?)
-            .with_context(|| format!("{}: malformed manifest", mp.display()))?;
+        let m: Manifest =
+            toml::from_str(&std::fs::read_to_string(&mp).with_context(|| format!("{}: cannot read", mp.display()))?)
+                .with_context(|| format!("{}: malformed manifest", mp.display()))?;
         if let Some(first) = manifests.first()
             && (first.experiment_sha256 != m.experiment_sha256 || first.quick != m.quick)
         {
@@ -109,12 +110,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
         for r in read_csv::<SummaryRow>(&d.join("summary.csv"))? {
             match rows.iter().find(|x| x.mesh == r.mesh && x.mode == r.mode) {
                 Some(x) if x == &r => continue,
-                Some(_) => bail!("{}: cell {} {} is also in another folder with other results", d.display(), r.mesh, r.mode),
+                Some(_) => {
+                    bail!("{}: cell {} {} is also in another folder with other results", d.display(), r.mesh, r.mode)
+                }
                 None => {}
             }
             for img in [&r.image, &r.diff_image, &r.tests_image] {
                 if !img.is_empty() {
-                    std::fs::copy(d.join(img), out.join(img)).with_context(|| format!("{}: cannot copy", d.join(img).display()))?;
+                    std::fs::copy(d.join(img), out.join(img))
+                        .with_context(|| format!("{}: cannot copy", d.join(img).display()))?;
                 }
             }
             rows.push(r);
@@ -128,7 +132,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
     write_csv(&out.join("summary.csv"), &rows)?;
     write_csv(&out.join("raw.csv"), &raw)?;
     let mut m = manifests[0].clone();
-    m.shard = manifests.iter().map(|m| if m.shard.is_empty() { "all".to_string() } else { m.shard.clone() }).collect::<Vec<_>>().join(", ");
+    m.shard = manifests
+        .iter()
+        .map(|m| if m.shard.is_empty() { "all".to_string() } else { m.shard.clone() })
+        .collect::<Vec<_>>()
+        .join(", ");
     m.finished = manifests.iter().map(|m| m.finished.clone()).max().unwrap_or_default();
     write_atomic(&out.join("manifest.toml"), toml::to_string(&m)?.as_bytes())?;
     let name = m.experiment.clone();

@@ -279,7 +279,11 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         // Pre-processing and the counting pass, per mode.
         let mut preps = Vec::new();
         let mut counted: Vec<Frame> = Vec::new();
-        progress.msg(format!("{slug} ({} triangles): pre-processing and counting pass, {} modes", st.triangles, exp.modes.len()));
+        progress.msg(format!(
+            "{slug} ({} triangles): pre-processing and counting pass, {} modes",
+            st.triangles,
+            exp.modes.len()
+        ));
         for (k, mode) in exp.modes.iter().enumerate() {
             progress.detail(format!("{slug} {}: counting pass", labels[k]));
             let t0 = Instant::now();
@@ -339,7 +343,9 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
             let d: ImageDiff = diff::diff(reference, f)?;
             let label = &labels[k];
             let image = format!("images/{slug}__{label}.png");
-            diff::to_image(f).save(out.join(&image)).with_context(|| format!("{}: cannot write", out.join(&image).display()))?;
+            diff::to_image(f)
+                .save(out.join(&image))
+                .with_context(|| format!("{}: cannot write", out.join(&image).display()))?;
             let diff_image = if d.pixels_differing > 0 {
                 let p = format!("images/{slug}__{label}__diff.png");
                 diff::diff_heatmap(reference, f).save(out.join(&p))?;
@@ -360,13 +366,18 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
             let (ci_lo, ci_hi) = ratio_ci(&samples[0], s);
             let mut warnings = Vec::new();
             if med < 0.010 {
-                warnings.push("samples under 10 ms: timer and scheduling noise dominate; raise width/height".to_string());
+                warnings
+                    .push("samples under 10 ms: timer and scheduling noise dominate; raise width/height".to_string());
             }
             if s.len() >= 3 && s[0] > 1.5 * median(&s[1..]) {
-                warnings.push("first sample much slower than the rest: caches or clock ramp-up? add warm-up runs".into());
+                warnings
+                    .push("first sample much slower than the rest: caches or clock ramp-up? add warm-up runs".into());
             }
             if med > 0.0 && mad(s) / med > 0.05 {
-                warnings.push(format!("spread {:.0} % (MAD/median) is over 5 %: was the machine busy?", 100.0 * mad(s) / med));
+                warnings.push(format!(
+                    "spread {:.0} % (MAD/median) is over 5 %: was the machine busy?",
+                    100.0 * mad(s) / med
+                ));
             }
             if cfg!(debug_assertions) {
                 warnings.push("debug build".into());
@@ -443,7 +454,10 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
 
     // Keep the experiment's row order (mesh order, then mode order) whatever order groups ran in.
     let order = |r: &SummaryRow| {
-        (slugs.iter().position(|s| *s == r.mesh).unwrap_or(usize::MAX), labels.iter().position(|l| *l == r.mode).unwrap_or(usize::MAX))
+        (
+            slugs.iter().position(|s| *s == r.mesh).unwrap_or(usize::MAX),
+            labels.iter().position(|l| *l == r.mode).unwrap_or(usize::MAX),
+        )
     };
     rows.sort_by_key(order);
     write_csv(&summary_path, &rows)?;

@@ -27,7 +27,7 @@ pub fn ratio_ci(reference: &[f64], cell: &[f64]) -> (f64, f64) {
     if n == 0 {
         return (f64::NAN, f64::NAN);
     }
-    let mut rng = SplitMix64::new(0x5EED_0F_C011_BE4C);
+    let mut rng = SplitMix64::new(0x5EED_0FC0_11BE_4C00);
     let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
     let mut ratios = Vec::with_capacity(2000);
     for _ in 0..2000 {

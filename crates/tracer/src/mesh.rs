@@ -78,7 +78,10 @@ impl Mesh {
         if let Some(n) = &normals
             && n.len() != positions.len()
         {
-            return Err(MeshError::Invalid { name, msg: format!("{} normals for {} positions", n.len(), positions.len()) });
+            return Err(MeshError::Invalid {
+                name,
+                msg: format!("{} normals for {} positions", n.len(), positions.len()),
+            });
         }
         Ok(Mesh { name, positions, normals, indices, warnings: Vec::new() })
     }

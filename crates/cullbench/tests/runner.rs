@@ -1,0 +1,273 @@
+//! The experiment runner end to end: the smoke experiment's outputs, resume, shards and merge,
+//! and experiment-file errors.
+
+use serde_json::Value;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cullbench"))
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cullbench-runner-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+type Row = HashMap<String, String>;
+
+fn read_rows(p: &Path) -> Vec<Row> {
+    let mut r = csv::Reader::from_path(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    r.deserialize().map(|x| x.unwrap()).collect()
+}
+
+fn cell<'a>(rows: &'a [Row], mesh: &str, mode: &str) -> &'a Row {
+    rows.iter().find(|r| r["mesh"] == mesh && r["mode"] == mode).unwrap_or_else(|| panic!("no cell {mesh} {mode}"))
+}
+
+/// The columns that must be identical between two runs of the same experiment (no timings).
+const DETERMINISTIC: [&str; 17] = [
+    "triangles",
+    "vertices",
+    "rays_total",
+    "rays_primary",
+    "rays_shadow",
+    "rays_reflection",
+    "rays_refraction",
+    "cull_tests",
+    "triangle_tests",
+    "triangle_hits",
+    "object_tests",
+    "tests_ratio_vs_ref",
+    "pixels_differing",
+    "max_abs_diff",
+    "psnr_db",
+    "hit_id_mismatches",
+    "corrupted",
+];
+
+fn run(args: &[&str]) -> std::process::Output {
+    let o = bin().args(args).output().unwrap();
+    assert!(o.status.code() == Some(0), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+#[test]
+fn smoke_experiment_end_to_end() {
+    let out = tmpdir("smoke");
+    let exp = repo().join("experiments/smoke.toml");
+    run(&["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    for f in ["manifest.toml", "raw.csv", "summary.csv", "smoke.md", "smoke_table.csv", "claims.md", "REPORT.md"] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    for p in ["smoke_time_bars", "tests_vs_time"] {
+        assert!(std::fs::read_to_string(out.join(format!("plots/{p}.svg"))).unwrap().contains("<svg"), "{p}.svg");
+        let img = image::open(out.join(format!("plots/{p}.png"))).unwrap();
+        assert!(img.width() > 100, "{p}.png");
+    }
+    let manifest: toml::Table = toml::from_str(&std::fs::read_to_string(out.join("manifest.toml")).unwrap()).unwrap();
+    for k in [
+        "commit",
+        "dirty",
+        "rustc",
+        "profile",
+        "target_features",
+        "cpu_model",
+        "cores",
+        "threads",
+        "experiment_file",
+        "experiment_sha256",
+        "command_line",
+        "started",
+        "finished",
+    ] {
+        assert!(manifest.contains_key(k), "manifest key {k}");
+    }
+    let rows = read_rows(&out.join("summary.csv"));
+    assert_eq!(rows.len(), 4, "none, angle-5, angle-45, distance");
+    let raw = read_rows(&out.join("raw.csv"));
+    assert_eq!(raw.len(), 4 * 2, "every sample kept");
+    for r in &rows {
+        for k in [
+            "time_median_s",
+            "time_min_s",
+            "time_max_s",
+            "time_mad_s",
+            "ratio_vs_ref",
+            "ratio_ci_low",
+            "ratio_ci_high",
+            "preprocess_s",
+        ] {
+            let v: f64 = r[k].parse().unwrap_or_else(|_| panic!("{k} = {:?}", r[k]));
+            assert!(v.is_finite() && v >= 0.0, "{k} = {v}");
+        }
+        assert!(out.join(&r["image"]).is_file());
+        assert!(out.join(&r["tests_image"]).is_file());
+    }
+    let dist = cell(&rows, "dolphin", "distance");
+    assert_eq!(dist["pixels_differing"], "0");
+    assert_eq!(dist["hit_id_mismatches"], "0");
+    assert_eq!(dist["corrupted"], "false");
+    let a5 = cell(&rows, "dolphin", "angle-5");
+    assert_eq!(a5["corrupted"], "true", "angle 5 degrees must lose triangles");
+    assert!(out.join(&a5["diff_image"]).is_file());
+    let none = cell(&rows, "dolphin", "none");
+    assert_eq!(none["ratio_vs_ref"], "1.0");
+
+    // The summary's counters equal the tracer's for the same cell (through `render`).
+    for (mode, args) in
+        [("distance", vec!["--mode", "distance"]), ("angle-5", vec!["--mode", "angle", "--angle-deg", "5"])]
+    {
+        let png = out.join("check.png");
+        let mut cmd = vec!["render", "--mesh"];
+        let mesh = repo().join("meshes/dolphin.obj");
+        cmd.push(mesh.to_str().unwrap());
+        cmd.extend(["--width", "64", "--height", "48", "--json", "--out", png.to_str().unwrap()]);
+        cmd.extend(args.iter());
+        let o = run(&cmd);
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let row = cell(&rows, "dolphin", mode);
+        for k in [
+            "rays_primary",
+            "rays_shadow",
+            "rays_reflection",
+            "rays_refraction",
+            "cull_tests",
+            "triangle_tests",
+            "triangle_hits",
+        ] {
+            assert_eq!(v["counters"][k].as_u64().unwrap().to_string(), row[k], "{mode} {k}");
+        }
+        // And the run's saved render is the same picture.
+        assert_eq!(image::open(&png).unwrap().to_rgb8(), image::open(out.join(&row["image"])).unwrap().to_rgb8());
+    }
+}
+
+/// A two-mesh experiment small enough for tests.
+fn two_mesh_experiment(dir: &Path) -> PathBuf {
+    let m = repo().join("meshes");
+    let text = format!(
+        "meshes = [\"{}\", \"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}, {{ mode = \"angle\", angle_deg = [20] }}]\n\
+         width = 24\nheight = 18\nrepetitions = 1\nwarmup = 0\n",
+        m.join("dolphin.obj").display(),
+        m.join("apel.obj").display()
+    );
+    let p = dir.join("two.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn assert_same_cells(a: &[Row], b: &[Row]) {
+    assert_eq!(a.len(), b.len());
+    for r in a {
+        let s = cell(b, &r["mesh"], &r["mode"]);
+        for k in DETERMINISTIC {
+            assert_eq!(r[k], s[k], "{} {} {k}", r["mesh"], r["mode"]);
+        }
+    }
+}
+
+#[test]
+fn resume_finishes_only_the_missing_cells() {
+    let d = tmpdir("resume");
+    let exp = two_mesh_experiment(&d);
+    let (full, part) = (d.join("full"), d.join("part"));
+    run(&["run", exp.to_str().unwrap(), "--out", full.to_str().unwrap()]);
+    run(&["run", exp.to_str().unwrap(), "--out", part.to_str().unwrap()]);
+    // Simulate a run stopped after the first mesh: keep only its rows.
+    let rows = read_rows(&part.join("summary.csv"));
+    let text = std::fs::read_to_string(part.join("summary.csv")).unwrap();
+    let header = text.lines().next().unwrap();
+    let kept: Vec<&str> = text.lines().skip(1).filter(|l| l.split(',').nth(1) == Some("dolphin")).collect();
+    assert_eq!(kept.len(), 3);
+    std::fs::write(part.join("summary.csv"), format!("{header}\n{}\n", kept.join("\n"))).unwrap();
+    let first_dolphin_time = cell(&rows, "dolphin", "none")["time_median_s"].clone();
+    let o = run(&["run", exp.to_str().unwrap(), "--out", part.to_str().unwrap(), "--resume"]);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(!log.contains("dolphin (1692"), "the finished mesh ran again: {log}");
+    let resumed = read_rows(&part.join("summary.csv"));
+    assert_same_cells(&read_rows(&full.join("summary.csv")), &resumed);
+    // The finished cells were kept as they were, not re-measured, and nothing is duplicated.
+    assert_eq!(cell(&resumed, "dolphin", "none")["time_median_s"], first_dolphin_time);
+    assert_eq!(resumed.len(), 6);
+    // Resuming a folder made by another experiment file is refused.
+    let other = d.join("other.toml");
+    std::fs::write(&other, std::fs::read_to_string(&exp).unwrap().replace("width = 24", "width = 26")).unwrap();
+    let o = bin().args(["run", other.to_str().unwrap(), "--out", part.to_str().unwrap(), "--resume"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot resume"));
+}
+
+#[test]
+fn shards_merge_into_the_full_run() {
+    let d = tmpdir("shards");
+    let exp = two_mesh_experiment(&d);
+    let e = exp.to_str().unwrap();
+    let (full, s1, s2, merged) = (d.join("full"), d.join("s1"), d.join("s2"), d.join("merged"));
+    run(&["run", e, "--out", full.to_str().unwrap()]);
+    run(&["run", e, "--out", s1.to_str().unwrap(), "--shard", "1/2"]);
+    run(&["run", e, "--out", s2.to_str().unwrap(), "--shard", "2/2"]);
+    assert_eq!(read_rows(&s1.join("summary.csv")).len(), 3, "shard 1 holds the first mesh's cells");
+    run(&["merge", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_same_cells(&read_rows(&full.join("summary.csv")), &read_rows(&merged.join("summary.csv")));
+    assert!(merged.join("REPORT.md").is_file());
+    let o = bin().args(["run", e, "--shard", "3/2"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+fn expect_error(text: &str, must_mention: &[&str]) {
+    let d = tmpdir("errors");
+    let p = d.join("bad.toml");
+    std::fs::write(&p, text).unwrap();
+    let o = bin().args(["run", p.to_str().unwrap(), "--out", d.join("out").to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{text}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.toml"), "error should name the file: {err}");
+    for m in must_mention {
+        assert!(err.contains(m), "error for {text:?} should mention {m:?}: {err}");
+    }
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn experiment_file_errors_name_the_file_and_the_key() {
+    let mesh = repo().join("meshes/dolphin.obj");
+    let ok = format!("meshes = [\"{}\"]\nmodes = [{{ mode = \"none\" }}]\n", mesh.display());
+    expect_error(&format!("{ok}colour = 3\n"), &["colour"]);
+    expect_error(&format!("{ok}width = 0\n"), &["width"]);
+    expect_error(&format!("{ok}repetitions = -2\n"), &["repetitions"]);
+    expect_error(&format!("{ok}width = \"wide\"\n"), &["width"]);
+    expect_error(
+        &format!("meshes = [\"{}\"]\nmodes = [{{ mode = \"sideways\" }}]\n", mesh.display()),
+        &["modes[0].mode", "sideways"],
+    );
+    expect_error(
+        &format!("meshes = [\"{}\"]\nmodes = [{{ mode = \"angle\", angle_deg = [0] }}]\n", mesh.display()),
+        &["angle_deg", "(0, 180]"],
+    );
+    expect_error(
+        &format!("meshes = [\"{}\"]\nmodes = [{{ mode = \"angle\", angle_deg = [200] }}]\n", mesh.display()),
+        &["angle_deg"],
+    );
+    expect_error(
+        &format!("meshes = [\"{}\"]\nmodes = [{{ mode = \"angle\" }}]\n", mesh.display()),
+        &["modes[0].angle_deg"],
+    );
+    expect_error(
+        "meshes = [\"/no/such/mesh.obj\"]\nmodes = [{ mode = \"none\" }]\n",
+        &["meshes[0]", "/no/such/mesh.obj"],
+    );
+    expect_error("meshes = [\n", &["line"]);
+    expect_error(&format!("{ok}scene = \"/no/such/scene.toml\"\n"), &["scene", "/no/such/scene.toml"]);
+    expect_error(&format!("{ok}reference = \"angle\"\n"), &["reference"]);
+    let o = bin().args(["run", "/no/such/experiment.toml"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such/experiment.toml"));
+}
