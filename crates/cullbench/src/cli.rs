@@ -95,6 +95,10 @@ pub enum ModeArg {
     None,
     Angle,
     Distance,
+    /// Ours: each triangle's tight bounding sphere against the ray (conservative).
+    Sphere,
+    /// A binned-SAH BVH over the mesh (conservative).
+    Bvh,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]

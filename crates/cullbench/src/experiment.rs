@@ -61,7 +61,7 @@ pub struct ExperimentFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModeSpec {
-    /// `none`, `angle` or `distance`.
+    /// `none`, `angle`, `distance`, `sphere` or `bvh`.
     pub mode: String,
     /// For `angle`: one or more thresholds in degrees, each in (0, 180].
     pub angle_deg: Option<Vec<f64>>,
@@ -109,6 +109,8 @@ pub fn mode_label(m: &CullMode) -> String {
     match m {
         CullMode::None => "none".into(),
         CullMode::Distance => "distance".into(),
+        CullMode::Sphere => "sphere".into(),
+        CullMode::Bvh => "bvh".into(),
         CullMode::Angle { angle_deg, form } => {
             let a = fmt_angle(*angle_deg);
             match form {
@@ -177,11 +179,16 @@ impl Experiment {
         for (i, m) in f.modes.iter().enumerate() {
             let key = format!("modes[{i}]");
             match m.mode.as_str() {
-                "none" | "distance" => {
+                "none" | "distance" | "sphere" | "bvh" => {
                     if m.angle_deg.is_some() || m.angle_form.is_some() {
                         bail!("{p}: key `{key}.angle_deg`: only mode `angle` takes an angle");
                     }
-                    modes.push(if m.mode == "none" { CullMode::None } else { CullMode::Distance });
+                    modes.push(match m.mode.as_str() {
+                        "none" => CullMode::None,
+                        "distance" => CullMode::Distance,
+                        "sphere" => CullMode::Sphere,
+                        _ => CullMode::Bvh,
+                    });
                 }
                 "angle" => {
                     let form = parse_form(path, &format!("{key}.angle_form"), m.angle_form.as_deref())?;
@@ -195,7 +202,7 @@ impl Experiment {
                         modes.push(CullMode::Angle { angle_deg: a as f32, form });
                     }
                 }
-                other => bail!("{p}: key `{key}.mode`: unknown mode {other:?} (none, angle or distance)"),
+                other => bail!("{p}: key `{key}.mode`: unknown mode {other:?} (none, angle, distance, sphere or bvh)"),
             }
         }
         let reference = match f.reference.as_str() {

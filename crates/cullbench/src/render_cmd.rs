@@ -19,6 +19,7 @@ struct CountersJson {
     triangle_tests: u64,
     triangle_hits: u64,
     object_tests: u64,
+    nodes_visited: u64,
 }
 
 impl From<Counters> for CountersJson {
@@ -33,6 +34,7 @@ impl From<Counters> for CountersJson {
             triangle_tests: c.triangle_tests,
             triangle_hits: c.triangle_hits,
             object_tests: c.object_tests,
+            nodes_visited: c.nodes_visited,
         }
     }
 }
@@ -49,7 +51,8 @@ struct RenderReport {
     threads: usize,
     /// Wall time of the timed render (no counting), seconds.
     time_s: f64,
-    /// The mode's per-mesh pre-computation (edges; longest sides for `distance`), seconds.
+    /// The mode's per-mesh pre-computation (edges; longest sides for `distance`, spheres for
+    /// `sphere`, the build for `bvh`), seconds.
     preprocess_s: f64,
     /// Wall time of the separate counting render, seconds (null with --no-counters).
     count_time_s: Option<f64>,
@@ -61,6 +64,8 @@ pub fn mode_from_args(mode: ModeArg, angle_deg: f32, form: AngleFormArg) -> Resu
     Ok(match mode {
         ModeArg::None => CullMode::None,
         ModeArg::Distance => CullMode::Distance,
+        ModeArg::Sphere => CullMode::Sphere,
+        ModeArg::Bvh => CullMode::Bvh,
         ModeArg::Angle => {
             if !(angle_deg > 0.0 && angle_deg <= 180.0) {
                 bail!("--angle-deg {angle_deg}: the angle must be in (0, 180] degrees");
@@ -159,5 +164,8 @@ fn print_text(r: &RenderReport) {
         println!("tri tests   {}", c.triangle_tests);
         println!("tri hits    {}", c.triangle_hits);
         println!("obj tests   {}", c.object_tests);
+        if c.nodes_visited > 0 {
+            println!("bvh nodes   {}", c.nodes_visited);
+        }
     }
 }

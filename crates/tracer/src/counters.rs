@@ -21,6 +21,8 @@ pub struct Counters {
     pub triangle_hits: u64,
     /// Intersection tests against the other objects (spheres and planes).
     pub object_tests: u64,
+    /// BVH nodes visited (mode `bvh` only).
+    pub nodes_visited: u64,
 }
 
 impl Counters {
@@ -44,6 +46,7 @@ impl AddAssign for Counters {
         self.triangle_tests += o.triangle_tests;
         self.triangle_hits += o.triangle_hits;
         self.object_tests += o.object_tests;
+        self.nodes_visited += o.nodes_visited;
     }
 }
 
@@ -54,6 +57,7 @@ pub trait Stats {
     fn triangle_test(&mut self);
     fn triangle_hit(&mut self);
     fn object_test(&mut self);
+    fn node_visit(&mut self);
     /// Full triangle tests so far (for per-pixel heatmaps); 0 for [`NoStats`].
     fn triangle_tests_so_far(&self) -> u64;
     /// The counts gathered (all zero for [`NoStats`]).
@@ -87,6 +91,10 @@ impl Stats for Counters {
         self.object_tests += 1;
     }
     #[inline(always)]
+    fn node_visit(&mut self) {
+        self.nodes_visited += 1;
+    }
+    #[inline(always)]
     fn triangle_tests_so_far(&self) -> u64 {
         self.triangle_tests
     }
@@ -110,6 +118,8 @@ impl Stats for NoStats {
     fn triangle_hit(&mut self) {}
     #[inline(always)]
     fn object_test(&mut self) {}
+    #[inline(always)]
+    fn node_visit(&mut self) {}
     #[inline(always)]
     fn triangle_tests_so_far(&self) -> u64 {
         0

@@ -16,6 +16,12 @@
 //!   to a line, `d = |dir x A| / |dir|`): test a triangle only when the distance from its first
 //!   vertex to the ray's line is at most the triangle's longest side, compared squared. Conservative:
 //!   a hit point `P` lies in the triangle, so `dist(A, line) <= |P - A| <= longest side`.
+//! - `Sphere` (ours): the triangle's tight bounding sphere (centre and radius pre-computed); test
+//!   the triangle only when the ray's line passes within the radius of the centre and the sphere is
+//!   not wholly behind the origin. Conservative for the same reason, and tighter: the sphere is at
+//!   most as large as the distance test's ball of radius "longest side" around the first vertex.
+//! - `Bvh`: no per-triangle pre-test; a bounding volume hierarchy decides which triangles are
+//!   tested (see [`crate::bvh`]). Listed here so that one enum names every mode.
 
 use crate::ray::Ray;
 use glam::Vec3;
@@ -46,6 +52,8 @@ pub enum CullMode {
     None,
     Angle { angle_deg: f32, form: AngleForm },
     Distance,
+    Sphere,
+    Bvh,
 }
 
 impl CullMode {
@@ -55,6 +63,8 @@ impl CullMode {
             CullMode::None => "none",
             CullMode::Angle { .. } => "angle",
             CullMode::Distance => "distance",
+            CullMode::Sphere => "sphere",
+            CullMode::Bvh => "bvh",
         }
     }
 
@@ -95,6 +105,36 @@ pub fn reach_sq(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<f32> {
         .collect()
 }
 
+/// Cold: each triangle's tight bounding sphere as `(centre, radius)`: the circumsphere of an acute
+/// triangle, else the sphere on its longest edge; the radius is then the largest distance (in f32)
+/// from the centre to a vertex, inflated by [`REACH_MARGIN`], so rounding cannot leave a vertex
+/// (or a hit point) outside.
+pub fn bounding_spheres(positions: &[Vec3], indices: &[[u32; 3]]) -> (Vec<Vec3>, Vec<f32>) {
+    let mut centres = Vec::with_capacity(indices.len());
+    let mut radii = Vec::with_capacity(indices.len());
+    for t in indices {
+        let p = [positions[t[0] as usize], positions[t[1] as usize], positions[t[2] as usize]];
+        let q = p.map(|v| v.as_dvec3());
+        // Edge opposite each vertex, squared.
+        let l = [(q[1] - q[2]).length_squared(), (q[2] - q[0]).length_squared(), (q[0] - q[1]).length_squared()];
+        let k = (0..3).max_by(|&a, &b| l[a].total_cmp(&l[b])).unwrap_or(0);
+        // Obtuse or right at vertex k (or degenerate): the longest edge's midpoint.
+        let (a, b) = (l[(k + 1) % 3], l[(k + 2) % 3]);
+        let centre = if l[k] >= a + b {
+            0.5 * (q[(k + 1) % 3] + q[(k + 2) % 3])
+        } else {
+            let (ab, ac) = (q[1] - q[0], q[2] - q[0]);
+            let n = ab.cross(ac);
+            q[0] + (ac.length_squared() * n.cross(ab) + ab.length_squared() * ac.cross(n)) / (2.0 * n.length_squared())
+        };
+        let c = centre.as_vec3();
+        let r = p.iter().map(|v| (*v - c).length()).fold(0.0f32, f32::max) * (1.0 + REACH_MARGIN);
+        centres.push(c);
+        radii.push(r);
+    }
+    (centres, radii)
+}
+
 // ---------------------------------------------------------------------------------------------
 // The predicates as free functions: one per mode, the single source of truth that the kernels and
 // the table-driven tests both call.
@@ -129,6 +169,15 @@ pub fn angle_cos_pass(origin: Vec3, dir: Vec3, v0: Vec3, k: f32, k2_dd: f32) -> 
 pub fn distance_pass(origin: Vec3, dir: Vec3, dd: f32, v0: Vec3, reach_sq: f32) -> bool {
     let a = v0 - origin;
     dir.cross(a).length_squared() <= reach_sq * dd
+}
+
+/// Our sphere test: the line passes within `r` of the centre `c` (`|dir x (c - o)|^2 <= r^2 dd`)
+/// and the sphere is not wholly behind the origin (`dir . (c - o) >= -r |dir|`). `dd = dir . dir`
+/// and `len = |dir|` are computed once per ray.
+#[inline(always)]
+pub fn sphere_pass(origin: Vec3, dir: Vec3, dd: f32, len: f32, c: Vec3, r: f32) -> bool {
+    let a = c - origin;
+    dir.cross(a).length_squared() <= r * r * dd && dir.dot(a) >= -r * len
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -219,5 +268,30 @@ impl Predicate for DistanceCull<'_> {
     #[inline(always)]
     fn pass(&self, rd: &(Vec3, Vec3, f32), i: usize, v0: Vec3) -> bool {
         distance_pass(rd.0, rd.1, rd.2, v0, self.reach_sq[i])
+    }
+}
+
+/// Mode `sphere`; per-triangle centres and radii from [`bounding_spheres`], one array per
+/// coordinate.
+#[derive(Clone, Copy, Debug)]
+pub struct SphereCull<'a> {
+    pub cx: &'a [f32],
+    pub cy: &'a [f32],
+    pub cz: &'a [f32],
+    pub r: &'a [f32],
+}
+
+impl Predicate for SphereCull<'_> {
+    const CULLS: bool = true;
+    type RayData = (Vec3, Vec3, f32, f32);
+    #[inline(always)]
+    fn ray_data(&self, ray: &Ray) -> (Vec3, Vec3, f32, f32) {
+        let dd = ray.dir.length_squared();
+        (ray.origin, ray.dir, dd, dd.sqrt())
+    }
+    #[inline(always)]
+    fn pass(&self, rd: &(Vec3, Vec3, f32, f32), i: usize, _v0: Vec3) -> bool {
+        let c = Vec3::new(self.cx[i], self.cy[i], self.cz[i]);
+        sphere_pass(rd.0, rd.1, rd.2, rd.3, c, self.r[i])
     }
 }

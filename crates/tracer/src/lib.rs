@@ -4,7 +4,8 @@
 //! Codemap (see ARCHITECTURE.md at the workspace root):
 //! - [`ray`], [`camera`], [`material`], [`scene`]: the small value types of the Whitted part;
 //! - [`mesh`]: OBJ loading (cold code, returns `Result`);
-//! - [`triangle`], [`cull`], [`brute`]: the hot kernels (files with their own rules);
+//! - [`triangle`], [`cull`], [`brute`], [`bvh::traverse`]: the hot kernels (files with their own
+//!   rules); [`bvh`]: the SAH build;
 //! - [`shapes`]: sphere and plane intersection;
 //! - [`render`]: the shading path and the parallel, deterministic frame loop;
 //! - [`counters`]: exact ray and test counters, compiled out of timed renders;
@@ -15,6 +16,7 @@
 //! in identifiers carry their unit (`fov_deg`, `angle_deg`).
 
 pub mod brute;
+pub mod bvh;
 pub mod camera;
 pub mod counters;
 pub mod cull;

@@ -11,9 +11,12 @@
 //! monomorphised for its predicate; counting is a type parameter too, off in timed renders.
 
 use crate::brute::{BruteForce, MeshAccel};
+use crate::bvh::Bvh;
 use crate::camera::CameraBasis;
 use crate::counters::{Counters, NoStats, Stats};
-use crate::cull::{AngleAcos, AngleCosine, AngleForm, CullMode, DistanceCull, NoCull, reach_sq};
+use crate::cull::{
+    AngleAcos, AngleCosine, AngleForm, CullMode, DistanceCull, NoCull, SphereCull, bounding_spheres, reach_sq,
+};
 use crate::mesh::Mesh;
 use crate::ray::{Hit, NO_HIT_ID, ObjectId, Ray, RayKind};
 use crate::scene::Scene;
@@ -30,16 +33,33 @@ pub struct PreparedMesh {
     pub tris: TriangleSoA,
     /// Squared reach per triangle (mode `distance` only; empty otherwise).
     pub reach_sq: Vec<f32>,
+    /// Bounding-sphere centres (one array per coordinate) and radii (mode `sphere` only).
+    pub sphere_c: [Vec<f32>; 3],
+    pub sphere_r: Vec<f32>,
+    /// The hierarchy (mode `bvh` only).
+    pub bvh: Option<Bvh>,
 }
 
 impl PreparedMesh {
     pub fn new(mesh: &Mesh, mode: CullMode) -> PreparedMesh {
-        let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+        let tris = if mode == CullMode::Bvh {
+            TriangleSoA::default()
+        } else {
+            TriangleSoA::new(&mesh.positions, &mesh.indices)
+        };
         let reach_sq = match mode {
             CullMode::Distance => reach_sq(&mesh.positions, &mesh.indices),
             _ => Vec::new(),
         };
-        PreparedMesh { mode, tris, reach_sq }
+        let (mut sphere_c, mut sphere_r) = ([Vec::new(), Vec::new(), Vec::new()], Vec::new());
+        if mode == CullMode::Sphere {
+            let (c, r) = bounding_spheres(&mesh.positions, &mesh.indices);
+            sphere_c =
+                [c.iter().map(|v| v.x).collect(), c.iter().map(|v| v.y).collect(), c.iter().map(|v| v.z).collect()];
+            sphere_r = r;
+        }
+        let bvh = (mode == CullMode::Bvh).then(|| Bvh::build(&mesh.positions, &mesh.indices));
+        PreparedMesh { mode, tris, reach_sq, sphere_c, sphere_r, bvh }
     }
 }
 
@@ -89,6 +109,15 @@ impl Renderer {
             CullMode::Distance => {
                 self.run(scene, mesh, &BruteForce { tris, pred: DistanceCull { reach_sq: &prep.reach_sq } }, count)
             }
+            CullMode::Sphere => {
+                let [cx, cy, cz] = &prep.sphere_c;
+                let pred = SphereCull { cx, cy, cz, r: &prep.sphere_r };
+                self.run(scene, mesh, &BruteForce { tris, pred }, count)
+            }
+            CullMode::Bvh => match &prep.bvh {
+                Some(bvh) => self.run(scene, mesh, bvh, count),
+                None => self.run(scene, mesh, &Bvh::build(&mesh.positions, &mesh.indices), count),
+            },
         }
     }
 

@@ -3,7 +3,7 @@
 //! aimed exactly at a vertex (the paper's worst case, its Figure 3 (c)).
 
 use glam::Vec3;
-use tracer::cull::{angle_acos_pass, angle_cos_pass, distance_pass, reach_sq};
+use tracer::cull::{angle_acos_pass, angle_cos_pass, bounding_spheres, distance_pass, reach_sq, sphere_pass};
 use tracer::rng::SplitMix64;
 use tracer::triangle::intersect_triangle;
 
@@ -69,6 +69,43 @@ fn distance_never_rejects_a_hit() {
     // The table is not vacuous: many hits, and the test does reject many misses.
     assert!(hits > 40_000, "only {hits} hits");
     assert!(rejected_misses > 10_000, "only {rejected_misses} rejections");
+}
+
+#[test]
+fn sphere_never_rejects_a_hit_and_is_tighter_than_distance() {
+    let cs = cases(200_000, 4);
+    let (mut hits, mut sphere_passes, mut distance_passes) = (0, 0, 0);
+    for c in &cs {
+        let (centres, radii) = bounding_spheres(&c.v, &[[0, 1, 2]]);
+        let dd = c.dir.length_squared();
+        let pass = sphere_pass(c.origin, c.dir, dd, dd.sqrt(), centres[0], radii[0]);
+        let r2 = reach_sq(&c.v, &[[0, 1, 2]])[0];
+        sphere_passes += pass as usize;
+        distance_passes += distance_pass(c.origin, c.dir, dd, c.v[0], r2) as usize;
+        if full_hit(c) {
+            hits += 1;
+            assert!(pass, "sphere rejected a hit: origin {} dir {} tri {:?}", c.origin, c.dir, c.v);
+        }
+    }
+    assert!(hits > 40_000);
+    assert!(sphere_passes < distance_passes, "sphere {sphere_passes} vs distance {distance_passes}");
+}
+
+#[test]
+fn bounding_spheres_contain_their_triangles_tightly() {
+    let mut rng = SplitMix64::new(5);
+    for _ in 0..10_000 {
+        let v = [rng.unit_vec3() * 3.0, rng.unit_vec3() * 3.0, rng.unit_vec3() * 3.0];
+        let (c, r) = bounding_spheres(&v, &[[0, 1, 2]]);
+        let longest = (v[1] - v[0]).length().max((v[2] - v[1]).length()).max((v[0] - v[2]).length());
+        for p in v {
+            assert!((p - c[0]).length() <= r[0]);
+        }
+        // Never larger than the circumscribing ball of the longest side (x 1/sqrt(3) for an
+        // equilateral triangle, x 1/2 for an obtuse one), with the margin.
+        assert!(r[0] <= longest * 0.5774 * 1.0011, "{} vs {longest}", r[0]);
+        assert!(r[0] >= longest * 0.5 * 0.9999);
+    }
 }
 
 #[test]

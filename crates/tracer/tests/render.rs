@@ -46,18 +46,27 @@ fn differing_pixels(a: &Frame, b: &Frame) -> usize {
 }
 
 #[test]
-fn distance_is_bit_identical_to_none() {
+fn conservative_modes_are_bit_identical_to_none() {
     let r = Renderer::new(2).unwrap();
     let mesh = torus_mesh();
     for scene in [scene_for(&mesh), glass_scene_for(&mesh)] {
         let none = render(&r, &scene, &mesh, CullMode::None, true);
-        let dist = render(&r, &scene, &mesh, CullMode::Distance, true);
-        assert_eq!(none.rgb, dist.rgb, "distance changed {} pixels", differing_pixels(&none, &dist));
-        assert_eq!(none.primary_ids, dist.primary_ids);
-        let (cn, cd) = (none.counters.unwrap(), dist.counters.unwrap());
-        // Same rays (the images are the same), far fewer full tests.
-        assert_eq!(cn.rays_total(), cd.rays_total());
-        assert!(cd.triangle_tests * 2 < cn.triangle_tests, "{} vs {}", cd.triangle_tests, cn.triangle_tests);
+        let cn = none.counters.unwrap();
+        for mode in [CullMode::Distance, CullMode::Sphere, CullMode::Bvh] {
+            let f = render(&r, &scene, &mesh, mode, true);
+            assert_eq!(none.rgb, f.rgb, "{mode:?} changed {} pixels", differing_pixels(&none, &f));
+            assert_eq!(none.primary_ids, f.primary_ids, "{mode:?}");
+            let c = f.counters.unwrap();
+            // Same rays (the images are the same), far fewer full tests.
+            assert_eq!(cn.rays_total(), c.rays_total(), "{mode:?}");
+            assert!(
+                c.triangle_tests * 2 < cn.triangle_tests,
+                "{mode:?}: {} vs {}",
+                c.triangle_tests,
+                cn.triangle_tests
+            );
+            assert_eq!(c.nodes_visited > 0, mode == CullMode::Bvh);
+        }
     }
 }
 
@@ -83,6 +92,8 @@ fn one_and_two_threads_give_identical_frames_and_counters() {
     for mode in [
         CullMode::None,
         CullMode::Distance,
+        CullMode::Sphere,
+        CullMode::Bvh,
         CullMode::Angle { angle_deg: 30.0, form: AngleForm::Acos },
         CullMode::Angle { angle_deg: 30.0, form: AngleForm::Cosine },
     ] {

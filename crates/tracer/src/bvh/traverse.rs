@@ -1,0 +1,151 @@
+//! BVH traversal: closest hit and any hit, fixed stack, near child first.
+//!
+//! Hot-kernel rules for this file: no allocation, no `dyn`, no `Result`, no logging or locking per
+//! ray; the stack is a fixed array of [`MAX_DEPTH`] entries.
+//!
+//! Same answers as brute force: the slab test is conservative (boxes are padded at build time and
+//! the exit distance is scaled by `1 + 2 gamma(3)` as in pbrt), and among triangles hit at exactly
+//! the same distance the one with the lowest file index wins, as it does when brute force tests
+//! triangles in file order with a strict `<`.
+//!
+//! One limit, measured by `tests/bvh.rs`: for a ray nearly parallel to a triangle's plane,
+//! Möller–Trumbore's `t` can put the reported hit point outside the triangle's own bounding box
+//! (seen: 1e-4 off on a unit-sized mesh). Brute force accepts such a hit; the BVH can prune the
+//! box when a nearer hit is already known. Pruning therefore allows a relative slack of
+//! [`PRUNE_SLACK`] beyond the best distance; with it, 0 of the 122,000 seeded rays of the test
+//! (a third of them aimed exactly at vertices and edges) disagree with brute force. The test still
+//! tolerates a rare grazing-ray disagreement (ray-plane cosine under 0.05, same distance within
+//! 1e-4), since the slack is not a proof; whole renders are checked pixel for pixel by the runner.
+
+use super::{Bvh, MAX_DEPTH, Node};
+use crate::brute::{MeshAccel, TriHit};
+use crate::counters::Stats;
+use crate::ray::Ray;
+use crate::triangle::intersect_triangle;
+use glam::Vec3;
+
+/// Relative slack on the best-distance bound when pruning boxes (see the header).
+pub const PRUNE_SLACK: f32 = 1.0 + 1e-4;
+
+/// `1 + 2 gamma(3)` with `gamma(n) = n eps / (1 - n eps)`, `eps = 2^-24` (pbrt-v4, 6.8.2).
+const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+/// Entry distance of the ray into the node's box, if it enters within `(t_min, t_max)`.
+#[inline(always)]
+fn slab(node: &Node, o: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> Option<f32> {
+    let t0 = (Vec3::from(node.bmin) - o) * inv;
+    let t1 = (Vec3::from(node.bmax) - o) * inv;
+    // f32::min/max return the non-NaN operand: an axis with 0 * inf (origin on a slab plane of a
+    // ray parallel to it) then does not constrain, which is conservative.
+    let near = t0.min(t1);
+    let far = t0.max(t1);
+    let enter = near.x.max(near.y).max(near.z).max(t_min);
+    let exit = far.x.min(far.y).min(far.z).min(t_max) * EXIT_SCALE;
+    (enter <= exit).then_some(enter)
+}
+
+impl MeshAccel for Bvh {
+    fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
+        let o = ray.origin;
+        let inv = ray.dir.recip();
+        let mut stack = [0u32; MAX_DEPTH + 2];
+        let mut sp = 0usize;
+        let mut node = 0usize;
+        let mut best: Option<TriHit> = None;
+        let mut t_best = t_max;
+        if slab(&self.nodes[0], o, inv, t_min, t_best).is_none() {
+            stats.node_visit();
+            return None;
+        }
+        loop {
+            stats.node_visit();
+            let n = &self.nodes[node];
+            if n.count > 0 {
+                for k in n.first as usize..(n.first + n.count) as usize {
+                    stats.triangle_test();
+                    let id = self.tri_ids[k];
+                    // Inclusive at the current best distance, so a tie can go to the lower index.
+                    let limit = if best.is_some() { t_best.next_up() } else { t_best };
+                    let (v0, e1, e2) = (self.tris.v0(k), self.tris.e1(k), self.tris.e2(k));
+                    if let Some((t, u, v)) = intersect_triangle(o, ray.dir, v0, e1, e2, t_min, limit) {
+                        let better = match best {
+                            None => true,
+                            Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
+                        };
+                        if better {
+                            stats.triangle_hit();
+                            t_best = t;
+                            best = Some((t, u, v, id));
+                        }
+                    }
+                }
+            } else {
+                let (a, b) = (n.first as usize, n.first as usize + 1);
+                let ta = slab(&self.nodes[a], o, inv, t_min, t_best * PRUNE_SLACK);
+                let tb = slab(&self.nodes[b], o, inv, t_min, t_best * PRUNE_SLACK);
+                match (ta, tb) {
+                    (Some(x), Some(y)) => {
+                        let (near, far) = if x <= y { (a, b) } else { (b, a) };
+                        stack[sp] = far as u32;
+                        sp += 1;
+                        node = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        node = a;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        node = b;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            // Pop the next node that the ray still reaches within the best distance.
+            loop {
+                if sp == 0 {
+                    return best;
+                }
+                sp -= 1;
+                let c = stack[sp] as usize;
+                if slab(&self.nodes[c], o, inv, t_min, t_best * PRUNE_SLACK).is_some() {
+                    node = c;
+                    break;
+                }
+            }
+        }
+    }
+
+    fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
+        let o = ray.origin;
+        let inv = ray.dir.recip();
+        let mut stack = [0u32; MAX_DEPTH + 2];
+        let mut sp = 0usize;
+        stack[sp] = 0;
+        sp += 1;
+        while sp > 0 {
+            sp -= 1;
+            let n = &self.nodes[stack[sp] as usize];
+            stats.node_visit();
+            if slab(n, o, inv, t_min, t_max * PRUNE_SLACK).is_none() {
+                continue;
+            }
+            if n.count > 0 {
+                for k in n.first as usize..(n.first + n.count) as usize {
+                    stats.triangle_test();
+                    let (v0, e1, e2) = (self.tris.v0(k), self.tris.e1(k), self.tris.e2(k));
+                    if intersect_triangle(o, ray.dir, v0, e1, e2, t_min, t_max).is_some() {
+                        stats.triangle_hit();
+                        return true;
+                    }
+                }
+            } else {
+                stack[sp] = n.first;
+                stack[sp + 1] = n.first + 1;
+                sp += 2;
+            }
+        }
+        false
+    }
+}

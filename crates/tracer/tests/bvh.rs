@@ -1,0 +1,122 @@
+//! The BVH against brute force on seeded rays: the same closest hit (t, barycentrics, triangle)
+//! bit for bit, and the same any-hit answer, for rays from outside, from the surface (as secondary
+//! rays start) and aimed exactly at vertices and edges.
+
+use glam::Vec3;
+use tracer::brute::{BruteForce, MeshAccel};
+use tracer::bvh::Bvh;
+use tracer::counters::NoStats;
+use tracer::cull::NoCull;
+use tracer::procedural::{torus, uv_sphere};
+use tracer::rng::SplitMix64;
+use tracer::triangle::TriangleSoA;
+use tracer::{Mesh, Ray};
+
+fn soup(n: usize, seed: u64) -> Mesh {
+    let mut rng = SplitMix64::new(seed);
+    let mut positions = Vec::new();
+    let mut indices = Vec::new();
+    for i in 0..n {
+        let c = Vec3::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0), rng.range(-5.0, 5.0));
+        let s = rng.range(0.05, 1.5);
+        for _ in 0..3 {
+            positions.push(c + s * rng.unit_vec3());
+        }
+        let b = 3 * i as u32;
+        indices.push([b, b + 1, b + 2]);
+    }
+    Mesh::from_parts("soup", positions, None, indices).unwrap()
+}
+
+/// Compares every ray; returns (hits, occluded). Exact agreement is required except on grazing
+/// rays (see src/bvh/traverse.rs), where a different triangle at nearly the same distance may win;
+/// those are counted and must stay rare.
+fn check(mesh: &Mesh, rays: usize, seed: u64) -> (usize, usize) {
+    let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let brute = BruteForce { tris: &tris, pred: NoCull };
+    let bvh = Bvh::build(&mesh.positions, &mesh.indices);
+    assert!(bvh.depth() <= tracer::bvh::MAX_DEPTH);
+    let (lo, hi) = mesh.bounds();
+    let centre = 0.5 * (lo + hi);
+    let size = (hi - lo).length();
+    let mut rng = SplitMix64::new(seed);
+    let (mut hits, mut occluded, mut grazing_mismatches) = (0, 0, 0);
+    for k in 0..rays {
+        let tri = mesh.triangle((rng.next_u64() % mesh.triangle_count() as u64) as usize);
+        let ray = match k % 4 {
+            // From outside towards the mesh.
+            0 => {
+                let o = centre + size * rng.unit_vec3();
+                let target = centre + 0.5 * size * rng.range(0.0, 1.0) * rng.unit_vec3();
+                Ray::new(o, (target - o).normalize())
+            }
+            // From a point on a triangle, in a random direction.
+            1 => {
+                let (a, b) = (rng.next_f32() * 0.5, rng.next_f32() * 0.5);
+                let p = tri[0] + a * (tri[1] - tri[0]) + b * (tri[2] - tri[0]);
+                Ray::new(p, rng.unit_vec3())
+            }
+            // Exactly at a vertex.
+            2 => {
+                let o = centre + size * rng.unit_vec3();
+                Ray::new(o, (tri[(k / 4) % 3] - o).normalize())
+            }
+            // Exactly at an edge midpoint, along an axis (zero direction components).
+            _ => {
+                let m = 0.5 * (tri[0] + tri[1]);
+                let axis = [Vec3::X, Vec3::Y, Vec3::Z][(k / 4) % 3];
+                Ray::new(m - size * axis, axis)
+            }
+        };
+        let t_max = if k % 3 == 0 { size * rng.range(0.1, 2.0) } else { f32::INFINITY };
+        let a = brute.intersect(&ray, 0.0, t_max, &mut NoStats);
+        let b = bvh.intersect(&ray, 0.0, t_max, &mut NoStats);
+        let bits = |h: Option<(f32, f32, f32, u32)>| h.map(|h| (h.0.to_bits(), h.1.to_bits(), h.2.to_bits(), h.3));
+        if bits(a) != bits(b) {
+            let (ha, hb) = (a.expect("brute hit"), b.expect("bvh hit"));
+            let n = mesh.geometric_normal(ha.3 as usize);
+            let grazing = n.dot(ray.dir).abs() < 0.05;
+            assert!(grazing, "ray {k} is not grazing but BVH {hb:?} != brute {ha:?}: {ray:?}");
+            assert!((ha.0 - hb.0).abs() <= 1e-4 * ha.0, "ray {k}: {ha:?} vs {hb:?}");
+            grazing_mismatches += 1;
+        }
+        let oa = brute.occluded(&ray, 0.0, t_max, &mut NoStats);
+        assert_eq!(oa, bvh.occluded(&ray, 0.0, t_max, &mut NoStats), "occluded, ray {k}");
+        hits += a.is_some() as usize;
+        occluded += oa as usize;
+    }
+    eprintln!("{}: {grazing_mismatches} grazing mismatches in {rays} rays", mesh.name);
+    assert!(grazing_mismatches * 10_000 <= rays, "{grazing_mismatches} grazing mismatches in {rays} rays");
+    (hits, occluded)
+}
+
+#[test]
+fn bvh_matches_brute_force_on_a_torus() {
+    let (hits, occ) = check(&torus(Vec3::ZERO, 1.0, 0.35, 48, 24), 40_000, 1);
+    assert!(hits > 10_000 && occ > 10_000, "{hits} {occ}");
+}
+
+#[test]
+fn bvh_matches_brute_force_on_a_sphere() {
+    let (hits, _) = check(&uv_sphere(Vec3::new(3.0, -1.0, 2.0), 2.0, 40, 20), 40_000, 2);
+    assert!(hits > 10_000);
+}
+
+#[test]
+fn bvh_matches_brute_force_on_overlapping_triangles() {
+    let (hits, _) = check(&soup(3000, 3), 40_000, 3);
+    assert!(hits > 5_000);
+}
+
+#[test]
+fn bvh_of_one_triangle_and_of_coincident_triangles() {
+    let one = Mesh::from_parts("one", vec![Vec3::ZERO, Vec3::X, Vec3::Y], None, vec![[0, 1, 2]]).unwrap();
+    check(&one, 2000, 4);
+    // Many copies of the same triangle: the lowest index must win every tie.
+    let same = Mesh::from_parts("same", vec![Vec3::ZERO, Vec3::X, Vec3::Y], None, vec![[0, 1, 2]; 50]).unwrap();
+    let tris = TriangleSoA::new(&same.positions, &same.indices);
+    let bvh = Bvh::build(&same.positions, &same.indices);
+    let r = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
+    assert_eq!(bvh.intersect(&r, 0.0, f32::INFINITY, &mut NoStats).unwrap().3, 0);
+    assert_eq!(BruteForce { tris: &tris, pred: NoCull }.intersect(&r, 0.0, f32::INFINITY, &mut NoStats).unwrap().3, 0);
+}
