@@ -102,6 +102,12 @@ pub enum ModeArg {
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KernelArg {
+    Scalar,
+    Simd,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AngleFormArg {
     /// The paper's: normalise, dot product, acos, compare degrees.
     Acos,
@@ -123,6 +129,9 @@ pub struct RenderArgs {
     /// How the angle comparison is computed.
     #[arg(long, value_enum, default_value = "acos")]
     pub angle_form: AngleFormArg,
+    /// Brute-force kernel: one triangle at a time, or 8 per step (AVX2).
+    #[arg(long, value_enum, default_value = "scalar")]
+    pub kernel: KernelArg,
     #[arg(long, default_value_t = 320)]
     pub width: u32,
     #[arg(long, default_value_t = 240)]

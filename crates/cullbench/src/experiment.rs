@@ -5,7 +5,7 @@
 use anyhow::{Context, Result, anyhow, bail};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
-use tracer::{AngleForm, CullMode};
+use tracer::{AngleForm, CullMode, Kernel};
 
 fn d_reference() -> String {
     "none".into()
@@ -54,6 +54,8 @@ pub struct ExperimentFile {
     pub threads: usize,
     /// CSV of the paper's figures (relative to this file's folder) to show beside ours.
     pub paper: Option<String>,
+    /// Brute-force kernels to run every mode with: `scalar` (the paper's algorithm) and/or `simd`.
+    pub kernels: Option<Vec<String>>,
     /// What `--quick` changes.
     pub quick: Option<QuickSpec>,
 }
@@ -94,6 +96,8 @@ pub struct Experiment {
     pub meshes: Vec<(String, String)>,
     /// Every cell's mode, the reference first.
     pub modes: Vec<CullMode>,
+    /// Kernels, each running every mode (the BVH once, with the first).
+    pub kernels: Vec<Kernel>,
     pub width: u32,
     pub height: u32,
     pub max_depth: Option<u32>,
@@ -102,6 +106,14 @@ pub struct Experiment {
     pub warmup: u32,
     pub threads: usize,
     pub paper: Option<PathBuf>,
+}
+
+/// A cell's label: the mode's, with `-simd` for the SIMD kernel (`distance-simd`).
+pub fn cell_label(m: &CullMode, k: Kernel) -> String {
+    match (k, m) {
+        (Kernel::Simd, m) if *m != CullMode::Bvh => format!("{}-simd", mode_label(m)),
+        _ => mode_label(m),
+    }
 }
 
 /// A stable label for a mode: `none`, `distance`, `angle-30`, `angle-30-cosine`.
@@ -208,7 +220,11 @@ impl Experiment {
         let reference = match f.reference.as_str() {
             "none" => CullMode::None,
             "distance" => CullMode::Distance,
-            other => bail!("{p}: key `reference`: {other:?} must be `none` or `distance`"),
+            "sphere" => CullMode::Sphere,
+            "bvh" => CullMode::Bvh,
+            other => {
+                bail!("{p}: key `reference`: {other:?} must be a conservative mode (none, distance, sphere or bvh)")
+            }
         };
         modes.retain(|m| *m != reference);
         modes.insert(0, reference);
@@ -217,6 +233,24 @@ impl Experiment {
             if !seen.insert(mode_label(m)) {
                 bail!("{p}: key `modes`: mode {} is listed twice", mode_label(m));
             }
+        }
+        let mut kernels = Vec::new();
+        for (i, k) in f.kernels.clone().unwrap_or_else(|| vec!["scalar".into()]).iter().enumerate() {
+            let kernel = match k.as_str() {
+                "scalar" => Kernel::Scalar,
+                "simd" => Kernel::Simd,
+                other => bail!("{p}: key `kernels[{i}]`: unknown kernel {other:?} (scalar or simd)"),
+            };
+            if kernels.contains(&kernel) {
+                bail!("{p}: key `kernels`: {k} is listed twice");
+            }
+            if kernel == Kernel::Simd && !tracer::simd::simd_available() {
+                bail!("{p}: key `kernels[{i}]`: the simd kernel needs AVX2, which this CPU does not have");
+            }
+            kernels.push(kernel);
+        }
+        if kernels.is_empty() {
+            bail!("{p}: key `kernels`: give at least one kernel");
         }
         let q = if quick {
             f.quick.unwrap_or(QUICK_DEFAULT)
@@ -265,6 +299,7 @@ impl Experiment {
             file_sha256,
             meshes,
             modes,
+            kernels,
             width,
             height,
             max_depth: f.max_depth,

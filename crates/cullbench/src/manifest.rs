@@ -12,6 +12,8 @@ pub struct Manifest {
     pub rustc: String,
     pub profile: String,
     pub target_features: Vec<String>,
+    /// What the SIMD kernel runs on this CPU (detected at run time).
+    pub simd: String,
     pub cpu_model: String,
     pub cores: usize,
     pub threads: usize,
@@ -62,6 +64,7 @@ pub fn machine() -> Manifest {
         profile: env!("CULLBENCH_PROFILE").into(),
         target_features,
         cpu_model,
+        simd: tracer::simd::simd_isa().into(),
         cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
         started: now_rfc3339(),

@@ -29,9 +29,16 @@ fn distinct<T: PartialEq + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
 }
 
 fn mode_title(r: &SummaryRow) -> String {
+    let base = mode_title_scalar(r);
+    if r.kernel == "simd" { format!("{base} [simd kernel]") } else { base }
+}
+
+fn mode_title_scalar(r: &SummaryRow) -> String {
     match (r.mode_kind.as_str(), r.angle_deg, r.angle_form.as_deref()) {
         ("none", ..) => "without comparison (none)".into(),
         ("distance", ..) => "distance comparison".into(),
+        ("sphere", ..) => "sphere test (ours)".into(),
+        ("bvh", ..) => "SAH BVH".into(),
         (_, Some(a), Some("cosine")) => format!("angle {} deg (sqrt-free form)", crate::experiment::fmt_angle(a)),
         (_, Some(a), _) => format!("angle {} deg", crate::experiment::fmt_angle(a)),
         _ => r.mode.clone(),
@@ -168,7 +175,9 @@ fn list(rs: &[&SummaryRow], f: impl Fn(&SummaryRow) -> String) -> String {
 }
 
 fn angle_rows<'a>(rows: &'a [SummaryRow], a: f32, form: &str) -> Vec<&'a SummaryRow> {
-    rows.iter().filter(|r| r.angle_deg == Some(a) && r.angle_form.as_deref() == Some(form)).collect()
+    rows.iter()
+        .filter(|r| r.angle_deg == Some(a) && r.angle_form.as_deref() == Some(form) && r.kernel == "scalar")
+        .collect()
 }
 
 /// The paper's conclusions (as listed in the project's copy of the paper's README), each with our
@@ -259,7 +268,16 @@ pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
         }
     });
     // 4. distance at 43.2-43.7 % nearly constant.
-    let dist: Vec<&SummaryRow> = rows.iter().filter(|r| r.mode_kind == "distance").collect();
+    let dist: Vec<&SummaryRow> = rows.iter().filter(|r| r.mode_kind == "distance" && r.kernel == "scalar").collect();
+    let dist_simd: Vec<&SummaryRow> = rows.iter().filter(|r| r.mode_kind == "distance" && r.kernel == "simd").collect();
+    let simd_note = if dist_simd.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " With the SIMD kernel (distance-simd over none-simd): {}.",
+            list(&dist_simd, |r| format!("{:.1} %", 100.0 * r.ratio_vs_ref))
+        )
+    };
     out.push(if dist.is_empty() {
         Claim { number: 4, statement: "distance comparison takes 43.2 to 43.7 % of the time without it, nearly constant across meshes", verdict: Verdict::NotEvaluated, evidence: "no distance cells in this run".into(), why: String::new() }
     } else {
@@ -273,7 +291,7 @@ pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
             number: 4,
             statement: "distance comparison takes 43.2 to 43.7 % of the time without it, nearly constant across meshes",
             verdict,
-            evidence: format!("ours {:.1} to {:.1} % (mean {:.1} %): {}; full tests kept {}", 100.0 * lo, 100.0 * hi, 100.0 * mean, list(&dist, |r| format!("{:.1} %", 100.0 * r.ratio_vs_ref)), list(&dist, |r| format!("{:.3} %", 100.0 * r.tests_ratio_vs_ref))),
+            evidence: format!("scalar kernel (the paper's algorithm) {:.1} to {:.1} % (mean {:.1} %): {}; full tests kept {}.{simd_note}", 100.0 * lo, 100.0 * hi, 100.0 * mean, list(&dist, |r| format!("{:.1} %", 100.0 * r.ratio_vs_ref)), list(&dist, |r| format!("{:.3} %", 100.0 * r.tests_ratio_vs_ref))),
             why: "'near' is read as a mean within 10 points of 43.3 %, 'constant' as a spread of at most 5 points; the test removes almost every full test, so what remains is the predicate's cost per triangle, which is the same on every mesh".into(),
         }
     });
@@ -281,17 +299,18 @@ pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
     out.push(if dist.is_empty() {
         Claim { number: 5, statement: "distance comparison gives the same image as no test", verdict: Verdict::NotEvaluated, evidence: "no distance cells in this run".into(), why: String::new() }
     } else {
-        let bad: Vec<&&SummaryRow> = dist.iter().filter(|r| r.pixels_differing > 0 || r.hit_id_mismatches > 0).collect();
+        let all_dist: Vec<&SummaryRow> = dist.iter().chain(dist_simd.iter()).copied().collect();
+        let bad: Vec<&&SummaryRow> = all_dist.iter().filter(|r| r.pixels_differing > 0 || r.hit_id_mismatches > 0).collect();
         Claim {
             number: 5,
             statement: "distance comparison gives the same image as no test",
             verdict: if bad.is_empty() { Verdict::Holds } else { Verdict::DoesNotHold },
-            evidence: format!("differing pixels {}; primary hit mismatches {}", list(&dist, |r| format!("{}", r.pixels_differing)), list(&dist, |r| format!("{}", r.hit_id_mismatches))),
+            evidence: format!("differing pixels {}; primary hit mismatches {}", list(&all_dist, |r| format!("{} ({})", r.pixels_differing, r.kernel)), list(&all_dist, |r| format!("{}", r.hit_id_mismatches))),
             why: "the test is conservative: a hit point lies within the longest side of the vertex, so no hit is ever skipped (tests prove it on 200,000 rays)".into(),
         }
     });
     // 6. time linear in triangles (per experiment, the reference mode).
-    let none: Vec<&SummaryRow> = rows.iter().filter(|r| r.mode_kind == "none").collect();
+    let none: Vec<&SummaryRow> = rows.iter().filter(|r| r.mode_kind == "none" && r.kernel == "scalar").collect();
     let exps = distinct(none.iter().map(|r| r.experiment.clone()));
     let mut parts = Vec::new();
     let mut worst = 0.0f64;
@@ -415,6 +434,34 @@ fn tests_grid(g: &Group) -> String {
     s
 }
 
+/// Where the BVH overtakes each brute-force mode: the smallest mesh at which it is faster.
+fn crossover_md(rows: &[SummaryRow]) -> String {
+    let sizes = {
+        let mut v = distinct(rows.iter().map(|r| r.triangles));
+        v.sort();
+        v
+    };
+    let time = |mode: &str, t: u64| rows.iter().find(|r| r.mode == mode && r.triangles == t).map(|r| r.time_median_s);
+    let mut s = String::new();
+    for brute in distinct(rows.iter().filter(|r| r.mode_kind != "bvh").map(|r| r.mode.clone())) {
+        let first = sizes.iter().find(|&&t| matches!((time("bvh", t), time(&brute, t)), (Some(b), Some(x)) if b < x));
+        match first {
+            Some(t) => {
+                let _ = writeln!(
+                    s,
+                    "- bvh is faster than {brute} from the smallest mesh where both ran faster: {t} triangles ({:.4} s against {:.4} s).",
+                    time("bvh", *t).unwrap_or(0.0),
+                    time(&brute, *t).unwrap_or(0.0)
+                );
+            }
+            None => {
+                let _ = writeln!(s, "- bvh is not faster than {brute} on any mesh of this run.");
+            }
+        }
+    }
+    s
+}
+
 /// Writes tables, claims, plots and REPORT.md for one or more experiments into `dir`.
 pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Manifest]) -> Result<()> {
     let plots_dir = dir.join("plots");
@@ -448,6 +495,11 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
             let stem = format!("{}_angle_sweep", g.name);
             plots::angle_sweep(&plots_dir, &stem, g.rows)?;
             let _ = writeln!(report, "![{} angle sweep](plots/{stem}.png)\n", g.name);
+        }
+        if distinct(g.rows.iter().map(|r| r.triangles)).len() >= 4 {
+            let stem = format!("{}_scaling", g.name);
+            plots::scaling(&plots_dir, &stem, g.rows)?;
+            let _ = writeln!(report, "![{} scaling](plots/{stem}.png)\n\n{}", g.name, crossover_md(g.rows));
         }
         let _ = writeln!(
             report,

@@ -310,3 +310,55 @@ pub fn angle_sweep(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()> {
         Ok(())
     })
 }
+
+/// Median render time against triangle count on log-log axes, one line per mode.
+pub fn scaling(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<()> {
+    let modes = distinct(rows.iter().map(|r| r.mode.clone()));
+    let (tmin, tmax) =
+        rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| (a.min(r.triangles as f64), b.max(r.triangles as f64)));
+    let (ymin, ymax) =
+        rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| (a.min(r.time_median_s), b.max(r.time_median_s)));
+    if !(tmin > 0.0 && ymin > 0.0) {
+        return Ok(());
+    }
+    both!(dir, stem, (800, 550), |root| {
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption("render time against triangle count", ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d((tmin * 0.8..tmax * 1.25).log_scale(), (ymin * 0.5..ymax * 2.0).log_scale())
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("triangles")
+            .y_desc("median render time (s)")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y:.3}"))
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(err)?;
+        for (k, mode) in modes.iter().enumerate() {
+            let c = COLORS[k % COLORS.len()];
+            let mut pts: Vec<(f64, f64)> =
+                rows.iter().filter(|r| &r.mode == mode).map(|r| (r.triangles as f64, r.time_median_s)).collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .map_err(err)?
+                .label(mode.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], c.stroke_width(2)));
+            chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, c.filled()))).map_err(err)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 12))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    })
+}

@@ -1,12 +1,12 @@
 //! `cullbench render`: one mesh, one mode, one image; wall time and counters.
 
-use crate::cli::{AngleFormArg, ModeArg, RenderArgs};
+use crate::cli::{AngleFormArg, KernelArg, ModeArg, RenderArgs};
 use crate::{scene_file, source};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::process::ExitCode;
 use std::time::Instant;
-use tracer::{AngleForm, Counters, CullMode, PreparedMesh, Renderer};
+use tracer::{AngleForm, Counters, CullMode, Kernel, PreparedMesh, Renderer};
 
 #[derive(Serialize)]
 struct CountersJson {
@@ -46,6 +46,7 @@ struct RenderReport {
     mode: &'static str,
     angle_deg: Option<f32>,
     angle_form: Option<&'static str>,
+    kernel: &'static str,
     width: u32,
     height: u32,
     threads: usize,
@@ -95,7 +96,11 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
     let renderer = Renderer::new(a.threads).context("cannot start the thread pool")?;
 
     let t0 = Instant::now();
-    let prep = PreparedMesh::new(&mesh, mode);
+    let kernel = match a.kernel {
+        KernelArg::Scalar => Kernel::Scalar,
+        KernelArg::Simd => Kernel::Simd,
+    };
+    let prep = PreparedMesh::with_kernel(&mesh, mode, kernel).map_err(|e| anyhow::anyhow!("--kernel simd: {e}"))?;
     let preprocess_s = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();
@@ -126,6 +131,7 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
             CullMode::Angle { form, .. } => Some(form.name()),
             _ => None,
         },
+        kernel: prep.kernel.name(),
         width: a.width,
         height: a.height,
         threads: renderer.threads(),
@@ -149,7 +155,7 @@ fn print_text(r: &RenderReport) {
         _ => r.mode.to_string(),
     };
     println!("mesh        {} ({} triangles)", r.mesh, r.triangles);
-    println!("mode        {mode}");
+    println!("mode        {mode} ({} kernel)", r.kernel);
     println!("image       {}x{} -> {}", r.width, r.height, r.out);
     println!("threads     {}", r.threads);
     println!("render      {:.4} s", r.time_s);

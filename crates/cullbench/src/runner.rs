@@ -13,7 +13,7 @@
 //!    already in summary.csv.
 
 use crate::diff::{self, ImageDiff};
-use crate::experiment::{Experiment, mode_label};
+use crate::experiment::{Experiment, cell_label};
 use crate::manifest::{Manifest, now_rfc3339};
 use crate::mesh_cmds::write_atomic;
 use crate::paper::PaperFigures;
@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tracer::{CullMode, Frame, PreparedMesh, Renderer};
+use tracer::{CullMode, Frame, Kernel, PreparedMesh, Renderer};
 
 /// One timing sample.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -59,6 +59,8 @@ pub struct SummaryRow {
     pub mode_kind: String,
     pub angle_deg: Option<f32>,
     pub angle_form: Option<String>,
+    /// `scalar` or `simd` (`bvh` has one kernel, reported as scalar).
+    pub kernel: String,
     pub reference: String,
     pub conservative: bool,
     pub width: u32,
@@ -239,7 +241,22 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
 
     let paper = exp.paper.as_deref().map(PaperFigures::load).transpose()?;
     let scene_desc = exp.scene.as_deref().map(scene_file::read).transpose()?;
-    let labels: Vec<String> = exp.modes.iter().map(mode_label).collect();
+    // Cells: every mode with every kernel (the BVH once); each cell's reference is the reference
+    // mode run with the same kernel.
+    let mut cells: Vec<(CullMode, Kernel)> = Vec::new();
+    for (ki, &k) in exp.kernels.iter().enumerate() {
+        for &m in &exp.modes {
+            if m == CullMode::Bvh && ki > 0 {
+                continue;
+            }
+            cells.push((m, if m == CullMode::Bvh { Kernel::Scalar } else { k }));
+        }
+    }
+    let ref_of: Vec<usize> = cells
+        .iter()
+        .map(|&(_, k)| cells.iter().position(|&(m, k2)| m == exp.modes[0] && k2 == k).unwrap_or(0))
+        .collect();
+    let labels: Vec<String> = cells.iter().map(|(m, k)| cell_label(m, *k)).collect();
 
     let mut slugs: Vec<String> = Vec::new();
     for (spec, _) in &exp.meshes {
@@ -253,7 +270,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         .filter(|i| opts.shard.is_none_or(|(k, n)| i % n == k - 1))
         .filter(|&i| !labels.iter().all(|l| rows.iter().any(|r| r.mesh == slugs[i] && &r.mode == l)))
         .collect();
-    let per_mesh = exp.modes.len() as u64 * (1 + exp.warmup + exp.repetitions) as u64;
+    let per_mesh = cells.len() as u64 * (1 + exp.warmup + exp.repetitions) as u64;
     let progress = Progress::new(per_mesh * todo.len() as u64);
     if cfg!(debug_assertions) {
         progress.warn("debug build: timings are meaningless; build with --release");
@@ -281,14 +298,14 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         let mut preps = Vec::new();
         let mut counted: Vec<Frame> = Vec::new();
         progress.msg(format!(
-            "{slug} ({} triangles): pre-processing and counting pass, {} modes",
+            "{slug} ({} triangles): pre-processing and counting pass, {} cells",
             st.triangles,
-            exp.modes.len()
+            cells.len()
         ));
-        for (k, mode) in exp.modes.iter().enumerate() {
+        for (k, (mode, kernel)) in cells.iter().enumerate() {
             progress.detail(format!("{slug} {}: counting pass", labels[k]));
             let t0 = Instant::now();
-            let prep = PreparedMesh::new(&mesh, *mode);
+            let prep = PreparedMesh::with_kernel(&mesh, *mode, *kernel).map_err(anyhow::Error::msg)?;
             let pre_s = t0.elapsed().as_secs_f64();
             counted.push(renderer.render(&scene, &mesh, &prep, true));
             preps.push((prep, pre_s));
@@ -303,7 +320,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
                 progress.inc();
             }
         }
-        let m = exp.modes.len();
+        let m = cells.len();
         let mut samples = vec![Vec::new(); m];
         for rep in 0..exp.repetitions {
             progress.msg(format!("{slug}: repetition {}/{}", rep + 1, exp.repetitions));
@@ -321,7 +338,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
                     experiment: exp.name.clone(),
                     mesh: slug.clone(),
                     mode: labels[k].clone(),
-                    angle_deg: exp.modes[k].angle_deg(),
+                    angle_deg: cells[k].0.angle_deg(),
                     width: exp.width,
                     height: exp.height,
                     threads: renderer.threads(),
@@ -334,11 +351,11 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         }
 
         // Summaries, images, diffs.
-        let reference = &counted[0];
-        let ref_counters = reference.counters.unwrap_or_default();
-        let max_tests = reference.triangle_tests_per_pixel.as_ref().and_then(|t| t.iter().copied().max()).unwrap_or(1);
-        let ref_median = median(&samples[0]);
-        for (k, mode) in exp.modes.iter().enumerate() {
+        let max_tests = counted[0].triangle_tests_per_pixel.as_ref().and_then(|t| t.iter().copied().max()).unwrap_or(1);
+        for (k, (mode, kernel)) in cells.iter().enumerate() {
+            let reference = &counted[ref_of[k]];
+            let ref_counters = reference.counters.unwrap_or_default();
+            let ref_median = median(&samples[ref_of[k]]);
             let f = &counted[k];
             let c = f.counters.unwrap_or_default();
             let d: ImageDiff = diff::diff(reference, f)?;
@@ -364,7 +381,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
             };
             let s = &samples[k];
             let med = median(s);
-            let (ci_lo, ci_hi) = ratio_ci(&samples[0], s);
+            let (ci_lo, ci_hi) = ratio_ci(&samples[ref_of[k]], s);
             let mut warnings = Vec::new();
             if med < 0.010 {
                 warnings
@@ -405,7 +422,8 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
                     CullMode::Angle { form, .. } => Some(form.name().to_string()),
                     _ => None,
                 },
-                reference: labels[0].clone(),
+                kernel: kernel.name().to_string(),
+                reference: labels[ref_of[k]].clone(),
                 conservative: mode.is_conservative(),
                 width: exp.width,
                 height: exp.height,

@@ -271,3 +271,33 @@ fn experiment_file_errors_name_the_file_and_the_key() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such/experiment.toml"));
 }
+
+#[test]
+fn simd_cells_equal_scalar_cells() {
+    if !tracer::simd::simd_available() {
+        eprintln!("no AVX2: the simd kernel cannot run here");
+        return;
+    }
+    let d = tmpdir("kernels");
+    let text = std::fs::read_to_string(two_mesh_experiment(&d))
+        .unwrap()
+        .replace("warmup = 0", "warmup = 0\nkernels = [\"scalar\", \"simd\"]\n");
+    let exp = d.join("kernels.toml");
+    std::fs::write(&exp, text.replace("{ mode = \"none\" }, ", "{ mode = \"none\" }, { mode = \"bvh\" }, ")).unwrap();
+    let out = d.join("out");
+    run(&["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let rows = read_rows(&out.join("summary.csv"));
+    // none, bvh, distance, angle-20 scalar; none, distance, angle-20 simd (bvh once): 7 per mesh.
+    assert_eq!(rows.len(), 14);
+    for mesh in ["dolphin", "apel"] {
+        for mode in ["none", "distance", "angle-20"] {
+            let (a, b) = (cell(&rows, mesh, mode), cell(&rows, mesh, &format!("{mode}-simd")));
+            assert_eq!(b["kernel"], "simd");
+            assert_eq!(b["reference"], "none-simd");
+            for k in DETERMINISTIC {
+                assert_eq!(a[k], b[k], "{mesh} {mode} {k}");
+            }
+        }
+        assert_eq!(cell(&rows, mesh, "bvh")["pixels_differing"], "0");
+    }
+}

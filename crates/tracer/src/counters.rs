@@ -55,6 +55,7 @@ pub trait Stats {
     fn ray(&mut self, kind: RayKind);
     fn cull_tests(&mut self, n: u64);
     fn triangle_test(&mut self);
+    fn triangle_tests_add(&mut self, n: u64);
     fn triangle_hit(&mut self);
     fn object_test(&mut self);
     fn node_visit(&mut self);
@@ -81,6 +82,10 @@ impl Stats for Counters {
     #[inline(always)]
     fn triangle_test(&mut self) {
         self.triangle_tests += 1;
+    }
+    #[inline(always)]
+    fn triangle_tests_add(&mut self, n: u64) {
+        self.triangle_tests += n;
     }
     #[inline(always)]
     fn triangle_hit(&mut self) {
@@ -114,6 +119,8 @@ impl Stats for NoStats {
     fn cull_tests(&mut self, _n: u64) {}
     #[inline(always)]
     fn triangle_test(&mut self) {}
+    #[inline(always)]
+    fn triangle_tests_add(&mut self, _n: u64) {}
     #[inline(always)]
     fn triangle_hit(&mut self) {}
     #[inline(always)]

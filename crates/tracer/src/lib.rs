@@ -4,7 +4,7 @@
 //! Codemap (see ARCHITECTURE.md at the workspace root):
 //! - [`ray`], [`camera`], [`material`], [`scene`]: the small value types of the Whitted part;
 //! - [`mesh`]: OBJ loading (cold code, returns `Result`);
-//! - [`triangle`], [`cull`], [`brute`], [`bvh::traverse`]: the hot kernels (files with their own
+//! - [`triangle`], [`cull`], [`brute`], [`simd`], [`bvh::traverse`]: the hot kernels (files with their own
 //!   rules); [`bvh`]: the SAH build;
 //! - [`shapes`]: sphere and plane intersection;
 //! - [`render`]: the shading path and the parallel, deterministic frame loop;
@@ -28,6 +28,7 @@ pub mod render;
 pub mod rng;
 pub mod scene;
 pub mod shapes;
+pub mod simd;
 pub mod triangle;
 
 pub use camera::Camera;
@@ -36,5 +37,5 @@ pub use cull::{AngleForm, CullMode};
 pub use material::{Light, Material};
 pub use mesh::{Mesh, MeshError};
 pub use ray::Ray;
-pub use render::{Frame, PreparedMesh, Renderer};
+pub use render::{Frame, Kernel, PreparedMesh, Renderer};
 pub use scene::{Plane, Scene, Sphere};

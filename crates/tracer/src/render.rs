@@ -21,15 +21,36 @@ use crate::mesh::Mesh;
 use crate::ray::{Hit, NO_HIT_ID, ObjectId, Ray, RayKind};
 use crate::scene::Scene;
 use crate::shapes::{intersect_plane, intersect_sphere};
+use crate::simd::{SimdBrute, SimdPred};
 use crate::triangle::TriangleSoA;
 use glam::Vec3;
 use rayon::prelude::*;
+
+/// Which brute-force kernel runs: one triangle at a time (the paper's algorithm) or 8 per step
+/// ([`crate::simd`]). Both give the same closest hits, decisions and counters. The BVH has one
+/// kernel and ignores this.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Kernel {
+    #[default]
+    Scalar,
+    Simd,
+}
+
+impl Kernel {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Scalar => "scalar",
+            Kernel::Simd => "simd",
+        }
+    }
+}
 
 /// A mesh with the per-triangle data its culling mode needs, computed once (the paper's
 /// "pre-processing", timed on its own by the caller).
 #[derive(Clone, Debug)]
 pub struct PreparedMesh {
     pub mode: CullMode,
+    pub kernel: Kernel,
     pub tris: TriangleSoA,
     /// Squared reach per triangle (mode `distance` only; empty otherwise).
     pub reach_sq: Vec<f32>,
@@ -59,7 +80,17 @@ impl PreparedMesh {
             sphere_r = r;
         }
         let bvh = (mode == CullMode::Bvh).then(|| Bvh::build(&mesh.positions, &mesh.indices));
-        PreparedMesh { mode, tris, reach_sq, sphere_c, sphere_r, bvh }
+        PreparedMesh { mode, kernel: Kernel::Scalar, tris, reach_sq, sphere_c, sphere_r, bvh }
+    }
+
+    /// As [`PreparedMesh::new`] with a chosen kernel; the SIMD kernel needs AVX2.
+    pub fn with_kernel(mesh: &Mesh, mode: CullMode, kernel: Kernel) -> Result<PreparedMesh, String> {
+        if kernel == Kernel::Simd && !crate::simd::simd_available() {
+            return Err("the simd kernel needs AVX2, which this CPU does not have".into());
+        }
+        let mut p = PreparedMesh::new(mesh, mode);
+        p.kernel = kernel;
+        Ok(p)
     }
 }
 
@@ -98,6 +129,23 @@ impl Renderer {
     /// exact counters (a counting render is slower; time renders with `count = false`).
     pub fn render(&self, scene: &Scene, mesh: &Mesh, prep: &PreparedMesh, count: bool) -> Frame {
         let tris = &prep.tris;
+        if prep.kernel == Kernel::Simd && prep.mode != CullMode::Bvh {
+            let pred = match prep.mode {
+                CullMode::None => SimdPred::None,
+                CullMode::Angle { angle_deg, form: AngleForm::Acos } => SimdPred::AngleAcos { angle_deg },
+                CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
+                    SimdPred::AngleCosine { k: AngleCosine::new(angle_deg).k }
+                }
+                CullMode::Distance => SimdPred::Distance { reach_sq: &prep.reach_sq },
+                CullMode::Sphere => {
+                    let [cx, cy, cz] = &prep.sphere_c;
+                    SimdPred::Sphere { cx, cy, cz, r: &prep.sphere_r }
+                }
+                CullMode::Bvh => unreachable!(),
+            };
+            assert!(crate::simd::simd_available(), "PreparedMesh::with_kernel checks for AVX2");
+            return self.run(scene, mesh, &SimdBrute { tris, pred }, count);
+        }
         match prep.mode {
             CullMode::None => self.run(scene, mesh, &BruteForce { tris, pred: NoCull }, count),
             CullMode::Angle { angle_deg, form: AngleForm::Acos } => {

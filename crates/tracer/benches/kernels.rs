@@ -1,0 +1,189 @@
+//! Micro-benchmarks of the hot kernels: ns per test for each culling predicate and for the full
+//! Möller–Trumbore test, brute-force closest hit per mode, and BVH build and traversal. These are
+//! the per-test costs behind the runner's ratios (see README, "Where the time goes").
+//!
+//! `cargo bench -p tracer` (criterion; HTML in target/criterion/).
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec3;
+use std::hint::black_box;
+use tracer::brute::{BruteForce, MeshAccel};
+use tracer::bvh::Bvh;
+use tracer::counters::NoStats;
+use tracer::cull::{
+    AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull, angle_acos_pass, angle_cos_pass,
+    bounding_spheres, distance_pass, reach_sq, sphere_pass,
+};
+use tracer::procedural::uv_sphere;
+use tracer::rng::SplitMix64;
+use tracer::simd::{SimdBrute, SimdPred, simd_available};
+use tracer::triangle::{TriangleSoA, intersect_triangle};
+use tracer::{Mesh, Ray};
+
+/// A 3,966-triangle sphere (the SunFlower's count) and rays from a camera-like origin at it.
+fn workload() -> (Mesh, Vec<Ray>) {
+    let mesh = uv_sphere(Vec3::ZERO, 1.0, 61, 33); // 2 * 61 * 32 = 3904 triangles
+    let mut rng = SplitMix64::new(7);
+    let rays = (0..256)
+        .map(|_| {
+            let o = Vec3::new(0.3, 0.5, 3.0);
+            let target = 0.9 * Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+            Ray::new(o, (target - o).normalize())
+        })
+        .collect();
+    (mesh, rays)
+}
+
+fn per_test(c: &mut Criterion) {
+    let (mesh, rays) = workload();
+    let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let reach = reach_sq(&mesh.positions, &mesh.indices);
+    let (centres, radii) = bounding_spheres(&mesh.positions, &mesh.indices);
+    let n = tris.len();
+    let mut g = c.benchmark_group("per_test");
+    g.throughput(Throughput::Elements((n * rays.len()) as u64));
+    g.bench_function("moller_trumbore", |b| {
+        b.iter(|| {
+            let mut hits = 0u32;
+            for r in &rays {
+                for i in 0..n {
+                    hits += intersect_triangle(r.origin, r.dir, tris.v0(i), tris.e1(i), tris.e2(i), 0.0, f32::INFINITY)
+                        .is_some() as u32;
+                }
+            }
+            black_box(hits)
+        })
+    });
+    let k30 = 30f32.to_radians().cos();
+    g.bench_function("angle_acos_30", |b| {
+        b.iter(|| {
+            let mut pass = 0u32;
+            for r in &rays {
+                for i in 0..n {
+                    pass += angle_acos_pass(r.origin, r.dir, tris.v0(i), black_box(30.0)) as u32;
+                }
+            }
+            black_box(pass)
+        })
+    });
+    g.bench_function("angle_cosine_30", |b| {
+        b.iter(|| {
+            let mut pass = 0u32;
+            for r in &rays {
+                let k2 = k30 * k30 * r.dir.length_squared();
+                for i in 0..n {
+                    pass += angle_cos_pass(r.origin, r.dir, tris.v0(i), k30, k2) as u32;
+                }
+            }
+            black_box(pass)
+        })
+    });
+    g.bench_function("distance", |b| {
+        b.iter(|| {
+            let mut pass = 0u32;
+            for r in &rays {
+                let dd = r.dir.length_squared();
+                for i in 0..n {
+                    pass += distance_pass(r.origin, r.dir, dd, tris.v0(i), reach[i]) as u32;
+                }
+            }
+            black_box(pass)
+        })
+    });
+    g.bench_function("sphere", |b| {
+        b.iter(|| {
+            let mut pass = 0u32;
+            for r in &rays {
+                let dd = r.dir.length_squared();
+                let len = dd.sqrt();
+                for i in 0..n {
+                    pass += sphere_pass(r.origin, r.dir, dd, len, centres[i], radii[i]) as u32;
+                }
+            }
+            black_box(pass)
+        })
+    });
+    g.finish();
+}
+
+fn brute_closest_hit(c: &mut Criterion) {
+    let (mesh, rays) = workload();
+    let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let reach = reach_sq(&mesh.positions, &mesh.indices);
+    let (centres, radii) = bounding_spheres(&mesh.positions, &mesh.indices);
+    let (cx, cy, cz): (Vec<f32>, Vec<f32>, Vec<f32>) = (
+        centres.iter().map(|v| v.x).collect(),
+        centres.iter().map(|v| v.y).collect(),
+        centres.iter().map(|v| v.z).collect(),
+    );
+    let mut g = c.benchmark_group("brute_closest_hit");
+    g.throughput(Throughput::Elements((tris.len() * rays.len()) as u64));
+    fn run<P: Predicate>(b: &mut criterion::Bencher, tris: &TriangleSoA, pred: P, rays: &[Ray]) {
+        let k = BruteForce { tris, pred };
+        b.iter(|| {
+            let mut hits = 0u32;
+            for r in rays {
+                hits += k.intersect(r, 0.0, f32::INFINITY, &mut NoStats).is_some() as u32;
+            }
+            black_box(hits)
+        })
+    }
+    g.bench_function("none", |b| run(b, &tris, NoCull, &rays));
+    g.bench_function("angle_acos_30", |b| run(b, &tris, AngleAcos { angle_deg: 30.0 }, &rays));
+    g.bench_function("angle_cosine_30", |b| run(b, &tris, AngleCosine::new(30.0), &rays));
+    g.bench_function("distance", |b| run(b, &tris, DistanceCull { reach_sq: &reach }, &rays));
+    g.bench_function("sphere", |b| run(b, &tris, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &radii }, &rays));
+    if simd_available() {
+        let simd = |b: &mut criterion::Bencher, pred: SimdPred<'_>| {
+            let k = SimdBrute { tris: &tris, pred };
+            b.iter(|| {
+                let mut hits = 0u32;
+                for r in &rays {
+                    hits += k.intersect(r, 0.0, f32::INFINITY, &mut NoStats).is_some() as u32;
+                }
+                black_box(hits)
+            })
+        };
+        g.bench_function("simd_none", |b| simd(b, SimdPred::None));
+        g.bench_function("simd_angle_cosine_30", |b| simd(b, SimdPred::AngleCosine { k: 30f32.to_radians().cos() }));
+        g.bench_function("simd_distance", |b| simd(b, SimdPred::Distance { reach_sq: &reach }));
+        g.bench_function("simd_sphere", |b| simd(b, SimdPred::Sphere { cx: &cx, cy: &cy, cz: &cz, r: &radii }));
+    }
+    g.finish();
+}
+
+fn bvh(c: &mut Criterion) {
+    let mut g = c.benchmark_group("bvh");
+    g.sample_size(10);
+    for (slices, stacks) in [(61u32, 33u32), (500, 251)] {
+        let mesh = uv_sphere(Vec3::ZERO, 1.0, slices, stacks);
+        let n = mesh.triangle_count();
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::new("build", n), &mesh, |b, m| {
+            b.iter(|| black_box(Bvh::build(&m.positions, &m.indices)))
+        });
+        let tree = Bvh::build(&mesh.positions, &mesh.indices);
+        let mut rng = SplitMix64::new(9);
+        let rays: Vec<Ray> = (0..65_536)
+            .map(|_| {
+                let o = Vec3::new(0.3, 0.5, 3.0);
+                let t = 1.1 * Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0);
+                Ray::new(o, (t - o).normalize())
+            })
+            .collect();
+        g.throughput(Throughput::Elements(rays.len() as u64));
+        g.bench_with_input(BenchmarkId::new("closest_hit_rays", n), &rays, |b, rays| {
+            b.iter(|| {
+                let mut hits = 0u32;
+                for r in rays {
+                    hits += tree.intersect(r, 0.0, f32::INFINITY, &mut NoStats).is_some() as u32;
+                }
+                black_box(hits)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, per_test, brute_closest_hit, bvh);
+criterion_main!(benches);

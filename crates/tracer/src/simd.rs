@@ -1,0 +1,360 @@
+//! The SIMD brute-force kernel: 8 triangles per step (AVX2) over the structure-of-arrays layout,
+//! for every brute-force culling mode. The predicate gives a lane mask; the full Möller–Trumbore
+//! test runs only on steps where some lane passed.
+//!
+//! Hot-kernel rules for this file: no allocation, no `dyn`, no `Result`, no logging or locking per
+//! ray. The kernel is chosen once per render ([`crate::render::Kernel`]); AVX2 is detected at run
+//! time when the renderer is asked for it (`simd_available`), never per ray.
+//!
+//! Identical to the scalar kernel, bit for bit: every lane computes the same IEEE operations in the
+//! same order as `triangle::intersect_triangle` and the `cull` predicates (glam's scalar `cross`
+//! and `dot` orders, no fused multiply-add, exact division), so `u`, `v`, `t` and every predicate
+//! decision are the same numbers; lanes that pass are then taken in triangle order with the scalar
+//! kernel's strict `t < t_best`, so the same triangle wins, and the counters count the same
+//! events. The paper's acos angle form has no vector `acos` here: its lanes call the scalar
+//! predicate, which keeps the decisions identical. Tests in `tests/simd.rs` check all of it.
+
+use crate::brute::{MeshAccel, TriHit};
+use crate::counters::Stats;
+use crate::cull::angle_acos_pass;
+use crate::ray::Ray;
+use crate::triangle::TriangleSoA;
+use glam::Vec3;
+
+/// Whether this CPU runs the SIMD kernel (AVX2).
+pub fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The instruction set the SIMD kernel uses here, for manifests.
+pub fn simd_isa() -> &'static str {
+    if simd_available() { "avx2 (8 lanes)" } else { "none" }
+}
+
+/// Which brute-force pre-test the SIMD kernel applies (mirrors the scalar `Predicate` types).
+#[derive(Clone, Copy, Debug)]
+pub enum SimdPred<'a> {
+    None,
+    AngleAcos { angle_deg: f32 },
+    AngleCosine { k: f32 },
+    Distance { reach_sq: &'a [f32] },
+    Sphere { cx: &'a [f32], cy: &'a [f32], cz: &'a [f32], r: &'a [f32] },
+}
+
+/// Brute force, 8 triangles per step. Construct only when [`simd_available`] is true.
+pub struct SimdBrute<'a> {
+    pub tris: &'a TriangleSoA,
+    pub pred: SimdPred<'a>,
+}
+
+impl MeshAccel for SimdBrute<'_> {
+    #[inline]
+    fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
+        // SAFETY: a SimdBrute is only built after `simd_available()` returned true.
+        #[cfg(target_arch = "x86_64")]
+        unsafe {
+            avx2::intersect(self, ray, t_min, t_max, stats)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        unreachable!("SimdBrute on a CPU without AVX2")
+    }
+
+    #[inline]
+    fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        unsafe {
+            avx2::occluded(self, ray, t_min, t_max, stats)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        unreachable!("SimdBrute on a CPU without AVX2")
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unused_unsafe)]
+mod avx2 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    const W: usize = 8;
+
+    struct V3 {
+        x: __m256,
+        y: __m256,
+        z: __m256,
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn splat3(v: Vec3) -> V3 {
+        unsafe { V3 { x: _mm256_set1_ps(v.x), y: _mm256_set1_ps(v.y), z: _mm256_set1_ps(v.z) } }
+    }
+
+    /// Loads lanes `i..i+8` of three arrays; the caller guarantees `i + 8 <= len`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn load3(x: &[f32], y: &[f32], z: &[f32], i: usize) -> V3 {
+        unsafe {
+            V3 {
+                x: _mm256_loadu_ps(x.as_ptr().add(i)),
+                y: _mm256_loadu_ps(y.as_ptr().add(i)),
+                z: _mm256_loadu_ps(z.as_ptr().add(i)),
+            }
+        }
+    }
+
+    /// Lanes `i..i+8`, the missing tail lanes filled with 0 (a degenerate triangle).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn load3_tail(x: &[f32], y: &[f32], z: &[f32], i: usize) -> V3 {
+        let n = x.len();
+        if i + W <= n {
+            return unsafe { load3(x, y, z, i) };
+        }
+        let (mut bx, mut by, mut bz) = ([0f32; W], [0f32; W], [0f32; W]);
+        bx[..n - i].copy_from_slice(&x[i..]);
+        by[..n - i].copy_from_slice(&y[i..]);
+        bz[..n - i].copy_from_slice(&z[i..]);
+        unsafe {
+            V3 { x: _mm256_loadu_ps(bx.as_ptr()), y: _mm256_loadu_ps(by.as_ptr()), z: _mm256_loadu_ps(bz.as_ptr()) }
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn load1_tail(x: &[f32], i: usize) -> __m256 {
+        if i + W <= x.len() {
+            return unsafe { _mm256_loadu_ps(x.as_ptr().add(i)) };
+        }
+        let mut b = [0f32; W];
+        b[..x.len() - i].copy_from_slice(&x[i..]);
+        unsafe { _mm256_loadu_ps(b.as_ptr()) }
+    }
+
+    /// `a - b` per component (same as glam's `Vec3 - Vec3`).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn sub3(a: &V3, b: &V3) -> V3 {
+        unsafe { V3 { x: _mm256_sub_ps(a.x, b.x), y: _mm256_sub_ps(a.y, b.y), z: _mm256_sub_ps(a.z, b.z) } }
+    }
+
+    /// glam's `cross`: `(a.y b.z - b.y a.z, a.z b.x - b.z a.x, a.x b.y - b.x a.y)`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn cross(a: &V3, b: &V3) -> V3 {
+        unsafe {
+            V3 {
+                x: _mm256_sub_ps(_mm256_mul_ps(a.y, b.z), _mm256_mul_ps(b.y, a.z)),
+                y: _mm256_sub_ps(_mm256_mul_ps(a.z, b.x), _mm256_mul_ps(b.z, a.x)),
+                z: _mm256_sub_ps(_mm256_mul_ps(a.x, b.y), _mm256_mul_ps(b.x, a.y)),
+            }
+        }
+    }
+
+    /// glam's `dot`: `(a.x b.x + a.y b.y) + a.z b.z`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn dot(a: &V3, b: &V3) -> __m256 {
+        unsafe {
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a.x, b.x), _mm256_mul_ps(a.y, b.y)), _mm256_mul_ps(a.z, b.z))
+        }
+    }
+
+    /// Mask of lanes below `n - i` (1 bit per lane).
+    #[inline(always)]
+    fn valid_bits(n: usize, i: usize) -> u32 {
+        if i + W <= n { 0xFF } else { (1u32 << (n - i)) - 1 }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn bits(m: __m256) -> u32 {
+        unsafe { _mm256_movemask_ps(m) as u32 }
+    }
+
+    /// The predicate's pass mask for lanes `i..i+8` (bit per lane), before the valid-lane mask.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn pred_bits(k: &SimdBrute<'_>, o: Vec3, d: Vec3, ov: &V3, dv: &V3, v0: &V3, i: usize) -> u32 {
+        unsafe {
+            match k.pred {
+                SimdPred::None => 0xFF,
+                SimdPred::AngleAcos { angle_deg } => {
+                    let n = k.tris.len();
+                    let dn = d.normalize();
+                    let mut m = 0u32;
+                    for l in 0..W.min(n - i) {
+                        if angle_acos_pass(o, dn, k.tris.v0(i + l), angle_deg) {
+                            m |= 1 << l;
+                        }
+                    }
+                    m
+                }
+                SimdPred::AngleCosine { k: kc } => {
+                    let a = sub3(v0, ov);
+                    let dt = dot(dv, &a);
+                    let k2dd = _mm256_set1_ps(kc * kc * d.length_squared());
+                    let rhs = _mm256_mul_ps(k2dd, dot(&a, &a));
+                    let zero = _mm256_setzero_ps();
+                    let dd = _mm256_mul_ps(dt, dt);
+                    let m = if kc >= 0.0 {
+                        _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(dt, zero), _mm256_cmp_ps::<_CMP_GE_OQ>(dd, rhs))
+                    } else {
+                        _mm256_or_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(dt, zero), _mm256_cmp_ps::<_CMP_LE_OQ>(dd, rhs))
+                    };
+                    bits(m)
+                }
+                SimdPred::Distance { reach_sq } => {
+                    let a = sub3(v0, ov);
+                    let c = cross(dv, &a);
+                    let lhs = dot(&c, &c);
+                    let rhs = _mm256_mul_ps(load1_tail(reach_sq, i), _mm256_set1_ps(d.length_squared()));
+                    bits(_mm256_cmp_ps::<_CMP_LE_OQ>(lhs, rhs))
+                }
+                SimdPred::Sphere { cx, cy, cz, r } => {
+                    let cv = load3_tail(cx, cy, cz, i);
+                    let rv = load1_tail(r, i);
+                    let a = sub3(&cv, ov);
+                    let c = cross(dv, &a);
+                    let lhs = dot(&c, &c);
+                    let dd = d.length_squared();
+                    let rhs = _mm256_mul_ps(_mm256_mul_ps(rv, rv), _mm256_set1_ps(dd));
+                    let neg_r = _mm256_sub_ps(_mm256_setzero_ps(), rv);
+                    let ahead =
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(dot(dv, &a), _mm256_mul_ps(neg_r, _mm256_set1_ps(dd.sqrt())));
+                    bits(_mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(lhs, rhs), ahead))
+                }
+            }
+        }
+    }
+
+    /// Möller–Trumbore on 8 lanes: `(u, v, t, hit bits)` with `t_min < t < t_max`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn mt(ov: &V3, dv: &V3, v0: &V3, e1: &V3, e2: &V3, t_min: f32, t_max: f32) -> (__m256, __m256, __m256, u32) {
+        unsafe {
+            let p = cross(dv, e2);
+            let det = dot(e1, &p);
+            let inv = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+            let s = sub3(ov, v0);
+            let u = _mm256_mul_ps(dot(&s, &p), inv);
+            let q = cross(&s, e1);
+            let v = _mm256_mul_ps(dot(dv, &q), inv);
+            let t = _mm256_mul_ps(dot(e2, &q), inv);
+            let zero = _mm256_setzero_ps();
+            let one = _mm256_set1_ps(1.0);
+            let mut m = _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero);
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GE_OQ>(u, zero));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_LE_OQ>(u, one));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GE_OQ>(v, zero));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_LE_OQ>(_mm256_add_ps(u, v), one));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_set1_ps(t_min)));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(t_max)));
+            (u, v, t, bits(m))
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn intersect<S: Stats>(
+        k: &SimdBrute<'_>,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        stats: &mut S,
+    ) -> Option<TriHit> {
+        let tr = k.tris;
+        let n = tr.len();
+        let (o, d) = (ray.origin, ray.dir);
+        let (ov, dv) = unsafe { (splat3(o), splat3(d)) };
+        let mut best: Option<TriHit> = None;
+        let mut t_best = t_max;
+        let mut i = 0;
+        while i < n {
+            let valid = valid_bits(n, i);
+            let v0 = unsafe { load3_tail(&tr.v0x, &tr.v0y, &tr.v0z, i) };
+            let pass = unsafe { pred_bits(k, o, d, &ov, &dv, &v0, i) } & valid;
+            if pass != 0 {
+                stats.triangle_tests_add(pass.count_ones() as u64);
+                let e1 = unsafe { load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i) };
+                let e2 = unsafe { load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i) };
+                let (u, v, t, hit) = unsafe { mt(&ov, &dv, &v0, &e1, &e2, t_min, t_best) };
+                let mut m = hit & pass;
+                if m != 0 {
+                    let (mut ua, mut va, mut ta) = ([0f32; W], [0f32; W], [0f32; W]);
+                    unsafe {
+                        _mm256_storeu_ps(ua.as_mut_ptr(), u);
+                        _mm256_storeu_ps(va.as_mut_ptr(), v);
+                        _mm256_storeu_ps(ta.as_mut_ptr(), t);
+                    }
+                    // In triangle order with the scalar kernel's strict `<`.
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        if ta[l] < t_best {
+                            stats.triangle_hit();
+                            t_best = ta[l];
+                            best = Some((ta[l], ua[l], va[l], (i + l) as u32));
+                        }
+                    }
+                }
+            }
+            i += W;
+        }
+        if !matches!(k.pred, SimdPred::None) {
+            stats.cull_tests(n as u64);
+        }
+        best
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn occluded<S: Stats>(
+        k: &SimdBrute<'_>,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        stats: &mut S,
+    ) -> bool {
+        let tr = k.tris;
+        let n = tr.len();
+        let (o, d) = (ray.origin, ray.dir);
+        let (ov, dv) = unsafe { (splat3(o), splat3(d)) };
+        let culls = !matches!(k.pred, SimdPred::None);
+        let mut i = 0;
+        while i < n {
+            let valid = valid_bits(n, i);
+            let v0 = unsafe { load3_tail(&tr.v0x, &tr.v0y, &tr.v0z, i) };
+            let pass = unsafe { pred_bits(k, o, d, &ov, &dv, &v0, i) } & valid;
+            let mut hit = 0;
+            if pass != 0 {
+                let e1 = unsafe { load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i) };
+                let e2 = unsafe { load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i) };
+                hit = unsafe { mt(&ov, &dv, &v0, &e1, &e2, t_min, t_max) }.3 & pass;
+            }
+            if hit != 0 {
+                // The scalar kernel stops at the first hit: count what it would have counted.
+                let first = hit.trailing_zeros();
+                let upto = (2u32 << first) - 1;
+                if culls {
+                    stats.cull_tests(upto.count_ones() as u64);
+                }
+                stats.triangle_tests_add((pass & upto).count_ones() as u64);
+                stats.triangle_hit();
+                return true;
+            }
+            if culls {
+                stats.cull_tests(valid.count_ones() as u64);
+            }
+            stats.triangle_tests_add(pass.count_ones() as u64);
+            i += W;
+        }
+        false
+    }
+}
