@@ -30,6 +30,14 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Merge the run folders of shards into one.
     Merge(MergeArgs),
+    /// Rewrite a run folder's tables, claims, plots and REPORT.md from its summary.csv and manifest.
+    Report(ReportArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ReportArgs {
+    /// A run folder (summary.csv + manifest.toml), or a reproduce folder (one such folder per experiment).
+    pub dir: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -171,5 +179,6 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Run(a) => crate::run_cmd::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref()),
         Command::Reproduce(a) => crate::run_cmd::reproduce(a.out, a.quick, a.resume),
         Command::Merge(a) => crate::run_cmd::merge(&a.dirs, &a.out),
+        Command::Report(a) => crate::run_cmd::report(&a.dir),
     }
 }

@@ -447,12 +447,15 @@ fn crossover_md(rows: &[SummaryRow]) -> String {
         let first = sizes.iter().find(|&&t| matches!((time("bvh", t), time(&brute, t)), (Some(b), Some(x)) if b < x));
         match first {
             Some(t) => {
-                let _ = writeln!(
-                    s,
-                    "- bvh is faster than {brute} from the smallest mesh where both ran faster: {t} triangles ({:.4} s against {:.4} s).",
-                    time("bvh", *t).unwrap_or(0.0),
-                    time(&brute, *t).unwrap_or(0.0)
-                );
+                let (b, x) = (time("bvh", *t).unwrap_or(0.0), time(&brute, *t).unwrap_or(0.0));
+                if Some(t) == sizes.first() {
+                    let _ = writeln!(
+                        s,
+                        "- bvh is faster than {brute} at every size of this run, already at {t} triangles ({b:.4} s against {x:.4} s): the crossover lies below the smallest mesh."
+                    );
+                } else {
+                    let _ = writeln!(s, "- bvh overtakes {brute} at {t} triangles ({b:.4} s against {x:.4} s).");
+                }
             }
             None => {
                 let _ = writeln!(s, "- bvh is not faster than {brute} on any mesh of this run.");

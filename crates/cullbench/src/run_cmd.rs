@@ -146,3 +146,55 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
     let bad = rows.iter().any(|r| r.conservative && (r.pixels_differing > 0 || r.hit_id_mismatches > 0));
     Ok(if bad { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
+
+fn read_manifest(dir: &Path) -> Result<Manifest> {
+    let p = dir.join("manifest.toml");
+    toml::from_str(&std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?)
+        .with_context(|| format!("{}: malformed manifest", p.display()))
+}
+
+/// Rewrites the outputs of a run folder (or of a reproduce folder, whose experiments are its
+/// sub-folders) from the CSVs and manifests, without running anything.
+pub fn report(dir: &Path) -> Result<ExitCode> {
+    if dir.join("manifest.toml").is_file() {
+        let m = read_manifest(dir)?;
+        let rows: Vec<SummaryRow> = read_csv(&dir.join("summary.csv"))?;
+        let description = crate::experiment::Experiment::load(Path::new(&m.experiment_file), m.quick)
+            .map(|e| e.description)
+            .unwrap_or_default();
+        outputs::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
+        eprintln!("cullbench: rewrote {}", dir.join("REPORT.md").display());
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("{}: cannot read", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("manifest.toml").is_file())
+        .collect();
+    if subs.is_empty() {
+        bail!("{}: no manifest.toml here or in a sub-folder: not a run folder", dir.display());
+    }
+    // The paper's experiments first, in their order, then the rest by name.
+    subs.sort_by_key(|p| {
+        let n = p.file_name().and_then(|s| s.to_str()).unwrap_or("").to_string();
+        (PAPER_EXPERIMENTS.iter().position(|e| e.trim_end_matches(".toml") == n).unwrap_or(usize::MAX), n)
+    });
+    let mut data = Vec::new();
+    for s in &subs {
+        let m = read_manifest(s)?;
+        let rows: Vec<SummaryRow> = read_csv(&s.join("summary.csv"))?;
+        let description = crate::experiment::Experiment::load(Path::new(&m.experiment_file), m.quick)
+            .map(|e| e.description)
+            .unwrap_or_default();
+        let prefix = format!("{}/", s.file_name().and_then(|x| x.to_str()).unwrap_or(""));
+        data.push((m, rows, description, prefix));
+    }
+    let groups: Vec<Group> = data
+        .iter()
+        .map(|(m, rows, d, p)| Group { name: &m.experiment, description: d, rows, prefix: p.clone() })
+        .collect();
+    let manifests: Vec<Manifest> = data.iter().map(|d| d.0.clone()).collect();
+    outputs::write_outputs(dir, "cullbench: the paper's Tables 1 and 2 reproduced", &groups, &manifests)?;
+    eprintln!("cullbench: rewrote {}", dir.join("REPORT.md").display());
+    Ok(ExitCode::SUCCESS)
+}

@@ -121,6 +121,19 @@ fn smoke_experiment_end_to_end() {
     let none = cell(&rows, "dolphin", "none");
     assert_eq!(none["ratio_vs_ref"], "1.0");
 
+    // `report` rewrites the tables, claims, plots and report from the CSVs alone.
+    let before = std::fs::read_to_string(out.join("smoke.md")).unwrap();
+    for f in ["REPORT.md", "smoke.md", "claims.md", "plots/tests_vs_time.png"] {
+        std::fs::remove_file(out.join(f)).unwrap();
+    }
+    run(&["report", out.to_str().unwrap()]);
+    assert_eq!(std::fs::read_to_string(out.join("smoke.md")).unwrap(), before);
+    assert!(
+        out.join("REPORT.md").is_file()
+            && out.join("claims.md").is_file()
+            && out.join("plots/tests_vs_time.png").is_file()
+    );
+
     // The summary's counters equal the tracer's for the same cell (through `render`).
     for (mode, args) in
         [("distance", vec!["--mode", "distance"]), ("angle-5", vec!["--mode", "angle", "--angle-deg", "5"])]
