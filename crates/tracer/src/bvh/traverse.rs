@@ -22,7 +22,7 @@ use crate::brute::{MeshAccel, TriHit};
 use crate::counters::Stats;
 use crate::ray::Ray;
 use crate::triangle::intersect_triangle;
-use glam::Vec3;
+use glam::Vec3A;
 
 /// Relative slack on the best-distance bound when pruning boxes (see the header).
 pub const PRUNE_SLACK: f32 = 1.0 + 1e-4;
@@ -31,29 +31,33 @@ pub const PRUNE_SLACK: f32 = 1.0 + 1e-4;
 const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 /// Entry distance of the ray into the node's box, if it enters within `(t_min, t_max)`.
+///
+/// SSE lanes (`Vec3A`): `min`/`max` take the second operand when one is NaN. A NaN appears only
+/// when the origin lies exactly on a box plane of an axis the ray is parallel to (`0 * inf`); the
+/// build pads every box, so that needs an origin exactly on a padded plane, and the tests aim rays
+/// along axes through edges without meeting it.
 #[inline(always)]
-fn slab(node: &Node, o: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> Option<f32> {
-    let t0 = (Vec3::from(node.bmin) - o) * inv;
-    let t1 = (Vec3::from(node.bmax) - o) * inv;
-    // f32::min/max return the non-NaN operand: an axis with 0 * inf (origin on a slab plane of a
-    // ray parallel to it) then does not constrain, which is conservative.
+fn slab(node: &Node, o: Vec3A, inv: Vec3A, t_min: f32, t_max: f32) -> Option<f32> {
+    let t0 = (Vec3A::from_array(node.bmin) - o) * inv;
+    let t1 = (Vec3A::from_array(node.bmax) - o) * inv;
     let near = t0.min(t1);
     let far = t0.max(t1);
-    let enter = near.x.max(near.y).max(near.z).max(t_min);
-    let exit = far.x.min(far.y).min(far.z).min(t_max) * EXIT_SCALE;
+    let enter = near.max_element().max(t_min);
+    let exit = far.min_element().min(t_max) * EXIT_SCALE;
     (enter <= exit).then_some(enter)
 }
 
 impl MeshAccel for Bvh {
     fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
         let o = ray.origin;
-        let inv = ray.dir.recip();
-        let mut stack = [0u32; MAX_DEPTH + 2];
+        let (oa, inv) = (Vec3A::from(o), Vec3A::from(ray.dir.recip()));
+        // Far children waiting, with the distance at which the ray enters them.
+        let mut stack = [(0u32, 0f32); MAX_DEPTH + 2];
         let mut sp = 0usize;
         let mut node = 0usize;
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
-        if slab(&self.nodes[0], o, inv, t_min, t_best).is_none() {
+        if slab(&self.nodes[0], oa, inv, t_min, t_best).is_none() {
             stats.node_visit();
             return None;
         }
@@ -81,12 +85,12 @@ impl MeshAccel for Bvh {
                 }
             } else {
                 let (a, b) = (n.first as usize, n.first as usize + 1);
-                let ta = slab(&self.nodes[a], o, inv, t_min, t_best * PRUNE_SLACK);
-                let tb = slab(&self.nodes[b], o, inv, t_min, t_best * PRUNE_SLACK);
+                let ta = slab(&self.nodes[a], oa, inv, t_min, t_best * PRUNE_SLACK);
+                let tb = slab(&self.nodes[b], oa, inv, t_min, t_best * PRUNE_SLACK);
                 match (ta, tb) {
                     (Some(x), Some(y)) => {
-                        let (near, far) = if x <= y { (a, b) } else { (b, a) };
-                        stack[sp] = far as u32;
+                        let (near, far, t_far) = if x <= y { (a, b, y) } else { (b, a, x) };
+                        stack[sp] = (far as u32, t_far);
                         sp += 1;
                         node = near;
                         continue;
@@ -108,9 +112,11 @@ impl MeshAccel for Bvh {
                     return best;
                 }
                 sp -= 1;
-                let c = stack[sp] as usize;
-                if slab(&self.nodes[c], o, inv, t_min, t_best * PRUNE_SLACK).is_some() {
-                    node = c;
+                let (c, t_enter) = stack[sp];
+                // Entered before the best hit so far (the box's exit cannot have moved: it was
+                // clipped to an earlier, larger best distance).
+                if t_enter <= t_best * PRUNE_SLACK * EXIT_SCALE {
+                    node = c as usize;
                     break;
                 }
             }
@@ -119,7 +125,7 @@ impl MeshAccel for Bvh {
 
     fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
         let o = ray.origin;
-        let inv = ray.dir.recip();
+        let (oa, inv) = (Vec3A::from(o), Vec3A::from(ray.dir.recip()));
         let mut stack = [0u32; MAX_DEPTH + 2];
         let mut sp = 0usize;
         stack[sp] = 0;
@@ -128,7 +134,7 @@ impl MeshAccel for Bvh {
             sp -= 1;
             let n = &self.nodes[stack[sp] as usize];
             stats.node_visit();
-            if slab(n, o, inv, t_min, t_max * PRUNE_SLACK).is_none() {
+            if slab(n, oa, inv, t_min, t_max * PRUNE_SLACK).is_none() {
                 continue;
             }
             if n.count > 0 {
