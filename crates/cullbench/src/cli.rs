@@ -107,6 +107,8 @@ pub enum ModeArg {
     Sphere,
     /// A binned-SAH BVH over the mesh (conservative).
     Bvh,
+    /// Embree 3 (a build with `--features embree`).
+    Embree,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]

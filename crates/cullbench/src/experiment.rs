@@ -111,7 +111,7 @@ pub struct Experiment {
 /// A cell's label: the mode's, with `-simd` for the SIMD kernel (`distance-simd`).
 pub fn cell_label(m: &CullMode, k: Kernel) -> String {
     match (k, m) {
-        (Kernel::Simd, m) if *m != CullMode::Bvh => format!("{}-simd", mode_label(m)),
+        (Kernel::Simd, m) if !matches!(m, CullMode::Bvh | CullMode::Embree) => format!("{}-simd", mode_label(m)),
         _ => mode_label(m),
     }
 }
@@ -123,6 +123,7 @@ pub fn mode_label(m: &CullMode) -> String {
         CullMode::Distance => "distance".into(),
         CullMode::Sphere => "sphere".into(),
         CullMode::Bvh => "bvh".into(),
+        CullMode::Embree => "embree".into(),
         CullMode::Angle { angle_deg, form } => {
             let a = fmt_angle(*angle_deg);
             match form {
@@ -191,7 +192,7 @@ impl Experiment {
         for (i, m) in f.modes.iter().enumerate() {
             let key = format!("modes[{i}]");
             match m.mode.as_str() {
-                "none" | "distance" | "sphere" | "bvh" => {
+                "none" | "distance" | "sphere" | "bvh" | "embree" => {
                     if m.angle_deg.is_some() || m.angle_form.is_some() {
                         bail!("{p}: key `{key}.angle_deg`: only mode `angle` takes an angle");
                     }
@@ -199,6 +200,7 @@ impl Experiment {
                         "none" => CullMode::None,
                         "distance" => CullMode::Distance,
                         "sphere" => CullMode::Sphere,
+                        "embree" => CullMode::Embree,
                         _ => CullMode::Bvh,
                     });
                 }
@@ -214,7 +216,9 @@ impl Experiment {
                         modes.push(CullMode::Angle { angle_deg: a as f32, form });
                     }
                 }
-                other => bail!("{p}: key `{key}.mode`: unknown mode {other:?} (none, angle, distance, sphere or bvh)"),
+                other => bail!(
+                    "{p}: key `{key}.mode`: unknown mode {other:?} (none, angle, distance, sphere, bvh or embree)"
+                ),
             }
         }
         let reference = match f.reference.as_str() {

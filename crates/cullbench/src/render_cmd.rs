@@ -67,6 +67,7 @@ pub fn mode_from_args(mode: ModeArg, angle_deg: f32, form: AngleFormArg) -> Resu
         ModeArg::Distance => CullMode::Distance,
         ModeArg::Sphere => CullMode::Sphere,
         ModeArg::Bvh => CullMode::Bvh,
+        ModeArg::Embree => CullMode::Embree,
         ModeArg::Angle => {
             if !(angle_deg > 0.0 && angle_deg <= 180.0) {
                 bail!("--angle-deg {angle_deg}: the angle must be in (0, 180] degrees");
@@ -100,7 +101,8 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
         KernelArg::Scalar => Kernel::Scalar,
         KernelArg::Simd => Kernel::Simd,
     };
-    let prep = PreparedMesh::with_kernel(&mesh, mode, kernel).map_err(|e| anyhow::anyhow!("--kernel simd: {e}"))?;
+    let prep = PreparedMesh::with_kernel(&mesh, mode, kernel)
+        .map_err(|e| anyhow::anyhow!("--mode {} --kernel {}: {e}", mode.name(), kernel.name()))?;
     let preprocess_s = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();

@@ -246,10 +246,11 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let mut cells: Vec<(CullMode, Kernel)> = Vec::new();
     for (ki, &k) in exp.kernels.iter().enumerate() {
         for &m in &exp.modes {
-            if m == CullMode::Bvh && ki > 0 {
+            let single = matches!(m, CullMode::Bvh | CullMode::Embree);
+            if single && ki > 0 {
                 continue;
             }
-            cells.push((m, if m == CullMode::Bvh { Kernel::Scalar } else { k }));
+            cells.push((m, if single { Kernel::Scalar } else { k }));
         }
     }
     let ref_of: Vec<usize> = cells

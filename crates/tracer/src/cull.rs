@@ -50,10 +50,15 @@ impl AngleForm {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CullMode {
     None,
-    Angle { angle_deg: f32, form: AngleForm },
+    Angle {
+        angle_deg: f32,
+        form: AngleForm,
+    },
     Distance,
     Sphere,
     Bvh,
+    /// Embree 3 (cargo feature `embree`).
+    Embree,
 }
 
 impl CullMode {
@@ -65,12 +70,15 @@ impl CullMode {
             CullMode::Distance => "distance",
             CullMode::Sphere => "sphere",
             CullMode::Bvh => "bvh",
+            CullMode::Embree => "embree",
         }
     }
 
-    /// Whether the mode promises the same closest hit as `None` on every ray.
+    /// Whether the mode promises the same closest hit as `None` on every ray, bit for bit.
+    /// Embree finds the same surfaces with its own triangle test, so its images may differ in
+    /// the last bits; they are diffed and reported, but not held to bit-identity.
     pub fn is_conservative(&self) -> bool {
-        !matches!(self, CullMode::Angle { .. })
+        !matches!(self, CullMode::Angle { .. } | CullMode::Embree)
     }
 
     /// The angle parameter, for modes that have one.

@@ -20,6 +20,8 @@ pub mod bvh;
 pub mod camera;
 pub mod counters;
 pub mod cull;
+#[cfg(feature = "embree")]
+pub mod embree;
 pub mod material;
 pub mod mesh;
 pub mod procedural;

@@ -59,11 +59,14 @@ pub struct PreparedMesh {
     pub sphere_r: Vec<f32>,
     /// The hierarchy (mode `bvh` only).
     pub bvh: Option<Bvh>,
+    /// The Embree scene (mode `embree` only).
+    #[cfg(feature = "embree")]
+    pub embree: Option<std::sync::Arc<crate::embree::EmbreeMesh>>,
 }
 
 impl PreparedMesh {
     pub fn new(mesh: &Mesh, mode: CullMode) -> PreparedMesh {
-        let tris = if mode == CullMode::Bvh {
+        let tris = if matches!(mode, CullMode::Bvh | CullMode::Embree) {
             TriangleSoA::default()
         } else {
             TriangleSoA::new(&mesh.positions, &mesh.indices)
@@ -80,7 +83,17 @@ impl PreparedMesh {
             sphere_r = r;
         }
         let bvh = (mode == CullMode::Bvh).then(|| Bvh::build(&mesh.positions, &mesh.indices));
-        PreparedMesh { mode, kernel: Kernel::Scalar, tris, reach_sq, sphere_c, sphere_r, bvh }
+        PreparedMesh {
+            mode,
+            kernel: Kernel::Scalar,
+            tris,
+            reach_sq,
+            sphere_c,
+            sphere_r,
+            bvh,
+            #[cfg(feature = "embree")]
+            embree: None,
+        }
     }
 
     /// As [`PreparedMesh::new`] with a chosen kernel; the SIMD kernel needs AVX2.
@@ -88,8 +101,15 @@ impl PreparedMesh {
         if kernel == Kernel::Simd && !crate::simd::simd_available() {
             return Err("the simd kernel needs AVX2, which this CPU does not have".into());
         }
+        if mode == CullMode::Embree && !cfg!(feature = "embree") {
+            return Err("mode embree needs a build with the `embree` cargo feature (and libembree-dev)".into());
+        }
         let mut p = PreparedMesh::new(mesh, mode);
         p.kernel = kernel;
+        #[cfg(feature = "embree")]
+        if mode == CullMode::Embree {
+            p.embree = Some(std::sync::Arc::new(crate::embree::EmbreeMesh::build(&mesh.positions, &mesh.indices)?));
+        }
         Ok(p)
     }
 }
@@ -129,7 +149,7 @@ impl Renderer {
     /// exact counters (a counting render is slower; time renders with `count = false`).
     pub fn render(&self, scene: &Scene, mesh: &Mesh, prep: &PreparedMesh, count: bool) -> Frame {
         let tris = &prep.tris;
-        if prep.kernel == Kernel::Simd && prep.mode != CullMode::Bvh {
+        if prep.kernel == Kernel::Simd && !matches!(prep.mode, CullMode::Bvh | CullMode::Embree) {
             let pred = match prep.mode {
                 CullMode::None => SimdPred::None,
                 CullMode::Angle { angle_deg, form: AngleForm::Acos } => SimdPred::AngleAcos { angle_deg },
@@ -141,7 +161,7 @@ impl Renderer {
                     let [cx, cy, cz] = &prep.sphere_c;
                     SimdPred::Sphere { cx, cy, cz, r: &prep.sphere_r }
                 }
-                CullMode::Bvh => unreachable!(),
+                CullMode::Bvh | CullMode::Embree => unreachable!(),
             };
             assert!(crate::simd::simd_available(), "PreparedMesh::with_kernel checks for AVX2");
             return self.run(scene, mesh, &SimdBrute { tris, pred }, count);
@@ -166,6 +186,15 @@ impl Renderer {
                 Some(bvh) => self.run(scene, mesh, bvh, count),
                 None => self.run(scene, mesh, &Bvh::build(&mesh.positions, &mesh.indices), count),
             },
+            #[cfg(feature = "embree")]
+            CullMode::Embree => match &prep.embree {
+                Some(e) => self.run(scene, mesh, e.as_ref(), count),
+                None => panic!("mode embree: prepare the mesh with PreparedMesh::with_kernel"),
+            },
+            #[cfg(not(feature = "embree"))]
+            CullMode::Embree => {
+                panic!("mode embree: this build has no `embree` feature (PreparedMesh::with_kernel reports it)")
+            }
         }
     }
 

@@ -1,0 +1,70 @@
+//! Embree 3 as a mesh accelerator (cargo feature `embree`): the BVH that production renderers
+//! use, behind the same `intersect` / `occluded` queries as the brute-force kernels.
+//!
+//! Embree has its own (watertight) triangle test, so its hit distances and barycentrics differ
+//! from Möller–Trumbore's in the last bits: renders are compared with the reference like every
+//! other mode, and the differing pixels are reported, not hidden (the mode does not claim
+//! bit-identity; see `CullMode::is_conservative`). One query per ray (`rtcIntersect1`,
+//! `rtcOccluded1`), incoherent context, the scene built once (MEDIUM quality, Embree's default).
+
+use crate::brute::{MeshAccel, TriHit};
+use crate::counters::Stats;
+use crate::ray::Ray;
+use embree3::{BufferUsage, Device, Format, GeometryKind, IntersectContext, RayHit, Scene};
+use glam::Vec3;
+
+/// A committed Embree scene holding the mesh as one triangle geometry.
+pub struct EmbreeMesh {
+    scene: Scene<'static>,
+    _device: Device,
+}
+
+impl std::fmt::Debug for EmbreeMesh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("EmbreeMesh")
+    }
+}
+
+impl EmbreeMesh {
+    /// Cold: builds the Embree scene (its build time is the mode's pre-processing time).
+    pub fn build(positions: &[Vec3], indices: &[[u32; 3]]) -> Result<EmbreeMesh, String> {
+        let device = Device::new().map_err(|e| format!("cannot start Embree: {e:?}"))?;
+        let mut geom = device.create_geometry(GeometryKind::TRIANGLE).map_err(|e| format!("Embree geometry: {e:?}"))?;
+        geom.set_new_buffer::<[f32; 3]>(BufferUsage::VERTEX, 0, Format::FLOAT3, 12, positions.len())
+            .map_err(|e| format!("Embree vertex buffer: {e:?}"))?
+            .copy_from_slice(&positions.iter().map(|p| p.to_array()).collect::<Vec<_>>());
+        geom.set_new_buffer::<[u32; 3]>(BufferUsage::INDEX, 0, Format::UINT3, 12, indices.len())
+            .map_err(|e| format!("Embree index buffer: {e:?}"))?
+            .copy_from_slice(indices);
+        let geom = geom.commit();
+        let mut scene = device.create_scene().map_err(|e| format!("Embree scene: {e:?}"))?;
+        scene.attach_geometry(&geom);
+        scene.commit();
+        Ok(EmbreeMesh { scene, _device: device })
+    }
+}
+
+impl MeshAccel for EmbreeMesh {
+    #[inline]
+    fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, _stats: &mut S) -> Option<TriHit> {
+        let r = embree3::Ray::segment(ray.origin.to_array(), ray.dir.to_array(), t_min, t_max);
+        let mut rh = RayHit::from(r);
+        let mut ctx = IntersectContext::incoherent();
+        self.scene.intersect(&mut ctx, &mut rh);
+        // Embree's interval is closed; ours is open at both ends.
+        (rh.hit.is_valid() && rh.ray.tfar > t_min && rh.ray.tfar < t_max).then_some((
+            rh.ray.tfar,
+            rh.hit.u,
+            rh.hit.v,
+            rh.hit.primID,
+        ))
+    }
+
+    #[inline]
+    fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, _stats: &mut S) -> bool {
+        let mut r =
+            embree3::Ray::segment(ray.origin.to_array(), ray.dir.to_array(), t_min.next_up(), t_max.next_down());
+        let mut ctx = IntersectContext::incoherent();
+        self.scene.occluded(&mut ctx, &mut r)
+    }
+}
