@@ -14,8 +14,9 @@ fn tmp(name: &str) -> PathBuf {
     d.join(name)
 }
 
-fn write_octahedron() -> PathBuf {
-    let p = tmp("octa.obj");
+/// Each test writes its own copy (tests run in parallel and share the temporary folder).
+fn write_octahedron(test: &str) -> PathBuf {
+    let p = tmp(&format!("octa-{test}.obj"));
     let obj = "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n\
                f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
     std::fs::write(&p, obj).unwrap();
@@ -37,7 +38,7 @@ fn render_json(mesh: &std::path::Path, mode: &[&str], out: &std::path::Path) -> 
 
 #[test]
 fn render_writes_png_and_one_json_object() {
-    let mesh = write_octahedron();
+    let mesh = write_octahedron("json");
     let out_none = tmp("none.png");
     let v = render_json(&mesh, &["--mode", "none"], &out_none);
     for key in ["mesh", "triangles", "mode", "angle_deg", "width", "height", "time_s", "preprocess_s", "counters"] {
@@ -95,7 +96,7 @@ fn errors_exit_2_and_name_the_cause() {
     let empty = tmp("empty.obj");
     std::fs::write(&empty, "# nothing\n").unwrap();
     expect_error(&["render", "--mesh", empty.to_str().unwrap(), "--out", out], "no faces");
-    let mesh = write_octahedron();
+    let mesh = write_octahedron("errors");
     let m = mesh.to_str().unwrap();
     expect_error(&["render", "--mesh", m, "--mode", "sideways", "--out", out], "sideways");
     expect_error(&["render", "--mesh", m, "--mode", "angle", "--angle-deg", "0", "--out", out], "--angle-deg");
@@ -111,7 +112,7 @@ fn errors_exit_2_and_name_the_cause() {
 
 #[test]
 fn scene_file_applies_over_the_default() {
-    let mesh = write_octahedron();
+    let mesh = write_octahedron("scene");
     let scene = tmp("scene.toml");
     std::fs::write(
         &scene,
