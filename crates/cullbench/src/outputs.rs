@@ -18,7 +18,8 @@ pub struct Group<'a> {
     pub prefix: String,
 }
 
-fn distinct<T: PartialEq + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
+/// The distinct values in first-seen order.
+pub fn distinct<T: PartialEq + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
     let mut v: Vec<T> = Vec::new();
     for x in it {
         if !v.contains(&x) {
@@ -378,8 +379,8 @@ fn manifest_md(m: &Manifest) -> String {
     )
 }
 
-/// Image grid: modes by meshes, each cell the render (and the diff heatmap when corrupted).
-fn image_grid(g: &Group) -> String {
+/// A Markdown grid of modes by meshes; `cell` writes one cell's contents (None: no such cell).
+fn grid(g: &Group, cell: impl Fn(&SummaryRow) -> Option<String>) -> String {
     let meshes = distinct(g.rows.iter().map(|r| r.mesh.clone()));
     let modes = distinct(g.rows.iter().map(|r| r.mode.clone()));
     let mut s = String::from("| mode |");
@@ -392,13 +393,9 @@ fn image_grid(g: &Group) -> String {
     for mode in &modes {
         let _ = write!(s, "| {mode} |");
         for m in &meshes {
-            match g.rows.iter().find(|r| &r.mesh == m && &r.mode == mode) {
-                Some(r) => {
-                    let _ = write!(s, " ![{} {}]({}{})", r.mesh, r.mode, g.prefix, r.image);
-                    if !r.diff_image.is_empty() {
-                        let _ = write!(s, " ![diff]({}{})", g.prefix, r.diff_image);
-                    }
-                    s.push_str(" |");
+            match g.rows.iter().find(|r| &r.mesh == m && &r.mode == mode).and_then(&cell) {
+                Some(c) => {
+                    let _ = write!(s, " {c} |");
                 }
                 None => s.push_str(" - |"),
             }
@@ -408,30 +405,23 @@ fn image_grid(g: &Group) -> String {
     s
 }
 
-fn tests_grid(g: &Group) -> String {
-    let meshes = distinct(g.rows.iter().map(|r| r.mesh.clone()));
-    let modes = distinct(g.rows.iter().map(|r| r.mode.clone()));
-    let mut s = String::from("| mode |");
-    for m in &meshes {
-        let _ = write!(s, " {m} |");
-    }
-    s.push_str("\n|---|");
-    s.push_str(&"---|".repeat(meshes.len()));
-    s.push('\n');
-    for mode in &modes {
-        let _ = write!(s, "| {mode} |");
-        for m in &meshes {
-            match g.rows.iter().find(|r| &r.mesh == m && &r.mode == mode && !r.tests_image.is_empty()) {
-                Some(r) => {
-                    let _ =
-                        write!(s, " ![tests]({}{}) {:.1} % |", g.prefix, r.tests_image, 100.0 * r.tests_ratio_vs_ref);
-                }
-                None => s.push_str(" - |"),
-            }
+/// Image grid: each cell the render (and the diff heatmap when corrupted).
+fn image_grid(g: &Group) -> String {
+    grid(g, |r| {
+        let mut c = format!("![{} {}]({}{})", r.mesh, r.mode, g.prefix, r.image);
+        if !r.diff_image.is_empty() {
+            let _ = write!(c, " ![diff]({}{})", g.prefix, r.diff_image);
         }
-        s.push('\n');
-    }
-    s
+        Some(c)
+    })
+}
+
+/// Per-pixel test heatmaps, with the share of the reference's tests that remain.
+fn tests_grid(g: &Group) -> String {
+    grid(g, |r| {
+        (!r.tests_image.is_empty())
+            .then(|| format!("![tests]({}{}) {:.1} %", g.prefix, r.tests_image, 100.0 * r.tests_ratio_vs_ref))
+    })
 }
 
 /// Where the BVH overtakes each brute-force mode: the smallest mesh at which it is faster.

@@ -1,6 +1,7 @@
 //! Figures, each written as SVG and PNG (plotters with an embedded font, so they render on a
 //! machine without fonts; PNGs are drawn into a buffer and saved with the image crate).
 
+use crate::outputs::distinct;
 use crate::runner::SummaryRow;
 use anyhow::{Result, anyhow};
 use plotters::prelude::*;
@@ -59,16 +60,6 @@ macro_rules! both {
             .map_err(|e| anyhow!("{}: {e}", png.display()))?;
         Ok::<(), anyhow::Error>(())
     }};
-}
-
-fn distinct<T: PartialEq + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
-    let mut v: Vec<T> = Vec::new();
-    for x in it {
-        if !v.contains(&x) {
-            v.push(x);
-        }
-    }
-    v
 }
 
 /// Grouped bars: median render time per mesh and mode, ours (left) and the paper's (right).
