@@ -32,6 +32,20 @@ pub enum Command {
     Merge(MergeArgs),
     /// Rewrite a run folder's tables, claims, plots and REPORT.md from its summary.csv and manifest.
     Report(ReportArgs),
+    /// Compare two run folders cell by cell: counters, images, speedup ratios.
+    Compare(CompareArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct CompareArgs {
+    pub baseline: PathBuf,
+    pub new: PathBuf,
+    /// Relative growth of a cell's time ratio that counts as a regression (if beyond noise).
+    #[arg(long, default_value_t = 0.10)]
+    pub time_tolerance: f64,
+    /// md or csv.
+    #[arg(long, default_value = "md")]
+    pub format: String,
 }
 
 #[derive(clap::Args, Debug)]
@@ -56,6 +70,9 @@ pub struct RunArgs {
     /// Run every N-th mesh, starting with the K-th (all modes of a mesh stay on one machine).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
+    /// After the run, compare it with this run folder (as `cullbench compare`).
+    #[arg(long)]
+    pub baseline: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -178,9 +195,22 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render(a) => crate::render_cmd::run(&a),
         Command::Stats(a) => crate::mesh_cmds::stats(&a),
         Command::Meshgen(a) => crate::mesh_cmds::meshgen(&a),
-        Command::Run(a) => crate::run_cmd::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref()),
+        Command::Run(a) => {
+            let out = a.out.clone();
+            let code = crate::run_cmd::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref())?;
+            match a.baseline {
+                None => Ok(code),
+                Some(base) => {
+                    let exp = crate::experiment::Experiment::load(&a.file, a.quick)?;
+                    let out = out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
+                    let cmp = crate::compare::run(&base, &out, 0.10, "md")?;
+                    Ok(if code != ExitCode::SUCCESS { code } else { cmp })
+                }
+            }
+        }
         Command::Reproduce(a) => crate::run_cmd::reproduce(a.out, a.quick, a.resume),
         Command::Merge(a) => crate::run_cmd::merge(&a.dirs, &a.out),
         Command::Report(a) => crate::run_cmd::report(&a.dir),
+        Command::Compare(a) => crate::compare::run(&a.baseline, &a.new, a.time_tolerance, &a.format),
     }
 }

@@ -2,6 +2,7 @@
 //! but found a difference, 2 error (bad input, bad option, I/O).
 
 mod cli;
+mod compare;
 mod diff;
 mod experiment;
 mod manifest;
