@@ -196,17 +196,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Stats(a) => crate::mesh_cmds::stats(&a),
         Command::Meshgen(a) => crate::mesh_cmds::meshgen(&a),
         Command::Run(a) => {
-            let out = a.out.clone();
-            let code = crate::run_cmd::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref())?;
-            match a.baseline {
-                None => Ok(code),
-                Some(base) => {
-                    let exp = crate::experiment::Experiment::load(&a.file, a.quick)?;
-                    let out = out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
-                    let cmp = crate::compare::run(&base, &out, 0.10, "md")?;
-                    Ok(if code != ExitCode::SUCCESS { code } else { cmp })
-                }
-            }
+            crate::run_cmd::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref(), a.baseline.as_deref())
         }
         Command::Reproduce(a) => crate::run_cmd::reproduce(a.out, a.quick, a.resume),
         Command::Merge(a) => crate::run_cmd::merge(&a.dirs, &a.out),

@@ -8,31 +8,15 @@
 //! baseline cell is missing from the new run; 2 error. Cells only in the new run are listed.
 
 use crate::runner::{SummaryRow, read_csv};
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// A folder's cells with the folder their image paths are relative to.
 fn load(dir: &Path) -> Result<Vec<(SummaryRow, PathBuf)>> {
-    if dir.join("summary.csv").is_file() && dir.join("manifest.toml").is_file() {
-        return Ok(read_csv::<SummaryRow>(&dir.join("summary.csv"))?
-            .into_iter()
-            .map(|r| (r, dir.to_path_buf()))
-            .collect());
-    }
-    // A reproduce folder: one run folder per experiment.
-    let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("{}: cannot read", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("summary.csv").is_file() && p.join("manifest.toml").is_file())
-        .collect();
-    subs.sort();
-    if subs.is_empty() {
-        bail!("{}: no summary.csv and manifest.toml here or in a sub-folder: not a run folder", dir.display());
-    }
     let mut out = Vec::new();
-    for s in subs {
+    for s in crate::run_cmd::run_folders(dir)? {
         out.extend(read_csv::<SummaryRow>(&s.join("summary.csv"))?.into_iter().map(|r| (r, s.clone())));
     }
     Ok(out)

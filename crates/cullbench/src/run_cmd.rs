@@ -33,12 +33,28 @@ fn report_outcome(name: &str, out: &Path, o: &runner::RunOutcome) -> ExitCode {
     }
 }
 
-pub fn run(file: &Path, out: Option<PathBuf>, resume: bool, quick: bool, shard: Option<&str>) -> Result<ExitCode> {
+/// `cullbench run`; with `baseline`, the finished run is then compared with it (exit 1 if either
+/// the run or the comparison found a difference).
+pub fn run(
+    file: &Path,
+    out: Option<PathBuf>,
+    resume: bool,
+    quick: bool,
+    shard: Option<&str>,
+    baseline: Option<&Path>,
+) -> Result<ExitCode> {
     let exp = Experiment::load(file, quick)?;
     let shard = shard.map(parse_shard).transpose()?;
     let out = out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
     let o = runner::run(&exp, &RunOptions { out: out.clone(), resume, quick, shard })?;
-    Ok(report_outcome(&exp.name, &out, &o))
+    let code = report_outcome(&exp.name, &out, &o);
+    match baseline {
+        None => Ok(code),
+        Some(base) => {
+            let cmp = crate::compare::run(base, &out, 0.10, "md")?;
+            Ok(if code != ExitCode::SUCCESS { code } else { cmp })
+        }
+    }
 }
 
 /// The experiments `reproduce` runs: the paper's Table 1 and Table 2.
@@ -147,6 +163,28 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
     Ok(if bad { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
 
+/// The run folders in `dir`: `dir` itself when it is one (a `manifest.toml` and a `summary.csv`),
+/// else its sub-folders that are (a reproduce folder), the paper's experiments first.
+pub fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
+    let is_run = |p: &Path| p.join("manifest.toml").is_file() && p.join("summary.csv").is_file();
+    if is_run(dir) {
+        return Ok(vec![dir.to_path_buf()]);
+    }
+    let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("{}: cannot read", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| is_run(p))
+        .collect();
+    if subs.is_empty() {
+        bail!("{}: no manifest.toml and summary.csv here or in a sub-folder: not a run folder", dir.display());
+    }
+    subs.sort_by_key(|p| {
+        let n = p.file_name().and_then(|s| s.to_str()).unwrap_or("").to_string();
+        (PAPER_EXPERIMENTS.iter().position(|e| e.trim_end_matches(".toml") == n).unwrap_or(usize::MAX), n)
+    });
+    Ok(subs)
+}
+
 fn read_manifest(dir: &Path) -> Result<Manifest> {
     let p = dir.join("manifest.toml");
     toml::from_str(&std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?)
@@ -156,36 +194,24 @@ fn read_manifest(dir: &Path) -> Result<Manifest> {
 /// Rewrites the outputs of a run folder (or of a reproduce folder, whose experiments are its
 /// sub-folders) from the CSVs and manifests, without running anything.
 pub fn report(dir: &Path) -> Result<ExitCode> {
-    if dir.join("manifest.toml").is_file() {
-        let m = read_manifest(dir)?;
-        let rows: Vec<SummaryRow> = read_csv(&dir.join("summary.csv"))?;
-        let description = crate::experiment::Experiment::load(Path::new(&m.experiment_file), m.quick)
-            .map(|e| e.description)
-            .unwrap_or_default();
-        outputs::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
-        eprintln!("cullbench: rewrote {}", dir.join("REPORT.md").display());
-        return Ok(ExitCode::SUCCESS);
-    }
-    let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("{}: cannot read", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("manifest.toml").is_file())
-        .collect();
-    if subs.is_empty() {
-        bail!("{}: no manifest.toml here or in a sub-folder: not a run folder", dir.display());
-    }
-    // The paper's experiments first, in their order, then the rest by name.
-    subs.sort_by_key(|p| {
-        let n = p.file_name().and_then(|s| s.to_str()).unwrap_or("").to_string();
-        (PAPER_EXPERIMENTS.iter().position(|e| e.trim_end_matches(".toml") == n).unwrap_or(usize::MAX), n)
-    });
-    let mut data = Vec::new();
-    for s in &subs {
+    // A run folder's manifest, rows and experiment description (empty if the file moved).
+    let load = |s: &Path| -> Result<(Manifest, Vec<SummaryRow>, String)> {
         let m = read_manifest(s)?;
         let rows: Vec<SummaryRow> = read_csv(&s.join("summary.csv"))?;
         let description = crate::experiment::Experiment::load(Path::new(&m.experiment_file), m.quick)
             .map(|e| e.description)
             .unwrap_or_default();
+        Ok((m, rows, description))
+    };
+    if dir.join("manifest.toml").is_file() {
+        let (m, rows, description) = load(dir)?;
+        outputs::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
+        eprintln!("cullbench: rewrote {}", dir.join("REPORT.md").display());
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut data = Vec::new();
+    for s in run_folders(dir)? {
+        let (m, rows, description) = load(&s)?;
         let prefix = format!("{}/", s.file_name().and_then(|x| x.to_str()).unwrap_or(""));
         data.push((m, rows, description, prefix));
     }
