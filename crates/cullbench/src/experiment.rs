@@ -149,12 +149,18 @@ fn parse_form(file: &Path, key: &str, s: Option<&str>) -> Result<AngleForm> {
 impl Experiment {
     pub fn load(path: &Path, quick: bool) -> Result<Experiment> {
         let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read experiment file", path.display()))?;
-        let text = String::from_utf8(bytes.clone()).map_err(|_| anyhow!("{}: not UTF-8 text", path.display()))?;
+        Self::parse(path, &bytes, quick)
+    }
+
+    /// Parses and checks experiment-file bytes; `path` names them in messages and is the folder
+    /// relative paths start from (the files they name must exist). The fuzz target's entry point.
+    pub fn parse(path: &Path, bytes: &[u8], quick: bool) -> Result<Experiment> {
+        let text = std::str::from_utf8(bytes).map_err(|_| anyhow!("{}: not UTF-8 text", path.display()))?;
         let f: ExperimentFile =
-            toml::from_str(&text).map_err(|e| anyhow!("{}: invalid experiment file: {e}", path.display()))?;
+            toml::from_str(text).map_err(|e| anyhow!("{}: invalid experiment file: {e}", path.display()))?;
         let sha = {
             use sha2::Digest;
-            let d = sha2::Sha256::digest(&bytes);
+            let d = sha2::Sha256::digest(bytes);
             d.iter().map(|b| format!("{b:02x}")).collect::<String>()
         };
         Self::from_file(path, f, sha, quick)
@@ -173,6 +179,7 @@ impl Experiment {
         let mut meshes = Vec::new();
         for (i, m) in f.meshes.iter().enumerate() {
             if m.starts_with(crate::source::GENERATED_PREFIX) {
+                crate::source::parse_generated(m).map_err(|e| anyhow!("{p}: key `meshes[{i}]`: {e:#}"))?;
                 meshes.push((m.clone(), m.clone()));
             } else {
                 let r = resolve(m);
@@ -230,14 +237,14 @@ impl Experiment {
                 bail!("{p}: key `reference`: {other:?} must be a conservative mode (none, distance, sphere or bvh)")
             }
         };
-        modes.retain(|m| *m != reference);
-        modes.insert(0, reference);
         let mut seen = std::collections::HashSet::new();
         for m in &modes {
             if !seen.insert(mode_label(m)) {
                 bail!("{p}: key `modes`: mode {} is listed twice", mode_label(m));
             }
         }
+        modes.retain(|m| *m != reference);
+        modes.insert(0, reference);
         let mut kernels = Vec::new();
         for (i, k) in f.kernels.clone().unwrap_or_else(|| vec!["scalar".into()]).iter().enumerate() {
             let kernel = match k.as_str() {
@@ -256,27 +263,34 @@ impl Experiment {
         if kernels.is_empty() {
             bail!("{p}: key `kernels`: give at least one kernel");
         }
-        let q = if quick {
-            f.quick.unwrap_or(QUICK_DEFAULT)
-        } else {
-            QuickSpec { width: None, height: None, repetitions: None, warmup: None }
-        };
-        let width = q.width.unwrap_or(f.width);
-        let height = q.height.unwrap_or(f.height);
-        let repetitions = q.repetitions.unwrap_or(f.repetitions);
-        let warmup = q.warmup.unwrap_or(f.warmup);
-        if width == 0 || height == 0 {
-            bail!("{p}: key `{}`: the image must be at least 1x1", if width == 0 { "width" } else { "height" });
+        // Both settings are checked whichever runs, so that a file's `[quick]` section cannot
+        // hide a mistake until somebody first runs it with --quick.
+        let q = f.quick.unwrap_or(QUICK_DEFAULT);
+        let full = (f.width, f.height, f.repetitions, f.warmup);
+        let quickened = (
+            q.width.unwrap_or(f.width),
+            q.height.unwrap_or(f.height),
+            q.repetitions.unwrap_or(f.repetitions),
+            q.warmup.unwrap_or(f.warmup),
+        );
+        for (prefix, (width, height, repetitions, warmup)) in [("", full), ("quick.", quickened)] {
+            if width == 0 || height == 0 {
+                bail!(
+                    "{p}: key `{prefix}{}`: the image must be at least 1x1",
+                    if width == 0 { "width" } else { "height" }
+                );
+            }
+            if width > 16384 || height > 16384 {
+                bail!("{p}: key `{prefix}width`/`{prefix}height`: {width}x{height} is larger than 16384");
+            }
+            if repetitions < 1 {
+                bail!("{p}: key `{prefix}repetitions`: {repetitions} must be at least 1");
+            }
+            if warmup < 0 {
+                bail!("{p}: key `{prefix}warmup`: {warmup} must be 0 or more");
+            }
         }
-        if width > 16384 || height > 16384 {
-            bail!("{p}: key `width`/`height`: {width}x{height} is larger than 16384");
-        }
-        if repetitions < 1 {
-            bail!("{p}: key `repetitions`: {repetitions} must be at least 1");
-        }
-        if warmup < 0 {
-            bail!("{p}: key `warmup`: {warmup} must be 0 or more");
-        }
+        let (width, height, repetitions, warmup) = if quick { quickened } else { full };
         let scene = f.scene.as_deref().map(resolve);
         if let Some(s) = &scene
             && !s.is_file()

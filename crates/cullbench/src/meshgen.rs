@@ -516,9 +516,13 @@ fn studded_ball() -> Builder {
 /// vertex on the sphere (each split adds 2 triangles and keeps the mesh closed). A closed 2-manifold
 /// always has an even number of triangles, so for odd `n` one triangle is split in two at an edge
 /// midpoint instead: a T-junction with its neighbour, geometrically still closed.
+/// Triangle counts `generated:sphere:N` accepts.
+pub const SPHERE_MIN: usize = 100;
+pub const SPHERE_MAX: usize = 2_000_000;
+
 pub fn sphere(n: usize) -> Result<Mesh, String> {
-    if !(100..=2_000_000).contains(&n) {
-        return Err(format!("generated:sphere:{n}: the triangle count must be in [100, 2000000]"));
+    if !(SPHERE_MIN..=SPHERE_MAX).contains(&n) {
+        return Err(format!("generated:sphere:{n}: the triangle count must be in [{SPHERE_MIN}, {SPHERE_MAX}]"));
     }
     // T = 2 l (s - 1) with l ~ 2 (s - 1).
     let m = ((n as f64 / 4.0).sqrt().floor() as u32).max(3);

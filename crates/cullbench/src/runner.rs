@@ -233,11 +233,6 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     } else {
         (Vec::new(), Vec::new())
     };
-    write_atomic(&manifest_path, toml::to_string(&manifest)?.as_bytes())?;
-    if !opts.resume {
-        write_csv::<SummaryRow>(&summary_path, &[])?;
-        write_csv::<RawRow>(&raw_path, &[])?;
-    }
 
     let paper = exp.paper.as_deref().map(PaperFigures::load).transpose()?;
     let scene_desc = exp.scene.as_deref().map(scene_file::read).transpose()?;
@@ -271,6 +266,25 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         .filter(|i| opts.shard.is_none_or(|(k, n)| i % n == k - 1))
         .filter(|&i| !labels.iter().all(|l| rows.iter().any(|r| r.mesh == slugs[i] && &r.mode == l)))
         .collect();
+    // Every mesh file this run will use is loaded once before any timing, and the scene built
+    // around it, so that a broken file late in the list fails the run now, not after an hour of
+    // finished cells. (Generated meshes were checked with the experiment file.)
+    let origin = exp.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "default scene".into());
+    for &mi in &todo {
+        let (_, load_spec) = &exp.meshes[mi];
+        if !load_spec.starts_with(source::GENERATED_PREFIX) {
+            let key = || format!("{}: key `meshes[{mi}]`", exp.file.display());
+            let mesh = source::load_mesh(load_spec).with_context(key)?;
+            let (lo, hi) = mesh.bounds();
+            scene_file::build(scene_desc.as_ref(), &origin, lo, hi, exp.width, exp.height)
+                .with_context(|| format!("{}: key `scene`", exp.file.display()))?;
+        }
+    }
+    write_atomic(&manifest_path, toml::to_string(&manifest)?.as_bytes())?;
+    if !opts.resume {
+        write_csv::<SummaryRow>(&summary_path, &[])?;
+        write_csv::<RawRow>(&raw_path, &[])?;
+    }
     let per_mesh = cells.len() as u64 * (1 + exp.warmup + exp.repetitions) as u64;
     let progress = Progress::new(per_mesh * todo.len() as u64);
     if cfg!(debug_assertions) {
@@ -289,7 +303,6 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
             progress.warn(w);
         }
         let (lo, hi) = mesh.bounds();
-        let origin = exp.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "default scene".into());
         let mut scene = scene_file::build(scene_desc.as_ref(), &origin, lo, hi, exp.width, exp.height)?;
         if let Some(d) = exp.max_depth {
             scene.max_depth = d;

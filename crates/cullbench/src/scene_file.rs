@@ -174,7 +174,26 @@ fn one() -> f32 {
 /// and column that TOML reports).
 pub fn read(path: &Path) -> Result<SceneFile> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene file", path.display()))?;
-    toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: invalid scene file: {e}", path.display()))
+    let f: SceneFile =
+        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: invalid scene file: {e}", path.display()))?;
+    // TOML has `nan` and `inf` literals; no scene number may be either.
+    let value: toml::Value = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    if let Some(key) = non_finite(&value, String::new()) {
+        bail!("{}: key `{key}`: the value is not a finite number", path.display());
+    }
+    Ok(f)
+}
+
+/// The key path of the first NaN or infinite float in a TOML value.
+fn non_finite(v: &toml::Value, at: String) -> Option<String> {
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => Some(at),
+        toml::Value::Array(a) => a.iter().enumerate().find_map(|(i, x)| non_finite(x, format!("{at}[{i}]"))),
+        toml::Value::Table(t) => {
+            t.iter().find_map(|(k, x)| non_finite(x, if at.is_empty() { k.clone() } else { format!("{at}.{k}") }))
+        }
+        _ => None,
+    }
 }
 
 /// Builds the scene for a mesh with bounds `(min, max)`: the default scene with the file's

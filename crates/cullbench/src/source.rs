@@ -2,7 +2,7 @@
 //! of exactly N triangles, made on demand and never written to disk).
 
 use crate::meshgen;
-use crate::stats::{MeshStats, mesh_stats, scan_obj};
+use crate::stats::{MeshStats, mesh_stats};
 use anyhow::{Context, Result, bail};
 use tracer::Mesh;
 
@@ -10,13 +10,21 @@ pub const GENERATED_PREFIX: &str = "generated:";
 
 /// Loads a mesh from a spec: a path to an OBJ file, or `generated:sphere:N`.
 pub fn load_mesh(spec: &str) -> Result<Mesh> {
-    if let Some(rest) = spec.strip_prefix(GENERATED_PREFIX) {
-        return generated(spec, rest);
+    if spec.starts_with(GENERATED_PREFIX) {
+        return generated(spec);
     }
     Ok(Mesh::load_obj(spec)?)
 }
 
-fn generated(spec: &str, rest: &str) -> Result<Mesh> {
+/// A generated spec, checked without building the mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Generated {
+    Sphere(usize),
+}
+
+/// Parses `generated:sphere:N` (N triangles, 100 to 2,000,000; `_` separators allowed).
+pub fn parse_generated(spec: &str) -> Result<Generated> {
+    let rest = spec.strip_prefix(GENERATED_PREFIX).unwrap_or(spec);
     let mut parts = rest.split(':');
     match (parts.next(), parts.next(), parts.next()) {
         (Some("sphere"), Some(n), None) => {
@@ -24,20 +32,31 @@ fn generated(spec: &str, rest: &str) -> Result<Mesh> {
                 .replace('_', "")
                 .parse()
                 .with_context(|| format!("{spec}: the triangle count {n:?} is not a whole number"))?;
-            meshgen::sphere(n).map_err(anyhow::Error::msg)
+            if !(meshgen::SPHERE_MIN..=meshgen::SPHERE_MAX).contains(&n) {
+                bail!("{spec}: the triangle count must be in [{}, {}]", meshgen::SPHERE_MIN, meshgen::SPHERE_MAX);
+            }
+            Ok(Generated::Sphere(n))
         }
         _ => bail!("{spec}: unknown generated mesh; the form is generated:sphere:N (N triangles, 100 to 2000000)"),
     }
 }
 
+fn generated(spec: &str) -> Result<Mesh> {
+    match parse_generated(spec)? {
+        Generated::Sphere(n) => meshgen::sphere(n).map_err(anyhow::Error::msg),
+    }
+}
+
 /// Loads a mesh and computes its statistics (for files, vertices as the file lists them).
 pub fn load_with_stats(spec: &str) -> Result<(Mesh, MeshStats)> {
-    let mesh = load_mesh(spec)?;
-    let stats = if spec.starts_with(GENERATED_PREFIX) {
-        mesh_stats(&mesh, None)
-    } else {
-        let bytes = std::fs::read(spec).with_context(|| format!("{spec}: cannot read mesh file"))?;
-        mesh_stats(&mesh, Some(&scan_obj(&String::from_utf8_lossy(&bytes))))
-    };
+    if spec.starts_with(GENERATED_PREFIX) {
+        let mesh = load_mesh(spec)?;
+        let stats = mesh_stats(&mesh, None);
+        return Ok((mesh, stats));
+    }
+    let path = std::path::Path::new(spec);
+    let bytes = std::fs::read(path).map_err(|source| tracer::MeshError::Io { path: path.to_path_buf(), source })?;
+    let (mesh, scan) = Mesh::load_obj_bytes(path, &bytes)?;
+    let stats = mesh_stats(&mesh, Some(&scan));
     Ok((mesh, stats))
 }

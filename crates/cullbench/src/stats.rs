@@ -12,6 +12,7 @@ use glam::Vec3;
 use serde::Serialize;
 use std::collections::HashSet;
 use tracer::Mesh;
+use tracer::obj::ObjScan;
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct MeshStats {
@@ -22,7 +23,8 @@ pub struct MeshStats {
     pub neighbors_avg: f64,
     pub bbox_min: [f32; 3],
     pub bbox_max: [f32; 3],
-    /// Triangles of zero area (their edge cross product is exactly zero).
+    /// Triangles of zero area (their edge cross product is exactly zero); the OBJ loader drops
+    /// them, so `triangles` does not include them.
     pub degenerate: usize,
     /// Vertices no face uses.
     pub unreferenced: usize,
@@ -30,54 +32,12 @@ pub struct MeshStats {
     pub duplicate_positions: usize,
 }
 
-/// What the file itself says, beside what the loader made of it: its `v` positions in order and
-/// which of them faces reference (OBJ indices resolved, negative ones included).
-#[derive(Clone, Debug, Default)]
-pub struct FileVertices {
-    pub positions: Vec<Vec3>,
-    pub referenced: Vec<bool>,
-}
-
-/// Scans OBJ text for `v` lines and the position index of every `f` corner. The file has already
-/// been loaded by tobj (which validates it), so lines this scan cannot read are skipped.
-pub fn scan_obj(text: &str) -> FileVertices {
-    let mut fv = FileVertices::default();
-    let mut refs: Vec<i64> = Vec::new();
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f32> = it.take(3).filter_map(|s| s.parse().ok()).collect();
-                if c.len() == 3 {
-                    fv.positions.push(Vec3::new(c[0], c[1], c[2]));
-                }
-            }
-            Some("f") => {
-                let n = fv.positions.len() as i64;
-                for corner in it {
-                    if let Some(Ok(i)) = corner.split('/').next().map(str::parse::<i64>) {
-                        refs.push(if i < 0 { n + i } else { i - 1 });
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    fv.referenced = vec![false; fv.positions.len()];
-    for i in refs {
-        if i >= 0 && (i as usize) < fv.referenced.len() {
-            fv.referenced[i as usize] = true;
-        }
-    }
-    fv
-}
-
 /// Statistics of a loaded mesh. `file` gives the file's own vertices when the mesh came from one
 /// (the loader may split vertices that carry different normals); `None` uses the mesh's arrays.
-pub fn mesh_stats(mesh: &Mesh, file: Option<&FileVertices>) -> MeshStats {
+pub fn mesh_stats(mesh: &Mesh, file: Option<&ObjScan>) -> MeshStats {
     let t = mesh.triangle_count();
     let mut longest_sum = 0.0f64;
-    let mut degenerate = 0;
+    let mut degenerate = mesh.degenerate_skipped;
     for i in 0..t {
         let [a, b, c] = mesh.triangle(i);
         let l = (b - a).length().max((c - b).length()).max((a - c).length());
@@ -87,7 +47,7 @@ pub fn mesh_stats(mesh: &Mesh, file: Option<&FileVertices>) -> MeshStats {
         }
     }
     let (positions, unreferenced): (&[Vec3], usize) = match file {
-        Some(fv) => (&fv.positions, fv.referenced.iter().filter(|r| !**r).count()),
+        Some(fv) => (&fv.positions, fv.unreferenced()),
         None => {
             let mut used = vec![false; mesh.positions.len()];
             for tri in &mesh.indices {

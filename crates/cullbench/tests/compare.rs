@@ -1,18 +1,13 @@
 //! `cullbench compare` and `run --baseline`: equal runs compare clean; a changed counter, a
 //! changed image, a regressed ratio and a missing cell are each reported and exit 1.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::*;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cullbench"))
-}
+use std::path::{Path, PathBuf};
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cullbench-compare-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmpdir("compare", name)
 }
 
 fn smoke(out: &Path, baseline: Option<&Path>) -> std::process::Output {

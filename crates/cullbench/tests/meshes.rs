@@ -1,22 +1,14 @@
 //! `cullbench stats` on small meshes with known answers, the committed stand-ins against their
 //! manifest and the paper's figures, and the generator's determinism.
 
-use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::*;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cullbench"))
-}
+use serde_json::Value;
+use std::path::PathBuf;
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cullbench-meshes-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    common::tmpdir("meshes", name)
 }
 
 fn stats_json(files: &[&str]) -> Vec<Value> {

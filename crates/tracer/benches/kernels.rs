@@ -83,8 +83,8 @@ fn per_test(c: &mut Criterion) {
             let mut pass = 0u32;
             for r in &rays {
                 let dd = r.dir.length_squared();
-                for i in 0..n {
-                    pass += distance_pass(r.origin, r.dir, dd, tris.v0(i), reach[i]) as u32;
+                for (i, &reach) in reach.iter().enumerate().take(n) {
+                    pass += distance_pass(r.origin, r.dir, dd, tris.v0(i), reach) as u32;
                 }
             }
             black_box(pass)

@@ -3,7 +3,7 @@
 //!
 //! Codemap (see ARCHITECTURE.md at the workspace root):
 //! - [`ray`], [`camera`], [`material`], [`scene`]: the small value types of the Whitted part;
-//! - [`mesh`]: OBJ loading (cold code, returns `Result`);
+//! - [`mesh`], [`obj`]: OBJ loading and its line-by-line check (cold code, returns `Result`);
 //! - [`triangle`], [`cull`], [`brute`], [`simd`], [`bvh::traverse`]: the hot kernels (files with their own
 //!   rules); [`bvh`]: the SAH build;
 //! - [`shapes`]: sphere and plane intersection;
@@ -24,6 +24,7 @@ pub mod cull;
 pub mod embree;
 pub mod material;
 pub mod mesh;
+pub mod obj;
 pub mod procedural;
 pub mod ray;
 pub mod render;

@@ -10,6 +10,8 @@ use glam::Vec3;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
+use crate::obj::{ObjScan, check_obj};
+
 /// A triangle mesh in the file's coordinates (never rescaled: the culling tests see the file's
 /// own numbers, as in the paper).
 #[derive(Clone, Debug, Default)]
@@ -22,7 +24,14 @@ pub struct Mesh {
     pub indices: Vec<[u32; 3]>,
     /// Things worth telling the user that did not stop the load (missing mtllib, ...).
     pub warnings: Vec<String>,
+    /// Zero-area triangles the loader dropped (they can never be hit; see [`Mesh::load_obj`]).
+    pub degenerate_skipped: usize,
 }
+
+/// Largest coordinate magnitude a mesh may have. The Möller–Trumbore test multiplies three
+/// coordinate differences (`t = e2 · ((o - a) × e1) / det`), so coordinates beyond about
+/// 6.9e12 overflow single precision (3.4e38); 1e12 keeps a margin.
+pub const MAX_COORDINATE: f32 = 1e12;
 
 /// Why a mesh could not be loaded. Every variant names the file.
 #[derive(Debug, thiserror::Error)]
@@ -31,25 +40,20 @@ pub enum MeshError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: not a valid OBJ file: {msg}")]
     Parse { path: PathBuf, msg: String },
-    #[error("{path}: the mesh has no faces (an OBJ needs `f` lines; {vertices} vertices were read)")]
-    Empty { path: PathBuf, vertices: usize },
+    #[error("{path}:{line}: {msg}")]
+    Line { path: PathBuf, line: usize, msg: String },
+    #[error("{path}: the mesh has no faces (an OBJ needs `f` lines; {vertices} vertices were read{why})")]
+    Empty { path: PathBuf, vertices: usize, why: String },
     #[error("{path}: vertex {index} has a non-finite coordinate ({value})")]
     NonFinite { path: PathBuf, index: usize, value: String },
+    #[error(
+        "{path}: vertex {index} ({value}) is beyond ±{MAX_COORDINATE:e}, where single-precision triangle tests overflow"
+    )]
+    TooLarge { path: PathBuf, index: usize, value: String },
     #[error("{path}: face {face} references vertex {index}, but the file has {count} vertices")]
     BadIndex { path: PathBuf, face: usize, index: u32, count: usize },
     #[error("{name}: {msg}")]
     Invalid { name: String, msg: String },
-}
-
-/// Number of `v` (position) lines in OBJ text.
-pub fn count_vertex_lines(bytes: &[u8]) -> usize {
-    bytes
-        .split(|&b| b == b'\n')
-        .filter(|l| {
-            let l = l.trim_ascii_start();
-            l.len() > 1 && l[0] == b'v' && (l[1] == b' ' || l[1] == b'\t')
-        })
-        .count()
 }
 
 impl Mesh {
@@ -63,10 +67,13 @@ impl Mesh {
         let name = name.into();
         let path = PathBuf::from(&name);
         if indices.is_empty() {
-            return Err(MeshError::Empty { path, vertices: positions.len() });
+            return Err(MeshError::Empty { path, vertices: positions.len(), why: String::new() });
         }
         if let Some((index, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
             return Err(MeshError::NonFinite { path, index, value: format!("{p}") });
+        }
+        if let Some((index, p)) = positions.iter().enumerate().find(|(_, p)| p.abs().max_element() > MAX_COORDINATE) {
+            return Err(MeshError::TooLarge { path, index, value: format!("{p}") });
         }
         for (face, tri) in indices.iter().enumerate() {
             for &i in tri {
@@ -83,18 +90,30 @@ impl Mesh {
                 msg: format!("{} normals for {} positions", n.len(), positions.len()),
             });
         }
-        Ok(Mesh { name, positions, normals, indices, warnings: Vec::new() })
+        Ok(Mesh { name, positions, normals, indices, warnings: Vec::new(), degenerate_skipped: 0 })
     }
 
     /// Loads an OBJ file; all its groups and objects become one mesh.
+    ///
+    /// The text is checked line by line first ([`crate::obj::check_obj`]), so a bad file is
+    /// reported with its line. Things a surface ray tracer ignores load with a warning and a count:
+    /// faces of one or two vertices, `l` and `p` elements, unsupported keywords, unreferenced
+    /// vertices, a missing `mtllib` file, and zero-area triangles, which are dropped (no ray can
+    /// hit them, and keeping them would only add tests).
     pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh, MeshError> {
         let path = path.as_ref();
-        let io_err = |source| MeshError::Io { path: path.to_path_buf(), source };
-        let bytes = std::fs::read(path).map_err(io_err)?;
+        let bytes = std::fs::read(path).map_err(|source| MeshError::Io { path: path.to_path_buf(), source })?;
+        Self::load_obj_bytes(path, &bytes).map(|(mesh, _)| mesh)
+    }
+
+    /// [`Mesh::load_obj`] on bytes already read; `path` names them in messages and locates
+    /// `mtllib` files. Also returns the line check's scan (the file's own vertex list).
+    pub fn load_obj_bytes(path: &Path, bytes: &[u8]) -> Result<(Mesh, ObjScan), MeshError> {
+        let scan = check_obj(path, bytes)?;
         let opts = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let missing_mtl = std::cell::RefCell::new(Vec::new());
-        let (models, _materials) = tobj::load_obj_buf(&mut BufReader::new(bytes.as_slice()), &opts, |mtl: &Path| {
+        let (models, _materials) = tobj::load_obj_buf(&mut BufReader::new(bytes), &opts, |mtl: &Path| {
             let p = base.join(mtl);
             match std::fs::read(&p) {
                 Ok(b) => tobj::load_mtl_buf(&mut BufReader::new(b.as_slice())),
@@ -110,6 +129,7 @@ impl Mesh {
         let mut normals = Vec::new();
         let mut all_have_normals = true;
         let mut indices = Vec::new();
+        let mut degenerate = 0;
         for m in &models {
             let mesh = &m.mesh;
             let base_index = positions.len() as u32;
@@ -132,22 +152,45 @@ impl Mesh {
                         });
                     }
                 }
-                indices.push([f[0] + base_index, f[1] + base_index, f[2] + base_index]);
+                let t = [f[0] + base_index, f[1] + base_index, f[2] + base_index];
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                if (b - a).cross(c - a) == Vec3::ZERO {
+                    degenerate += 1;
+                    continue;
+                }
+                indices.push(t);
             }
         }
         let name = path.display().to_string();
         let normals = (all_have_normals && !normals.is_empty()).then_some(normals);
         let mut mesh = Mesh::from_parts(name, positions, normals, indices).map_err(|e| match e {
             MeshError::Empty { .. } => {
-                MeshError::Empty { path: path.to_path_buf(), vertices: count_vertex_lines(&bytes) }
+                let mut why = String::new();
+                if scan.short_faces > 0 {
+                    why += &format!("; faces with fewer than three vertices skipped: {}", scan.short_faces);
+                }
+                if degenerate > 0 {
+                    why += &format!("; zero-area triangles dropped: {degenerate}");
+                }
+                MeshError::Empty { path: path.to_path_buf(), vertices: scan.positions.len(), why }
             }
             other => other,
         })?;
+        mesh.warnings = scan.warnings(path);
+        if degenerate > 0 {
+            mesh.warnings.push(format!(
+                "{}: {degenerate} zero-area triangle{} dropped (no ray can hit {})",
+                path.display(),
+                if degenerate == 1 { "" } else { "s" },
+                if degenerate == 1 { "it" } else { "them" }
+            ));
+        }
+        mesh.degenerate_skipped = degenerate;
         for p in missing_mtl.into_inner() {
             mesh.warnings
                 .push(format!("{}: material library {p} not found; using the scene's mesh material", path.display()));
         }
-        Ok(mesh)
+        Ok((mesh, scan))
     }
 
     pub fn triangle_count(&self) -> usize {

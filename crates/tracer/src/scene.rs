@@ -197,6 +197,35 @@ impl Scene {
         if !(self.epsilon >= 0.0) {
             return Err(format!("epsilon {} must be >= 0", self.epsilon));
         }
+        let colour_ok = |c: Vec3| c.is_finite() && c.min_element() >= 0.0;
+        for (i, m) in self.materials.iter().enumerate() {
+            if !(colour_ok(m.ambient) && colour_ok(m.diffuse) && colour_ok(m.specular)) {
+                return Err(format!("material {i}: ambient, diffuse and specular must be finite and >= 0"));
+            }
+            if !(m.shininess >= 0.0 && m.shininess.is_finite()) {
+                return Err(format!("material {i}: shininess {} must be finite and >= 0", m.shininess));
+            }
+        }
+        for (i, l) in self.lights.iter().enumerate() {
+            if !l.position.is_finite() {
+                return Err(format!("light {i}: position {} is not finite", l.position));
+            }
+            if !(colour_ok(l.color) && l.intensity >= 0.0 && l.intensity.is_finite()) {
+                return Err(format!("light {i}: color and intensity ({}) must be finite and >= 0", l.intensity));
+            }
+        }
+        if !(colour_ok(self.background) && colour_ok(self.ambient_light)) {
+            return Err("background and ambient_light must be finite and >= 0".into());
+        }
+        let cam = &self.camera;
+        if !(cam.look_from.is_finite() && cam.look_at.is_finite() && cam.up.is_finite()) {
+            return Err("camera look_from, look_at and up must be finite".into());
+        }
+        if self.spheres.iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
+            || self.planes.iter().any(|p| !p.point.is_finite() || !p.normal.is_finite())
+        {
+            return Err("sphere and plane coordinates must be finite".into());
+        }
         Ok(())
     }
 }

@@ -1,0 +1,175 @@
+//! Bad input through the command line: every file of the corpora (the tracer's tests/corpus/obj,
+//! and tests/corpus/experiments and tests/corpus/scenes here) gets exit code 2 and a message that
+//! names the file and what is wrong, or (the OBJ files that load) exit 0 with warnings. Never a
+//! panic.
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+
+fn corpus(kind: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus").join(kind)
+}
+
+fn obj_corpus() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tracer/tests/corpus/obj")
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// Runs `cullbench args`, asserts exit 2 and that stderr names `file` and says each of `words`.
+fn expect_error(args: &[&str], file: &str, words: &[&str]) {
+    let o = bin().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?} should exit 2:\n{err}");
+    assert!(err.starts_with("cullbench: error: "), "{args:?}: {err}");
+    assert!(err.contains(file), "{args:?}: the message should name {file}:\n{err}");
+    for w in words {
+        assert!(err.contains(w), "{args:?}: the message should say {w:?}:\n{err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+const EXPERIMENTS: &[(&str, &[&str])] = &[
+    ("angle_nan.toml", &["modes[1].angle_deg", "NaN is outside (0, 180]"]),
+    ("angle_over_180.toml", &["modes[1].angle_deg", "180.5 is outside (0, 180]"]),
+    ("angle_zero.toml", &["modes[1].angle_deg", "0 is outside (0, 180]"]),
+    ("generated_unknown.toml", &["meshes[0]", "generated:cube:10", "unknown generated mesh"]),
+    ("height_negative.toml", &["line 3, column 10", "expected u32"]),
+    ("kernel_unknown.toml", &["kernels[0]", "unknown kernel \"gpu\""]),
+    ("mesh_bad_obj.toml", &["index_past_end.obj:4:", "a face uses vertex 4"]),
+    ("mesh_missing.toml", &["meshes[0]", "no/such/mesh.obj does not exist"]),
+    ("mode_twice.toml", &["mode none is listed twice"]),
+    ("no_meshes.toml", &["key `meshes`", "at least one mesh"]),
+    ("no_modes.toml", &["key `modes`", "at least one mode"]),
+    ("not_utf8.toml", &["not UTF-8 text"]),
+    ("quick_width_zero.toml", &["key `quick.width`", "at least 1x1"]),
+    ("repetitions_negative.toml", &["key `repetitions`", "-1 must be at least 1"]),
+    ("scene_bad.toml", &["negative_radius.toml", "radius", "must be positive"]),
+    ("scene_missing.toml", &["key `scene`", "no-such-scene.toml does not exist"]),
+    ("syntax_line3.toml", &["line 3, column 9"]),
+    ("syntax_unclosed.toml", &["line 2", "unclosed array"]),
+    ("unknown_key.toml", &["line 3, column 1", "unknown field `colour`"]),
+    ("unknown_mode.toml", &["modes[0].mode", "unknown mode \"sideways\""]),
+    ("unknown_mode_key.toml", &["unknown field `angle`"]),
+    ("warmup_negative.toml", &["key `warmup`", "-1 must be 0 or more"]),
+    ("width_zero.toml", &["key `width`", "at least 1x1"]),
+    ("wrong_type_meshes.toml", &["line 1", "expected a sequence"]),
+    ("wrong_type_width.toml", &["line 3", "invalid type: string \"wide\""]),
+];
+
+const SCENES: &[(&str, &[&str])] = &[
+    ("camera_degenerate.toml", &["look_from equals look_at"]),
+    ("camera_up_zero.toml", &["camera.up must not be zero"]),
+    ("center_two_numbers.toml", &["line 2, column 10", "expected an array of length 3"]),
+    ("light_nan.toml", &["key `lights[0].position[1]`", "not a finite number"]),
+    ("light_negative.toml", &["light 0", "must be finite and >= 0"]),
+    ("negative_radius.toml", &["sphere 0", "must be positive"]),
+    ("syntax.toml", &["line 1, column 8"]),
+    ("transparency_over_1.toml", &["material \"m\"", "must be in [0, 1]"]),
+    ("unknown_frame.toml", &["line 1, column 9", "unknown variant `galaxy`"]),
+    ("unknown_key.toml", &["line 3, column 1", "unknown field `shadows`"]),
+    ("unknown_material.toml", &["spheres[0]", "unknown material \"velvet\""]),
+];
+
+#[test]
+fn every_corpus_file_has_an_expectation() {
+    let names = |t: &[(&str, &[&str])]| t.iter().map(|e| e.0.to_string()).collect::<Vec<_>>();
+    assert_eq!(files(&corpus("experiments")), names(EXPERIMENTS));
+    assert_eq!(files(&corpus("scenes")), names(SCENES));
+}
+
+#[test]
+fn bad_experiment_files_exit_2_naming_file_and_key() {
+    let out = tmpdir("bad-input", "experiments");
+    for &(file, words) in EXPERIMENTS {
+        let p = corpus("experiments").join(file);
+        let o = out.join(file);
+        expect_error(&["run", p.to_str().unwrap(), "--out", o.to_str().unwrap()], file, words);
+        // Nothing was measured, so nothing may pretend to be a result.
+        assert!(!o.join("summary.csv").exists(), "{file}: a failed run left a summary");
+    }
+}
+
+#[test]
+fn bad_scene_files_exit_2_naming_file_and_key() {
+    let out = tmpdir("bad-input", "scenes");
+    let mesh = repo().join("meshes/dolphin.obj");
+    for &(file, words) in SCENES {
+        let p = corpus("scenes").join(file);
+        let png = out.join("x.png");
+        let args = [
+            "render",
+            "--mesh",
+            mesh.to_str().unwrap(),
+            "--scene",
+            p.to_str().unwrap(),
+            "--width",
+            "8",
+            "--height",
+            "6",
+        ];
+        let mut args = args.to_vec();
+        args.extend(["--out", png.to_str().unwrap()]);
+        expect_error(&args, file, words);
+        assert!(!png.exists(), "{file}: an image was written for a bad scene");
+    }
+}
+
+#[test]
+fn bad_obj_files_exit_2_in_stats_render_and_run() {
+    let out = tmpdir("bad-input", "obj");
+    for file in files(&obj_corpus()) {
+        let p = obj_corpus().join(&file);
+        let ps = p.to_str().unwrap();
+        let loads = file == "warnings.obj" || file == "odd_but_valid.obj";
+        let stats = bin().args(["stats", ps]).output().unwrap();
+        let png = out.join("x.png");
+        let render =
+            bin().args(["render", "--mesh", ps, "--width", "8", "--height", "6", "--out"]).arg(&png).output().unwrap();
+        for (what, o) in [("stats", &stats), ("render", &render)] {
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(!err.contains("panicked"), "{what} {file}: {err}");
+            if loads {
+                assert_eq!(o.status.code(), Some(0), "{what} {file}: {err}");
+            } else {
+                assert_eq!(o.status.code(), Some(2), "{what} {file}: {err}");
+                assert!(err.contains(&format!("cullbench: error: {ps}")), "{what} {file}: {err}");
+            }
+        }
+        if file == "warnings.obj" {
+            let err = String::from_utf8_lossy(&stats.stderr);
+            assert_eq!(err.matches("cullbench: warning: ").count(), 7, "{err}");
+            assert!(err.contains("2 zero-area triangles dropped"), "{err}");
+        }
+        let _ = std::fs::remove_file(&png);
+    }
+}
+
+#[test]
+fn unwritable_output_folders_exit_2() {
+    let d = tmpdir("bad-input", "unwritable");
+    // A regular file where a folder must go: refused whoever runs the test (root included).
+    let file = d.join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let exp = repo().join("experiments/smoke.toml");
+    let exp = exp.to_str().unwrap();
+    let below = file.join("out");
+    for out in [&file, &below] {
+        let o = out.to_str().unwrap();
+        expect_error(&["run", exp, "--out", o], o, &["cannot create the output folder"]);
+    }
+    let png = below.join("x.png");
+    let mesh = repo().join("meshes/dolphin.obj");
+    expect_error(
+        &["render", "--mesh", mesh.to_str().unwrap(), "--width", "8", "--height", "6", "--out", png.to_str().unwrap()],
+        png.to_str().unwrap(),
+        &["cannot write the image"],
+    );
+    expect_error(&["meshgen", "--out", below.to_str().unwrap()], below.to_str().unwrap(), &["cannot create"]);
+}
