@@ -43,6 +43,10 @@ pub struct CompareArgs {
     /// Relative growth of a cell's time ratio that counts as a regression (if beyond noise).
     #[arg(long, default_value_t = 0.10)]
     pub time_tolerance: f64,
+    /// Judge counters and images only; show ratios without judging them (for CI on shared
+    /// machines, where wall time is noise).
+    #[arg(long)]
+    pub no_timing: bool,
     /// md or csv.
     #[arg(long, default_value = "md")]
     pub format: String,
@@ -73,6 +77,9 @@ pub struct RunArgs {
     /// After the run, compare it with this run folder (as `cullbench compare`).
     #[arg(long)]
     pub baseline: Option<PathBuf>,
+    /// With --baseline: judge counters and images only (as `compare --no-timing`).
+    #[arg(long, requires = "baseline")]
+    pub no_timing: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -135,6 +142,12 @@ pub enum KernelArg {
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TriangleTestArg {
+    Mt,
+    Watertight,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AngleFormArg {
     /// The paper's: normalise, dot product, acos, compare degrees.
     Acos,
@@ -159,6 +172,9 @@ pub struct RenderArgs {
     /// Brute-force kernel: one triangle at a time, or 8 per step (AVX2).
     #[arg(long, value_enum, default_value = "scalar")]
     pub kernel: KernelArg,
+    /// Full ray/triangle test: Möller–Trumbore (the paper's) or watertight (Woop et al. 2013).
+    #[arg(long, value_enum, default_value = "mt")]
+    pub triangle_test: TriangleTestArg,
     #[arg(long, default_value_t = 320)]
     pub width: u32,
     #[arg(long, default_value_t = 240)]
@@ -196,11 +212,22 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Stats(a) => crate::mesh_cmds::stats(&a),
         Command::Meshgen(a) => crate::mesh_cmds::meshgen(&a),
         Command::Run(a) => {
-            crate::run_cmd::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref(), a.baseline.as_deref())
+            let tol = if a.no_timing { f64::INFINITY } else { 0.10 };
+            crate::run_cmd::run(
+                &a.file,
+                a.out,
+                a.resume,
+                a.quick,
+                a.shard.as_deref(),
+                a.baseline.as_deref().map(|b| (b, tol)),
+            )
         }
         Command::Reproduce(a) => crate::run_cmd::reproduce(a.out, a.quick, a.resume),
         Command::Merge(a) => crate::run_cmd::merge(&a.dirs, &a.out),
         Command::Report(a) => crate::run_cmd::report(&a.dir),
-        Command::Compare(a) => crate::compare::run(&a.baseline, &a.new, a.time_tolerance, &a.format),
+        Command::Compare(a) => {
+            let tol = if a.no_timing { f64::INFINITY } else { a.time_tolerance };
+            crate::compare::run(&a.baseline, &a.new, tol, &a.format)
+        }
     }
 }

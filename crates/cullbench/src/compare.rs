@@ -159,11 +159,18 @@ pub fn compare_dirs(base: &Path, new: &Path, time_tolerance: f64) -> Result<(Vec
 
 pub fn markdown(rows: &[CompareRow], base: &Path, new: &Path, tol: f64) -> String {
     let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
+    let timing = if tol.is_finite() {
+        format!(
+            "a ratio (cell time over its reference's) regresses when it grows by more than {:.0} % and the 95 % intervals do not overlap",
+            100.0 * tol
+        )
+    } else {
+        "ratios are shown but not judged (--no-timing)".into()
+    };
     let mut s = format!(
-        "# cullbench compare\n\nbaseline `{}` against new `{}`. Counters must be equal; images are diffed pixel by pixel; a ratio (cell time over its reference's) regresses when it grows by more than {:.0} % and the 95 % intervals do not overlap.\n\n| experiment | mesh | mode | verdict | ratio baseline | ratio new | change | pixels differing | counters changed |\n|---|---|---|---|---:|---:|---:|---:|---|\n",
+        "# cullbench compare\n\nbaseline `{}` against new `{}`. Counters must be equal; images are diffed pixel by pixel; {timing}.\n\n| experiment | mesh | mode | verdict | ratio baseline | ratio new | change | pixels differing | counters changed |\n|---|---|---|---|---:|---:|---:|---:|---|\n",
         base.display(),
         new.display(),
-        100.0 * tol
     );
     for r in rows {
         let _ = writeln!(
@@ -185,6 +192,7 @@ pub fn markdown(rows: &[CompareRow], base: &Path, new: &Path, tol: f64) -> Strin
     s
 }
 
+/// `tol = f64::INFINITY` judges counters and images only (`--no-timing`).
 pub fn run(base: &Path, new: &Path, tol: f64, format: &str) -> Result<ExitCode> {
     if !(tol >= 0.0) {
         bail!("--time-tolerance {tol}: must be 0 or more");

@@ -5,6 +5,7 @@
 use anyhow::{Context, Result, anyhow, bail};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+use tracer::render::TriangleTest;
 use tracer::{AngleForm, CullMode, Kernel};
 
 fn d_reference() -> String {
@@ -56,6 +57,9 @@ pub struct ExperimentFile {
     pub paper: Option<String>,
     /// Brute-force kernels to run every mode with: `scalar` (the paper's algorithm) and/or `simd`.
     pub kernels: Option<Vec<String>>,
+    /// Full ray/triangle test of every cell: `mt` (Möller–Trumbore, the paper's; default) or
+    /// `watertight` (Woop, Benthin and Wald 2013).
+    pub triangle_test: Option<String>,
     /// What `--quick` changes.
     pub quick: Option<QuickSpec>,
 }
@@ -98,6 +102,7 @@ pub struct Experiment {
     pub modes: Vec<CullMode>,
     /// Kernels, each running every mode (the BVH once, with the first).
     pub kernels: Vec<Kernel>,
+    pub triangle_test: TriangleTest,
     pub width: u32,
     pub height: u32,
     pub max_depth: Option<u32>,
@@ -263,6 +268,11 @@ impl Experiment {
         if kernels.is_empty() {
             bail!("{p}: key `kernels`: give at least one kernel");
         }
+        let triangle_test = match f.triangle_test.as_deref() {
+            None => TriangleTest::MollerTrumbore,
+            Some(t) => TriangleTest::parse(t)
+                .ok_or_else(|| anyhow!("{p}: key `triangle_test`: unknown test {t:?} (mt or watertight)"))?,
+        };
         // Both settings are checked whichever runs, so that a file's `[quick]` section cannot
         // hide a mistake until somebody first runs it with --quick.
         let q = f.quick.unwrap_or(QUICK_DEFAULT);
@@ -318,6 +328,7 @@ impl Experiment {
             meshes,
             modes,
             kernels,
+            triangle_test,
             width,
             height,
             max_depth: f.max_depth,

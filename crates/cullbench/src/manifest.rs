@@ -30,6 +30,10 @@ pub struct Manifest {
     pub quick: bool,
     /// `K/N` when this run is one shard of a sweep.
     pub shard: String,
+    /// The full ray/triangle test (`mt` or `watertight`); absent in runs made before it existed,
+    /// which all used `mt`.
+    #[serde(default)]
+    pub triangle_test: String,
 }
 
 pub fn now_rfc3339() -> String {

@@ -1,11 +1,12 @@
 //! `cullbench render`: one mesh, one mode, one image; wall time and counters.
 
-use crate::cli::{AngleFormArg, KernelArg, ModeArg, RenderArgs};
+use crate::cli::{AngleFormArg, KernelArg, ModeArg, RenderArgs, TriangleTestArg};
 use crate::{scene_file, source};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::process::ExitCode;
 use std::time::Instant;
+use tracer::render::TriangleTest;
 use tracer::{AngleForm, Counters, CullMode, Kernel, PreparedMesh, Renderer};
 
 #[derive(Serialize)]
@@ -47,6 +48,7 @@ struct RenderReport {
     angle_deg: Option<f32>,
     angle_form: Option<&'static str>,
     kernel: &'static str,
+    triangle_test: &'static str,
     width: u32,
     height: u32,
     threads: usize,
@@ -101,7 +103,11 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
         KernelArg::Scalar => Kernel::Scalar,
         KernelArg::Simd => Kernel::Simd,
     };
-    let prep = PreparedMesh::with_kernel(&mesh, mode, kernel)
+    let test = match a.triangle_test {
+        TriangleTestArg::Mt => TriangleTest::MollerTrumbore,
+        TriangleTestArg::Watertight => TriangleTest::Watertight,
+    };
+    let prep = PreparedMesh::with_options(&mesh, mode, kernel, test)
         .map_err(|e| anyhow::anyhow!("--mode {} --kernel {}: {e}", mode.name(), kernel.name()))?;
     let preprocess_s = t0.elapsed().as_secs_f64();
 
@@ -134,6 +140,7 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
             _ => None,
         },
         kernel: prep.kernel.name(),
+        triangle_test: prep.test.name(),
         width: a.width,
         height: a.height,
         threads: renderer.threads(),
@@ -157,7 +164,7 @@ fn print_text(r: &RenderReport) {
         _ => r.mode.to_string(),
     };
     println!("mesh        {} ({} triangles)", r.mesh, r.triangles);
-    println!("mode        {mode} ({} kernel)", r.kernel);
+    println!("mode        {mode} ({} kernel, {} triangle test)", r.kernel, r.triangle_test);
     println!("image       {}x{} -> {}", r.width, r.height, r.out);
     println!("threads     {}", r.threads);
     println!("render      {:.4} s", r.time_s);

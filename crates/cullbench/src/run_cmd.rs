@@ -33,15 +33,15 @@ fn report_outcome(name: &str, out: &Path, o: &runner::RunOutcome) -> ExitCode {
     }
 }
 
-/// `cullbench run`; with `baseline`, the finished run is then compared with it (exit 1 if either
-/// the run or the comparison found a difference).
+/// `cullbench run`; with `baseline` (a folder and a time tolerance), the finished run is then
+/// compared with it (exit 1 if either the run or the comparison found a difference).
 pub fn run(
     file: &Path,
     out: Option<PathBuf>,
     resume: bool,
     quick: bool,
     shard: Option<&str>,
-    baseline: Option<&Path>,
+    baseline: Option<(&Path, f64)>,
 ) -> Result<ExitCode> {
     let exp = Experiment::load(file, quick)?;
     let shard = shard.map(parse_shard).transpose()?;
@@ -50,8 +50,8 @@ pub fn run(
     let code = report_outcome(&exp.name, &out, &o);
     match baseline {
         None => Ok(code),
-        Some(base) => {
-            let cmp = crate::compare::run(base, &out, 0.10, "md")?;
+        Some((base, tol)) => {
+            let cmp = crate::compare::run(base, &out, tol, "md")?;
             Ok(if code != ExitCode::SUCCESS { code } else { cmp })
         }
     }

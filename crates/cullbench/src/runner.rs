@@ -216,6 +216,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     manifest.height = exp.height;
     manifest.repetitions = exp.repetitions;
     manifest.warmup = exp.warmup;
+    manifest.triangle_test = exp.triangle_test.name().into();
     manifest.quick = opts.quick;
     manifest.shard = opts.shard.map(|(k, n)| format!("{k}/{n}")).unwrap_or_default();
 
@@ -319,7 +320,8 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         for (k, (mode, kernel)) in cells.iter().enumerate() {
             progress.detail(format!("{slug} {}: counting pass", labels[k]));
             let t0 = Instant::now();
-            let prep = PreparedMesh::with_kernel(&mesh, *mode, *kernel).map_err(anyhow::Error::msg)?;
+            let prep =
+                PreparedMesh::with_options(&mesh, *mode, *kernel, exp.triangle_test).map_err(anyhow::Error::msg)?;
             let pre_s = t0.elapsed().as_secs_f64();
             counted.push(renderer.render(&scene, &mesh, &prep, true));
             preps.push((prep, pre_s));

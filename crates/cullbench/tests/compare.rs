@@ -102,3 +102,31 @@ fn compare_reports_each_kind_of_change() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("nothing"));
 }
+
+/// CI's regression gate: a fresh smoke run has exactly the committed baseline's counters and
+/// images (results/baseline/smoke, see its README). Timing is not judged (`--no-timing`).
+#[test]
+fn committed_smoke_baseline_still_holds() {
+    let d = tmpdir("baseline");
+    let new = d.join("smoke");
+    assert!(smoke(&new, None).status.success());
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../results/baseline/smoke");
+    let (code, out) = compare(&base, &new, &["--no-timing"]);
+    assert_eq!(code, Some(0), "the smoke run moved away from results/baseline/smoke:\n{out}");
+    assert!(out.contains("ratios are shown but not judged"), "{out}");
+    assert!(out.contains("4 cells compared, 0 with a difference."), "{out}");
+    // And the same comparison through `run --baseline`.
+    let again = d.join("again");
+    let exp = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/smoke.toml");
+    let o = bin()
+        .arg("run")
+        .arg(exp)
+        .arg("--out")
+        .arg(&again)
+        .arg("--baseline")
+        .arg(&base)
+        .arg("--no-timing")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+}

@@ -59,14 +59,14 @@ fn stats_are_exact_on_small_meshes() {
     assert!((f(&s[2], "longest_side_avg") - 5f64.sqrt()).abs() < 1e-6);
     assert!((f(&s[2], "neighbors_avg") - 1.5).abs() < 1e-12);
 
-    assert_eq!(s[3]["triangles"], 2);
+    // The zero-area face is dropped by the loader (and counted): one triangle is left.
+    assert_eq!(s[3]["triangles"], 1);
     assert_eq!(s[3]["vertices"], 6);
     assert_eq!(s[3]["degenerate"], 1);
     assert_eq!(s[3]["unreferenced"], 2, "vertices 5 and 6 are unused");
     assert_eq!(s[3]["duplicate_positions"], 1);
-    assert!((f(&s[3], "neighbors_avg") - 1.0).abs() < 1e-12);
-    // Longest sides: sqrt(2) for the good triangle, 2 for the degenerate one.
-    assert!((f(&s[3], "longest_side_avg") - (2f64.sqrt() + 2.0) / 2.0).abs() < 1e-6);
+    assert!((f(&s[3], "neighbors_avg") - 0.5).abs() < 1e-12);
+    assert!((f(&s[3], "longest_side_avg") - 2f64.sqrt()).abs() < 1e-6);
     for key in
         ["file", "triangles", "vertices", "longest_side_avg", "neighbors_avg", "bbox_min", "bbox_max", "degenerate"]
     {

@@ -95,7 +95,7 @@ fn errors_exit_2_and_name_the_cause() {
     expect_error(&["render", "--mesh", bad.to_str().unwrap(), "--out", out], "bad.obj");
     let empty = tmp("empty.obj");
     std::fs::write(&empty, "# nothing\n").unwrap();
-    expect_error(&["render", "--mesh", empty.to_str().unwrap(), "--out", out], "no faces");
+    expect_error(&["render", "--mesh", empty.to_str().unwrap(), "--out", out], "no `v` or `f` lines");
     let mesh = write_octahedron("errors");
     let m = mesh.to_str().unwrap();
     expect_error(&["render", "--mesh", m, "--mode", "sideways", "--out", out], "sideways");

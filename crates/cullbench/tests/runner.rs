@@ -209,6 +209,76 @@ fn resume_finishes_only_the_missing_cells() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot resume"));
 }
 
+/// Rows in a summary.csv that may be mid-rename: a missing file counts as 0 rows.
+fn rows_now(p: &Path) -> usize {
+    std::fs::read_to_string(p).map(|t| t.lines().count().saturating_sub(1)).unwrap_or(0)
+}
+
+/// A sweep killed with SIGKILL at several points (before any cell, right after a mesh's cells were
+/// written, in the middle of a mesh) and resumed each time ends with every cell exactly once, the
+/// same deterministic values as an uninterrupted run, finished cells kept as they were, and CSVs
+/// that parse after every kill.
+#[test]
+fn sigkill_at_several_points_then_resume_loses_and_duplicates_nothing() {
+    let d = tmpdir("sigkill");
+    let exp = d.join("four.toml");
+    std::fs::write(
+        &exp,
+        "meshes = [\"generated:sphere:600\", \"generated:sphere:1200\", \"generated:sphere:2400\", \"generated:sphere:4800\"]\n\
+         modes = [{ mode = \"none\" }, { mode = \"distance\" }]\nwidth = 40\nheight = 30\nrepetitions = 3\nwarmup = 1\n",
+    )
+    .unwrap();
+    let e = exp.to_str().unwrap();
+    let (full, part) = (d.join("full"), d.join("part"));
+    run(&["run", e, "--out", full.to_str().unwrap()]);
+    let summary = part.join("summary.csv");
+    // (rows to wait for before killing, extra delay): at the start; just after the first mesh's
+    // two cells; 40 ms into the third mesh.
+    let points: [(usize, u64); 3] = [(0, 30), (2, 0), (4, 40)];
+    let mut kept: Vec<Row> = Vec::new();
+    for (i, &(rows, delay_ms)) in points.iter().enumerate() {
+        let mut args = vec!["run", e, "--out", part.to_str().unwrap()];
+        if i > 0 {
+            args.push("--resume");
+        }
+        let mut child = bin().args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
+        let t0 = std::time::Instant::now();
+        while rows_now(&summary) < rows && t0.elapsed() < std::time::Duration::from_secs(60) {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        child.kill().unwrap(); // SIGKILL on Unix: no destructor, no flush, no clean-up runs.
+        child.wait().unwrap();
+        // Whatever was on disk at the kill parses, holds each cell at most once, and keeps every
+        // cell an earlier attempt had finished, with the same measured time.
+        if summary.exists() {
+            let now = read_rows(&summary);
+            let mut seen = std::collections::HashSet::new();
+            for r in &now {
+                assert!(seen.insert((r["mesh"].clone(), r["mode"].clone())), "duplicate cell after kill {i}");
+            }
+            for old in &kept {
+                assert_eq!(cell(&now, &old["mesh"], &old["mode"])["time_median_s"], old["time_median_s"], "kill {i}");
+            }
+            let mut raw = csv::Reader::from_path(part.join("raw.csv")).unwrap();
+            assert!(raw.records().all(|r| r.is_ok()), "raw.csv after kill {i}");
+            kept = now;
+        }
+    }
+    assert!(kept.len() < 8, "the sweep finished before the last kill: the test did not interrupt it");
+    run(&["run", e, "--out", part.to_str().unwrap(), "--resume"]);
+    let resumed = read_rows(&summary);
+    assert_same_cells(&read_rows(&full.join("summary.csv")), &resumed);
+    for old in &kept {
+        assert_eq!(cell(&resumed, &old["mesh"], &old["mode"])["time_median_s"], old["time_median_s"]);
+    }
+    let raw: Vec<Row> = read_rows(&part.join("raw.csv"));
+    assert_eq!(raw.len(), 8 * 3, "one raw row per cell and repetition");
+}
+
 #[test]
 fn shards_merge_into_the_full_run() {
     let d = tmpdir("shards");

@@ -119,7 +119,7 @@ fn brute_closest_hit(c: &mut Criterion) {
     let mut g = c.benchmark_group("brute_closest_hit");
     g.throughput(Throughput::Elements((tris.len() * rays.len()) as u64));
     fn run<P: Predicate>(b: &mut criterion::Bencher, tris: &TriangleSoA, pred: P, rays: &[Ray]) {
-        let k = BruteForce { tris, pred };
+        let k = BruteForce::new(tris, pred);
         b.iter(|| {
             let mut hits = 0u32;
             for r in rays {

@@ -12,6 +12,7 @@
 
 use crate::brute::{BruteForce, MeshAccel};
 use crate::bvh::Bvh;
+use crate::bvh::traverse::BvhWith;
 use crate::camera::CameraBasis;
 use crate::counters::{Counters, NoStats, Stats};
 use crate::cull::{
@@ -22,7 +23,7 @@ use crate::ray::{Hit, NO_HIT_ID, ObjectId, Ray, RayKind};
 use crate::scene::Scene;
 use crate::shapes::{intersect_plane, intersect_sphere};
 use crate::simd::{SimdBrute, SimdPred};
-use crate::triangle::TriangleSoA;
+use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA, Watertight};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -62,6 +63,35 @@ pub struct PreparedMesh {
     /// The Embree scene (mode `embree` only).
     #[cfg(feature = "embree")]
     pub embree: Option<std::sync::Arc<crate::embree::EmbreeMesh>>,
+    /// The full ray/triangle test of the brute-force kernels and the BVH (Embree has its own).
+    pub test: TriangleTest,
+}
+
+/// Which full ray/triangle test a render uses (see [`crate::triangle`]); chosen once per render.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum TriangleTest {
+    /// Möller–Trumbore, the paper's test (not watertight).
+    #[default]
+    MollerTrumbore,
+    /// Woop, Benthin and Wald 2013.
+    Watertight,
+}
+
+impl TriangleTest {
+    pub fn name(self) -> &'static str {
+        match self {
+            TriangleTest::MollerTrumbore => MollerTrumbore::NAME,
+            TriangleTest::Watertight => Watertight::NAME,
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<TriangleTest> {
+        match s {
+            "mt" | "moller-trumbore" => Some(TriangleTest::MollerTrumbore),
+            "watertight" => Some(TriangleTest::Watertight),
+            _ => None,
+        }
+    }
 }
 
 impl PreparedMesh {
@@ -93,11 +123,22 @@ impl PreparedMesh {
             bvh,
             #[cfg(feature = "embree")]
             embree: None,
+            test: TriangleTest::MollerTrumbore,
         }
     }
 
     /// As [`PreparedMesh::new`] with a chosen kernel; the SIMD kernel needs AVX2.
     pub fn with_kernel(mesh: &Mesh, mode: CullMode, kernel: Kernel) -> Result<PreparedMesh, String> {
+        Self::with_options(mesh, mode, kernel, TriangleTest::MollerTrumbore)
+    }
+
+    /// As [`PreparedMesh::with_kernel`] with a chosen full triangle test.
+    pub fn with_options(
+        mesh: &Mesh,
+        mode: CullMode,
+        kernel: Kernel,
+        test: TriangleTest,
+    ) -> Result<PreparedMesh, String> {
         if kernel == Kernel::Simd && !crate::simd::simd_available() {
             return Err("the simd kernel needs AVX2, which this CPU does not have".into());
         }
@@ -106,12 +147,81 @@ impl PreparedMesh {
         }
         let mut p = PreparedMesh::new(mesh, mode);
         p.kernel = kernel;
+        p.test = test;
         #[cfg(feature = "embree")]
         if mode == CullMode::Embree {
             p.embree = Some(std::sync::Arc::new(crate::embree::EmbreeMesh::build(&mesh.positions, &mesh.indices)?));
         }
         Ok(p)
     }
+
+    /// Calls `v.visit` with this mesh's kernel for its mode and kernel: the one place a
+    /// `CullMode` becomes a concrete, monomorphised [`MeshAccel`] (once per render or query batch,
+    /// never per ray). `mesh` must be the mesh this was prepared from.
+    pub fn with_accel<V: AccelVisitor>(&self, mesh: &Mesh, v: V) -> V::Output {
+        match self.test {
+            TriangleTest::MollerTrumbore => self.with_accel_for::<MollerTrumbore, V>(mesh, v),
+            TriangleTest::Watertight => self.with_accel_for::<Watertight, V>(mesh, v),
+        }
+    }
+
+    fn with_accel_for<T: TriTest, V: AccelVisitor>(&self, mesh: &Mesh, v: V) -> V::Output {
+        let prep = self;
+        let test = T::default();
+        let tris = &prep.tris;
+        if prep.kernel == Kernel::Simd && !matches!(prep.mode, CullMode::Bvh | CullMode::Embree) {
+            let pred = match prep.mode {
+                CullMode::None => SimdPred::None,
+                CullMode::Angle { angle_deg, form: AngleForm::Acos } => SimdPred::AngleAcos { angle_deg },
+                CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
+                    SimdPred::AngleCosine { k: AngleCosine::new(angle_deg).k }
+                }
+                CullMode::Distance => SimdPred::Distance { reach_sq: &prep.reach_sq },
+                CullMode::Sphere => {
+                    let [cx, cy, cz] = &prep.sphere_c;
+                    SimdPred::Sphere { cx, cy, cz, r: &prep.sphere_r }
+                }
+                CullMode::Bvh | CullMode::Embree => unreachable!(),
+            };
+            assert!(crate::simd::simd_available(), "PreparedMesh::with_kernel checks for AVX2");
+            return v.visit(&SimdBrute { tris, pred, test });
+        }
+        match prep.mode {
+            CullMode::None => v.visit(&BruteForce { tris, pred: NoCull, test }),
+            CullMode::Angle { angle_deg, form: AngleForm::Acos } => {
+                v.visit(&BruteForce { tris, pred: AngleAcos { angle_deg }, test })
+            }
+            CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
+                v.visit(&BruteForce { tris, pred: AngleCosine::new(angle_deg), test })
+            }
+            CullMode::Distance => v.visit(&BruteForce { tris, pred: DistanceCull { reach_sq: &prep.reach_sq }, test }),
+            CullMode::Sphere => {
+                let [cx, cy, cz] = &prep.sphere_c;
+                let pred = SphereCull { cx, cy, cz, r: &prep.sphere_r };
+                v.visit(&BruteForce { tris, pred, test })
+            }
+            CullMode::Bvh => match &prep.bvh {
+                Some(bvh) => v.visit(&BvhWith { bvh, test }),
+                None => v.visit(&BvhWith { bvh: &Bvh::build(&mesh.positions, &mesh.indices), test }),
+            },
+            #[cfg(feature = "embree")]
+            CullMode::Embree => match &prep.embree {
+                Some(e) => v.visit(e.as_ref()),
+                None => panic!("mode embree: prepare the mesh with PreparedMesh::with_kernel"),
+            },
+            #[cfg(not(feature = "embree"))]
+            CullMode::Embree => {
+                panic!("mode embree: this build has no `embree` feature (PreparedMesh::with_kernel reports it)")
+            }
+        }
+    }
+}
+
+/// What [`PreparedMesh::with_accel`] calls with the concrete kernel (a generic closure, which
+/// Rust closures cannot be).
+pub trait AccelVisitor {
+    type Output;
+    fn visit<A: MeshAccel>(self, accel: &A) -> Self::Output;
 }
 
 /// A rendered image with its primary-ray ID buffer and, from a counting render, the counters and a
@@ -148,54 +258,19 @@ impl Renderer {
     /// Renders `scene` with `mesh` under the prepared mode. With `count`, the render also returns
     /// exact counters (a counting render is slower; time renders with `count = false`).
     pub fn render(&self, scene: &Scene, mesh: &Mesh, prep: &PreparedMesh, count: bool) -> Frame {
-        let tris = &prep.tris;
-        if prep.kernel == Kernel::Simd && !matches!(prep.mode, CullMode::Bvh | CullMode::Embree) {
-            let pred = match prep.mode {
-                CullMode::None => SimdPred::None,
-                CullMode::Angle { angle_deg, form: AngleForm::Acos } => SimdPred::AngleAcos { angle_deg },
-                CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
-                    SimdPred::AngleCosine { k: AngleCosine::new(angle_deg).k }
-                }
-                CullMode::Distance => SimdPred::Distance { reach_sq: &prep.reach_sq },
-                CullMode::Sphere => {
-                    let [cx, cy, cz] = &prep.sphere_c;
-                    SimdPred::Sphere { cx, cy, cz, r: &prep.sphere_r }
-                }
-                CullMode::Bvh | CullMode::Embree => unreachable!(),
-            };
-            assert!(crate::simd::simd_available(), "PreparedMesh::with_kernel checks for AVX2");
-            return self.run(scene, mesh, &SimdBrute { tris, pred }, count);
+        struct Render<'a> {
+            renderer: &'a Renderer,
+            scene: &'a Scene,
+            mesh: &'a Mesh,
+            count: bool,
         }
-        match prep.mode {
-            CullMode::None => self.run(scene, mesh, &BruteForce { tris, pred: NoCull }, count),
-            CullMode::Angle { angle_deg, form: AngleForm::Acos } => {
-                self.run(scene, mesh, &BruteForce { tris, pred: AngleAcos { angle_deg } }, count)
-            }
-            CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
-                self.run(scene, mesh, &BruteForce { tris, pred: AngleCosine::new(angle_deg) }, count)
-            }
-            CullMode::Distance => {
-                self.run(scene, mesh, &BruteForce { tris, pred: DistanceCull { reach_sq: &prep.reach_sq } }, count)
-            }
-            CullMode::Sphere => {
-                let [cx, cy, cz] = &prep.sphere_c;
-                let pred = SphereCull { cx, cy, cz, r: &prep.sphere_r };
-                self.run(scene, mesh, &BruteForce { tris, pred }, count)
-            }
-            CullMode::Bvh => match &prep.bvh {
-                Some(bvh) => self.run(scene, mesh, bvh, count),
-                None => self.run(scene, mesh, &Bvh::build(&mesh.positions, &mesh.indices), count),
-            },
-            #[cfg(feature = "embree")]
-            CullMode::Embree => match &prep.embree {
-                Some(e) => self.run(scene, mesh, e.as_ref(), count),
-                None => panic!("mode embree: prepare the mesh with PreparedMesh::with_kernel"),
-            },
-            #[cfg(not(feature = "embree"))]
-            CullMode::Embree => {
-                panic!("mode embree: this build has no `embree` feature (PreparedMesh::with_kernel reports it)")
+        impl AccelVisitor for Render<'_> {
+            type Output = Frame;
+            fn visit<A: MeshAccel>(self, accel: &A) -> Frame {
+                self.renderer.run(self.scene, self.mesh, accel, self.count)
             }
         }
+        prep.with_accel(mesh, Render { renderer: self, scene, mesh, count })
     }
 
     fn run<A: MeshAccel>(&self, scene: &Scene, mesh: &Mesh, accel: &A, count: bool) -> Frame {

@@ -1,6 +1,6 @@
 //! The SIMD brute-force kernel: 8 triangles per step (AVX2) over the structure-of-arrays layout,
-//! for every brute-force culling mode. The predicate gives a lane mask; the full Möller–Trumbore
-//! test runs only on steps where some lane passed.
+//! for every brute-force culling mode and both full tests. The predicate gives a lane mask; the
+//! full test (Möller–Trumbore or the watertight one) runs only on steps where some lane passed.
 //!
 //! Hot-kernel rules for this file: no allocation, no `dyn`, no `Result`, no logging or locking per
 //! ray. The kernel is chosen once per render ([`crate::render::Kernel`]); AVX2 is detected at run
@@ -18,7 +18,7 @@ use crate::brute::{MeshAccel, TriHit};
 use crate::counters::Stats;
 use crate::cull::angle_acos_pass;
 use crate::ray::Ray;
-use crate::triangle::TriangleSoA;
+use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA, WatertightRay, intersect_watertight};
 use glam::Vec3;
 
 /// Whether this CPU runs the SIMD kernel (AVX2).
@@ -48,13 +48,15 @@ pub enum SimdPred<'a> {
     Sphere { cx: &'a [f32], cy: &'a [f32], cz: &'a [f32], r: &'a [f32] },
 }
 
-/// Brute force, 8 triangles per step. Construct only when [`simd_available`] is true.
-pub struct SimdBrute<'a> {
+/// Brute force, 8 triangles per step, with full test `T`. Construct only when [`simd_available`]
+/// is true.
+pub struct SimdBrute<'a, T = MollerTrumbore> {
     pub tris: &'a TriangleSoA,
     pub pred: SimdPred<'a>,
+    pub test: T,
 }
 
-impl MeshAccel for SimdBrute<'_> {
+impl<T: TriTest> MeshAccel for SimdBrute<'_, T> {
     #[inline]
     fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
         // SAFETY: a SimdBrute is only built after `simd_available()` returned true.
@@ -183,7 +185,7 @@ mod avx2 {
     /// The predicate's pass mask for lanes `i..i+8` (bit per lane), before the valid-lane mask.
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn pred_bits(k: &SimdBrute<'_>, o: Vec3, d: Vec3, ov: &V3, dv: &V3, v0: &V3, i: usize) -> u32 {
+    unsafe fn pred_bits<T>(k: &SimdBrute<'_, T>, o: Vec3, d: Vec3, ov: &V3, dv: &V3, v0: &V3, i: usize) -> u32 {
         unsafe {
             match k.pred {
                 SimdPred::None => 0xFF,
@@ -262,9 +264,96 @@ mod avx2 {
         }
     }
 
+    /// The watertight test on 8 lanes, in the same operations and order as
+    /// `triangle::intersect_watertight`: `(u, v, t, hit bits)` with `t_min < t < t_max`. Lanes of
+    /// `pass` with an edge function of exactly 0 (the scalar test's double-precision fallback) are
+    /// redone by the scalar test, so every lane equals it.
+    #[inline]
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn intersect<S: Stats>(
-        k: &SimdBrute<'_>,
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn woop(
+        wr: &WatertightRay,
+        tr: &TriangleSoA,
+        i: usize,
+        pass: u32,
+        v0: &V3,
+        t_min: f32,
+        t_max: f32,
+    ) -> (__m256, __m256, __m256, u32) {
+        unsafe {
+            let ov = splat3(wr.origin);
+            let v1 = load3_tail(&tr.v1[0], &tr.v1[1], &tr.v1[2], i);
+            let v2 = load3_tail(&tr.v2[0], &tr.v2[1], &tr.v2[2], i);
+            let (a, b, c) = (sub3(v0, &ov), sub3(&v1, &ov), sub3(&v2, &ov));
+            let comp = |v: &V3, k: usize| match k {
+                0 => v.x,
+                1 => v.y,
+                _ => v.z,
+            };
+            let [kx, ky, kz] = wr.k;
+            let (sx, sy, sz) = (_mm256_set1_ps(wr.shear[0]), _mm256_set1_ps(wr.shear[1]), _mm256_set1_ps(wr.shear[2]));
+            let shear = |v: &V3, k: usize, s: __m256| _mm256_sub_ps(comp(v, k), _mm256_mul_ps(s, comp(v, kz)));
+            let (ax, ay) = (shear(&a, kx, sx), shear(&a, ky, sy));
+            let (bx, by) = (shear(&b, kx, sx), shear(&b, ky, sy));
+            let (cx, cy) = (shear(&c, kx, sx), shear(&c, ky, sy));
+            let u = _mm256_sub_ps(_mm256_mul_ps(cx, by), _mm256_mul_ps(cy, bx));
+            let v = _mm256_sub_ps(_mm256_mul_ps(ax, cy), _mm256_mul_ps(ay, cx));
+            let w = _mm256_sub_ps(_mm256_mul_ps(bx, ay), _mm256_mul_ps(by, ax));
+            let zero = _mm256_setzero_ps();
+            let any_zero = _mm256_or_ps(
+                _mm256_or_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(u, zero), _mm256_cmp_ps::<_CMP_EQ_OQ>(v, zero)),
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(w, zero),
+            );
+            let neg = _mm256_or_ps(
+                _mm256_or_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(u, zero), _mm256_cmp_ps::<_CMP_LT_OQ>(v, zero)),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(w, zero),
+            );
+            let pos = _mm256_or_ps(
+                _mm256_or_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(u, zero), _mm256_cmp_ps::<_CMP_GT_OQ>(v, zero)),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(w, zero),
+            );
+            let det = _mm256_add_ps(_mm256_add_ps(u, v), w);
+            let (az, bz, cz) =
+                (_mm256_mul_ps(sz, comp(&a, kz)), _mm256_mul_ps(sz, comp(&b, kz)), _mm256_mul_ps(sz, comp(&c, kz)));
+            let t_scaled =
+                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(u, az), _mm256_mul_ps(v, bz)), _mm256_mul_ps(w, cz));
+            let inv = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+            let t = _mm256_mul_ps(t_scaled, inv);
+            let (bu, bv) = (_mm256_mul_ps(v, inv), _mm256_mul_ps(w, inv));
+            let mut m = _mm256_andnot_ps(_mm256_and_ps(neg, pos), _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_set1_ps(t_min)));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(t_max)));
+            let mut hit = bits(m);
+            let mut redo = bits(any_zero) & pass;
+            if redo == 0 {
+                return (bu, bv, t, hit);
+            }
+            let (mut ua, mut va, mut ta) = ([0f32; W], [0f32; W], [0f32; W]);
+            _mm256_storeu_ps(ua.as_mut_ptr(), bu);
+            _mm256_storeu_ps(va.as_mut_ptr(), bv);
+            _mm256_storeu_ps(ta.as_mut_ptr(), t);
+            while redo != 0 {
+                let l = redo.trailing_zeros() as usize;
+                redo &= redo - 1;
+                let j = i + l;
+                let p0 = Vec3::new(tr.v0x[j], tr.v0y[j], tr.v0z[j]);
+                let p1 = Vec3::new(tr.v1[0][j], tr.v1[1][j], tr.v1[2][j]);
+                let p2 = Vec3::new(tr.v2[0][j], tr.v2[1][j], tr.v2[2][j]);
+                match intersect_watertight(wr, p0, p1, p2, t_min, t_max) {
+                    Some((tt, uu, vv)) => {
+                        hit |= 1 << l;
+                        (ta[l], ua[l], va[l]) = (tt, uu, vv);
+                    }
+                    None => hit &= !(1 << l),
+                }
+            }
+            (_mm256_loadu_ps(ua.as_ptr()), _mm256_loadu_ps(va.as_ptr()), _mm256_loadu_ps(ta.as_ptr()), hit)
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn intersect<T: TriTest, S: Stats>(
+        k: &SimdBrute<'_, T>,
         ray: &Ray,
         t_min: f32,
         t_max: f32,
@@ -274,6 +363,7 @@ mod avx2 {
         let n = tr.len();
         let (o, d) = (ray.origin, ray.dir);
         let (ov, dv) = unsafe { (splat3(o), splat3(d)) };
+        let wr = WatertightRay::new(o, d);
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
         let mut i = 0;
@@ -283,9 +373,13 @@ mod avx2 {
             let pass = unsafe { pred_bits(k, o, d, &ov, &dv, &v0, i) } & valid;
             if pass != 0 {
                 stats.triangle_tests_add(pass.count_ones() as u64);
-                let e1 = unsafe { load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i) };
-                let e2 = unsafe { load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i) };
-                let (u, v, t, hit) = unsafe { mt(&ov, &dv, &v0, &e1, &e2, t_min, t_best) };
+                let (u, v, t, hit) = if T::WATERTIGHT {
+                    unsafe { woop(&wr, tr, i, pass, &v0, t_min, t_best) }
+                } else {
+                    let e1 = unsafe { load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i) };
+                    let e2 = unsafe { load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i) };
+                    unsafe { mt(&ov, &dv, &v0, &e1, &e2, t_min, t_best) }
+                };
                 let mut m = hit & pass;
                 if m != 0 {
                     let (mut ua, mut va, mut ta) = ([0f32; W], [0f32; W], [0f32; W]);
@@ -315,8 +409,8 @@ mod avx2 {
     }
 
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn occluded<S: Stats>(
-        k: &SimdBrute<'_>,
+    pub(super) unsafe fn occluded<T: TriTest, S: Stats>(
+        k: &SimdBrute<'_, T>,
         ray: &Ray,
         t_min: f32,
         t_max: f32,
@@ -327,6 +421,7 @@ mod avx2 {
         let (o, d) = (ray.origin, ray.dir);
         let (ov, dv) = unsafe { (splat3(o), splat3(d)) };
         let culls = !matches!(k.pred, SimdPred::None);
+        let wr = WatertightRay::new(o, d);
         let mut i = 0;
         while i < n {
             let valid = valid_bits(n, i);
@@ -334,9 +429,13 @@ mod avx2 {
             let pass = unsafe { pred_bits(k, o, d, &ov, &dv, &v0, i) } & valid;
             let mut hit = 0;
             if pass != 0 {
-                let e1 = unsafe { load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i) };
-                let e2 = unsafe { load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i) };
-                hit = unsafe { mt(&ov, &dv, &v0, &e1, &e2, t_min, t_max) }.3 & pass;
+                hit = if T::WATERTIGHT {
+                    unsafe { woop(&wr, tr, i, pass, &v0, t_min, t_max) }.3 & pass
+                } else {
+                    let e1 = unsafe { load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i) };
+                    let e2 = unsafe { load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i) };
+                    unsafe { mt(&ov, &dv, &v0, &e1, &e2, t_min, t_max) }.3 & pass
+                };
             }
             if hit != 0 {
                 // The scalar kernel stops at the first hit: count what it would have counted.

@@ -4,10 +4,18 @@
 //! anything called per ray. Per-triangle data is precomputed once per render (`TriangleSoA::new`,
 //! cold) in structure-of-arrays layout.
 //!
-//! Choice of test: Möller–Trumbore without back-face culling, the test the paper's brute-force
-//! tracer and the C anchors use. It is not watertight: a ray through a shared edge can, in rare
-//! rounding cases, miss both triangles. That is identical for every culling mode (the pre-tests
-//! only decide *whether* this test runs), so it cannot make two modes' images differ.
+//! Two full tests, chosen once per render through the [`TriTest`] type parameter:
+//! - [`MollerTrumbore`] (the default): without back-face culling, the test the paper's brute-force
+//!   tracer and the C anchors use. It is not watertight: of rays aimed exactly at shared edges and
+//!   vertices of closed meshes, 1.2 to 4 % pass between the triangles (tests/watertight.rs). That is
+//!   identical for every culling mode (the pre-tests only decide *whether* this test runs), so it
+//!   cannot make two modes' images differ, only let a ray through a closed mesh.
+//! - [`Watertight`]: Woop, Benthin and Wald, "Watertight Ray/Triangle Intersection" (JCGT 2013):
+//!   the ray is sheared so that it runs along +z and the three edge functions are evaluated on the
+//!   triangle's own vertices, so two triangles sharing an edge compute the same edge function with
+//!   opposite signs and no ray passes between them; an edge function of exactly 0 is recomputed in
+//!   double precision, as in the paper. It reads the vertices themselves (not `v0 + e1`, which
+//!   would round differently in each triangle), hence the `v1`/`v2` arrays.
 
 use glam::Vec3;
 
@@ -24,6 +32,9 @@ pub struct TriangleSoA {
     pub e2x: Vec<f32>,
     pub e2y: Vec<f32>,
     pub e2z: Vec<f32>,
+    /// The second and third vertices themselves, per coordinate (`[x, y, z]`), for [`Watertight`].
+    pub v1: [Vec<f32>; 3],
+    pub v2: [Vec<f32>; 3],
 }
 
 impl TriangleSoA {
@@ -40,6 +51,8 @@ impl TriangleSoA {
             e2x: Vec::with_capacity(n),
             e2y: Vec::with_capacity(n),
             e2z: Vec::with_capacity(n),
+            v1: [Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n)],
+            v2: [Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n)],
         };
         for tri in indices {
             let a = positions[tri[0] as usize];
@@ -56,6 +69,10 @@ impl TriangleSoA {
             s.e2x.push(e2.x);
             s.e2y.push(e2.y);
             s.e2z.push(e2.z);
+            for k in 0..3 {
+                s.v1[k].push(b[k]);
+                s.v2[k].push(c[k]);
+            }
         }
         s
     }
@@ -84,6 +101,163 @@ impl TriangleSoA {
     pub fn e2(&self, i: usize) -> Vec3 {
         Vec3::new(self.e2x[i], self.e2y[i], self.e2z[i])
     }
+
+    /// The first vertex's coordinates as an array (`[x, y, z]` slices), as [`Watertight`] reads them.
+    #[inline(always)]
+    pub fn v0_arrays(&self) -> [&[f32]; 3] {
+        [&self.v0x, &self.v0y, &self.v0z]
+    }
+}
+
+/// A full ray/triangle test, chosen once per render as a type parameter of the kernels.
+pub trait TriTest: Copy + Default + Send + Sync + 'static {
+    /// Per-ray values computed once before the triangle loop.
+    type Ray: Copy;
+    /// Whether this is [`Watertight`] (the SIMD kernel branches on it at compile time).
+    const WATERTIGHT: bool;
+    const NAME: &'static str;
+    fn prepare(origin: Vec3, dir: Vec3) -> Self::Ray;
+    /// Triangle `i` of `tris` (whose first vertex `v0` the caller has loaded already).
+    fn test(
+        r: &Self::Ray,
+        origin: Vec3,
+        dir: Vec3,
+        tris: &TriangleSoA,
+        i: usize,
+        v0: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)>;
+}
+
+/// Möller–Trumbore ([`intersect_triangle`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MollerTrumbore;
+
+impl TriTest for MollerTrumbore {
+    type Ray = ();
+    const WATERTIGHT: bool = false;
+    const NAME: &'static str = "mt";
+    #[inline(always)]
+    fn prepare(_: Vec3, _: Vec3) {}
+    #[inline(always)]
+    fn test(
+        _: &(),
+        origin: Vec3,
+        dir: Vec3,
+        tris: &TriangleSoA,
+        i: usize,
+        v0: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)> {
+        intersect_triangle(origin, dir, v0, tris.e1(i), tris.e2(i), t_min, t_max)
+    }
+}
+
+/// Woop, Benthin and Wald's watertight test ([`intersect_watertight`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Watertight;
+
+impl TriTest for Watertight {
+    type Ray = WatertightRay;
+    const WATERTIGHT: bool = true;
+    const NAME: &'static str = "watertight";
+    #[inline(always)]
+    fn prepare(origin: Vec3, dir: Vec3) -> WatertightRay {
+        WatertightRay::new(origin, dir)
+    }
+    #[inline(always)]
+    fn test(
+        r: &WatertightRay,
+        _: Vec3,
+        _: Vec3,
+        tris: &TriangleSoA,
+        i: usize,
+        v0: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)> {
+        let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
+        let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
+        intersect_watertight(r, v0, v1, v2, t_min, t_max)
+    }
+}
+
+/// The per-ray part of the watertight test: the axis the ray runs most along (`kz`), the other two
+/// (`kx`, `ky`, swapped when the ray runs along -kz so that winding is kept), and the shear.
+#[derive(Clone, Copy, Debug)]
+pub struct WatertightRay {
+    pub origin: Vec3,
+    pub k: [usize; 3],
+    /// `(dir[kx] / dir[kz], dir[ky] / dir[kz], 1 / dir[kz])`.
+    pub shear: [f32; 3],
+}
+
+impl WatertightRay {
+    #[inline(always)]
+    pub fn new(origin: Vec3, dir: Vec3) -> Self {
+        let a = dir.abs();
+        let kz = if a.x >= a.y && a.x >= a.z {
+            0
+        } else if a.y >= a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if dir[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let sz = 1.0 / dir[kz];
+        WatertightRay { origin, k: [kx, ky, kz], shear: [dir[kx] / dir[kz], dir[ky] / dir[kz], sz] }
+    }
+}
+
+/// The watertight test: `(t, u, v)` with `u`, `v` the weights of the second and third vertices
+/// (as [`intersect_triangle`] gives them) when `t_min < t < t_max`. Two-sided; a ray through an
+/// edge or vertex hits at least one of the triangles that share it.
+#[inline(always)]
+pub fn intersect_watertight(
+    r: &WatertightRay,
+    v0: Vec3,
+    v1: Vec3,
+    v2: Vec3,
+    t_min: f32,
+    t_max: f32,
+) -> Option<(f32, f32, f32)> {
+    let [kx, ky, kz] = r.k;
+    let [sx, sy, sz] = r.shear;
+    let a = v0 - r.origin;
+    let b = v1 - r.origin;
+    let c = v2 - r.origin;
+    let ax = a[kx] - sx * a[kz];
+    let ay = a[ky] - sy * a[kz];
+    let bx = b[kx] - sx * b[kz];
+    let by = b[ky] - sy * b[kz];
+    let cx = c[kx] - sx * c[kz];
+    let cy = c[ky] - sy * c[kz];
+    let mut u = cx * by - cy * bx;
+    let mut v = ax * cy - ay * cx;
+    let mut w = bx * ay - by * ax;
+    if u == 0.0 || v == 0.0 || w == 0.0 {
+        let (ax, ay, bx, by, cx, cy) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
+        u = (cx * by - cy * bx) as f32;
+        v = (ax * cy - ay * cx) as f32;
+        w = (bx * ay - by * ax) as f32;
+    }
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
+    let inv = 1.0 / det;
+    let t = t_scaled * inv;
+    if t > t_min && t < t_max { Some((t, v * inv, w * inv)) } else { None }
 }
 
 /// Möller–Trumbore: the hit `(t, u, v)` of the ray `origin + t dir` with the triangle

@@ -33,7 +33,7 @@ fn soup(n: usize, seed: u64) -> Mesh {
 /// those are counted and must stay rare.
 fn check(mesh: &Mesh, rays: usize, seed: u64) -> (usize, usize) {
     let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
-    let brute = BruteForce { tris: &tris, pred: NoCull };
+    let brute = BruteForce::new(&tris, NoCull);
     let bvh = Bvh::build(&mesh.positions, &mesh.indices);
     assert!(bvh.depth() <= tracer::bvh::MAX_DEPTH);
     let (lo, hi) = mesh.bounds();
@@ -118,5 +118,5 @@ fn bvh_of_one_triangle_and_of_coincident_triangles() {
     let bvh = Bvh::build(&same.positions, &same.indices);
     let r = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
     assert_eq!(bvh.intersect(&r, 0.0, f32::INFINITY, &mut NoStats).unwrap().3, 0);
-    assert_eq!(BruteForce { tris: &tris, pred: NoCull }.intersect(&r, 0.0, f32::INFINITY, &mut NoStats).unwrap().3, 0);
+    assert_eq!(BruteForce::new(&tris, NoCull).intersect(&r, 0.0, f32::INFINITY, &mut NoStats).unwrap().3, 0);
 }

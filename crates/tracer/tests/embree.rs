@@ -17,7 +17,7 @@ use tracer::{CullMode, Kernel, PreparedMesh, Ray, Renderer, Scene};
 fn embree_finds_the_same_surfaces_as_brute_force() {
     let mesh = torus(Vec3::ZERO, 1.0, 0.35, 48, 24);
     let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
-    let brute = BruteForce { tris: &tris, pred: NoCull };
+    let brute = BruteForce::new(&tris, NoCull);
     let e = EmbreeMesh::build(&mesh.positions, &mesh.indices).unwrap();
     let mut rng = SplitMix64::new(21);
     let (mut n, mut other_triangle, mut occ_disagree, mut hits) = (0, 0, 0, 0);

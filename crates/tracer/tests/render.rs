@@ -3,7 +3,8 @@
 
 use glam::Vec3;
 use tracer::procedural::{torus, uv_sphere};
-use tracer::{AngleForm, CullMode, Frame, Mesh, PreparedMesh, Renderer, Scene};
+use tracer::render::TriangleTest;
+use tracer::{AngleForm, CullMode, Frame, Kernel, Mesh, PreparedMesh, Renderer, Scene};
 
 const W: u32 = 48;
 const H: u32 = 36;
@@ -84,27 +85,52 @@ fn angle_180_is_identical_to_none_and_angle_30_is_not() {
     }
 }
 
+/// Every mode, kernel and triangle test: 1 and 2 threads, and two separate runs, give the same
+/// image, primary IDs and counters; the timed (non-counting) render draws the same picture.
 #[test]
-fn one_and_two_threads_give_identical_frames_and_counters() {
+fn one_and_two_threads_and_two_runs_give_identical_frames_and_counters() {
     let mesh = torus_mesh();
     let scene = glass_scene_for(&mesh);
     let (r1, r2) = (Renderer::new(1).unwrap(), Renderer::new(2).unwrap());
-    for mode in [
+    let mut modes = vec![
         CullMode::None,
         CullMode::Distance,
         CullMode::Sphere,
         CullMode::Bvh,
         CullMode::Angle { angle_deg: 30.0, form: AngleForm::Acos },
         CullMode::Angle { angle_deg: 30.0, form: AngleForm::Cosine },
-    ] {
-        let a = render(&r1, &scene, &mesh, mode, true);
-        let b = render(&r2, &scene, &mesh, mode, true);
-        assert_eq!(a, b, "{mode:?}");
-        // And the timed (non-counting) render draws the same picture.
-        let c = render(&r2, &scene, &mesh, mode, false);
-        assert_eq!(a.rgb, c.rgb, "{mode:?}");
-        assert_eq!(a.primary_ids, c.primary_ids, "{mode:?}");
+    ];
+    if cfg!(feature = "embree") {
+        modes.push(CullMode::Embree);
     }
+    let mut kernels = vec![Kernel::Scalar];
+    if tracer::simd::simd_available() {
+        kernels.push(Kernel::Simd);
+    }
+    let mut checked = 0;
+    for mode in modes {
+        for &kernel in &kernels {
+            if kernel == Kernel::Simd && matches!(mode, CullMode::Bvh | CullMode::Embree) {
+                continue;
+            }
+            for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight] {
+                let what = format!("{mode:?} {kernel:?} {test:?}");
+                let prep = PreparedMesh::with_options(&mesh, mode, kernel, test).unwrap();
+                let a = r1.render(&scene, &mesh, &prep, true);
+                let b = r2.render(&scene, &mesh, &prep, true);
+                assert_eq!(a, b, "1 and 2 threads: {what}");
+                // A second run from scratch: a new preparation and a new thread pool.
+                let again = PreparedMesh::with_options(&mesh, mode, kernel, test).unwrap();
+                let c = Renderer::new(2).unwrap().render(&scene, &mesh, &again, true);
+                assert_eq!(a, c, "two runs: {what}");
+                let d = r2.render(&scene, &mesh, &prep, false);
+                assert_eq!((&a.rgb, &a.primary_ids), (&d.rgb, &d.primary_ids), "timed render: {what}");
+                assert!(a.counters.is_some_and(|c| c.rays_total() > 0), "{what}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 12, "{checked}");
 }
 
 #[test]

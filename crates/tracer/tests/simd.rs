@@ -6,9 +6,10 @@ use tracer::brute::{BruteForce, MeshAccel};
 use tracer::counters::Counters;
 use tracer::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull, bounding_spheres, reach_sq};
 use tracer::procedural::torus;
+use tracer::render::TriangleTest;
 use tracer::rng::SplitMix64;
 use tracer::simd::{SimdBrute, SimdPred, simd_available};
-use tracer::triangle::TriangleSoA;
+use tracer::triangle::{MollerTrumbore, TriTest, TriangleSoA, Watertight};
 use tracer::{AngleForm, CullMode, Kernel, Mesh, PreparedMesh, Ray, Renderer, Scene};
 
 fn rays(mesh: &Mesh, n: usize, seed: u64) -> Vec<(Ray, f32)> {
@@ -30,9 +31,21 @@ fn rays(mesh: &Mesh, n: usize, seed: u64) -> Vec<(Ray, f32)> {
         .collect()
 }
 
-fn compare<P: Predicate>(mesh: &Mesh, scalar: P, simd: SimdPred<'_>, tris: &TriangleSoA, what: &str) {
-    let a = BruteForce { tris, pred: scalar };
-    let b = SimdBrute { tris, pred: simd };
+fn compare<P: Predicate + Copy>(mesh: &Mesh, scalar: P, simd: SimdPred<'_>, tris: &TriangleSoA, what: &str) {
+    compare_with(mesh, scalar, simd, tris, MollerTrumbore, what);
+    compare_with(mesh, scalar, simd, tris, Watertight, &format!("{what} (watertight)"));
+}
+
+fn compare_with<P: Predicate, T: TriTest>(
+    mesh: &Mesh,
+    scalar: P,
+    simd: SimdPred<'_>,
+    tris: &TriangleSoA,
+    test: T,
+    what: &str,
+) {
+    let a = BruteForce { tris, pred: scalar, test };
+    let b = SimdBrute { tris, pred: simd, test };
     let (mut ca, mut cb) = (Counters::default(), Counters::default());
     let mut hits = 0;
     for (k, (r, t_max)) in rays(mesh, 3000, 11).iter().enumerate() {
@@ -99,8 +112,11 @@ fn simd_frames_equal_scalar_frames() {
         CullMode::Sphere,
         CullMode::Angle { angle_deg: 30.0, form: AngleForm::Cosine },
     ] {
-        let a = r.render(&scene, &mesh, &PreparedMesh::with_kernel(&mesh, mode, Kernel::Scalar).unwrap(), true);
-        let b = r.render(&scene, &mesh, &PreparedMesh::with_kernel(&mesh, mode, Kernel::Simd).unwrap(), true);
-        assert_eq!(a, b, "{mode:?}");
+        for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight] {
+            let prep = |k| PreparedMesh::with_options(&mesh, mode, k, test).unwrap();
+            let a = r.render(&scene, &mesh, &prep(Kernel::Scalar), true);
+            let b = r.render(&scene, &mesh, &prep(Kernel::Simd), true);
+            assert_eq!(a, b, "{mode:?} {test:?}");
+        }
     }
 }

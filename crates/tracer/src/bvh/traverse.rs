@@ -21,8 +21,14 @@ use super::{Bvh, MAX_DEPTH, Node};
 use crate::brute::{MeshAccel, TriHit};
 use crate::counters::Stats;
 use crate::ray::Ray;
-use crate::triangle::intersect_triangle;
+use crate::triangle::{MollerTrumbore, TriTest};
 use glam::Vec3A;
+
+/// The BVH with a chosen full test `T` (`Bvh` itself is the BVH with Möller–Trumbore).
+pub struct BvhWith<'a, T> {
+    pub bvh: &'a Bvh,
+    pub test: T,
+}
 
 /// Relative slack on the best-distance bound when pruning boxes (see the header).
 pub const PRUNE_SLACK: f32 = 1.0 + 1e-4;
@@ -48,7 +54,20 @@ fn slab(node: &Node, o: Vec3A, inv: Vec3A, t_min: f32, t_max: f32) -> Option<f32
 }
 
 impl MeshAccel for Bvh {
+    #[inline]
     fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
+        BvhWith { bvh: self, test: MollerTrumbore }.intersect(ray, t_min, t_max, stats)
+    }
+    #[inline]
+    fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
+        BvhWith { bvh: self, test: MollerTrumbore }.occluded(ray, t_min, t_max, stats)
+    }
+}
+
+impl<T: TriTest> MeshAccel for BvhWith<'_, T> {
+    fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
+        let bvh = self.bvh;
+        let tr = T::prepare(ray.origin, ray.dir);
         let o = ray.origin;
         let (oa, inv) = (Vec3A::from(o), Vec3A::from(ray.dir.recip()));
         // Far children waiting, with the distance at which the ray enters them.
@@ -57,21 +76,20 @@ impl MeshAccel for Bvh {
         let mut node = 0usize;
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
-        if slab(&self.nodes[0], oa, inv, t_min, t_best).is_none() {
+        if slab(&bvh.nodes[0], oa, inv, t_min, t_best).is_none() {
             stats.node_visit();
             return None;
         }
         loop {
             stats.node_visit();
-            let n = &self.nodes[node];
+            let n = &bvh.nodes[node];
             if n.count > 0 {
                 for k in n.first as usize..(n.first + n.count) as usize {
                     stats.triangle_test();
-                    let id = self.tri_ids[k];
+                    let id = bvh.tri_ids[k];
                     // Inclusive at the current best distance, so a tie can go to the lower index.
                     let limit = if best.is_some() { t_best.next_up() } else { t_best };
-                    let (v0, e1, e2) = (self.tris.v0(k), self.tris.e1(k), self.tris.e2(k));
-                    if let Some((t, u, v)) = intersect_triangle(o, ray.dir, v0, e1, e2, t_min, limit) {
+                    if let Some((t, u, v)) = T::test(&tr, o, ray.dir, &bvh.tris, k, bvh.tris.v0(k), t_min, limit) {
                         let better = match best {
                             None => true,
                             Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
@@ -85,8 +103,8 @@ impl MeshAccel for Bvh {
                 }
             } else {
                 let (a, b) = (n.first as usize, n.first as usize + 1);
-                let ta = slab(&self.nodes[a], oa, inv, t_min, t_best * PRUNE_SLACK);
-                let tb = slab(&self.nodes[b], oa, inv, t_min, t_best * PRUNE_SLACK);
+                let ta = slab(&bvh.nodes[a], oa, inv, t_min, t_best * PRUNE_SLACK);
+                let tb = slab(&bvh.nodes[b], oa, inv, t_min, t_best * PRUNE_SLACK);
                 match (ta, tb) {
                     (Some(x), Some(y)) => {
                         let (near, far, t_far) = if x <= y { (a, b, y) } else { (b, a, x) };
@@ -124,6 +142,8 @@ impl MeshAccel for Bvh {
     }
 
     fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
+        let bvh = self.bvh;
+        let tr = T::prepare(ray.origin, ray.dir);
         let o = ray.origin;
         let (oa, inv) = (Vec3A::from(o), Vec3A::from(ray.dir.recip()));
         let mut stack = [0u32; MAX_DEPTH + 2];
@@ -132,7 +152,7 @@ impl MeshAccel for Bvh {
         sp += 1;
         while sp > 0 {
             sp -= 1;
-            let n = &self.nodes[stack[sp] as usize];
+            let n = &bvh.nodes[stack[sp] as usize];
             stats.node_visit();
             if slab(n, oa, inv, t_min, t_max * PRUNE_SLACK).is_none() {
                 continue;
@@ -140,8 +160,7 @@ impl MeshAccel for Bvh {
             if n.count > 0 {
                 for k in n.first as usize..(n.first + n.count) as usize {
                     stats.triangle_test();
-                    let (v0, e1, e2) = (self.tris.v0(k), self.tris.e1(k), self.tris.e2(k));
-                    if intersect_triangle(o, ray.dir, v0, e1, e2, t_min, t_max).is_some() {
+                    if T::test(&tr, o, ray.dir, &bvh.tris, k, bvh.tris.v0(k), t_min, t_max).is_some() {
                         stats.triangle_hit();
                         return true;
                     }
