@@ -59,7 +59,17 @@ pub struct CompareRow {
 /// Compares two folders; returns the rows and whether anything regressed.
 pub fn compare_dirs(base: &Path, new: &Path, time_tolerance: f64) -> Result<(Vec<CompareRow>, bool)> {
     let (a, b) = (load(base)?, load(new)?);
-    let key = |r: &SummaryRow| (r.experiment.clone(), r.mesh.clone(), r.mode.clone());
+    // Cells match by experiment, mesh and mode; when each side holds one experiment and their
+    // names differ (two files with the same cells, say `x.toml` and `x-variant.toml`), by mesh and
+    // mode alone.
+    let names = |v: &[(SummaryRow, PathBuf)]| {
+        let mut n: Vec<String> = v.iter().map(|(r, _)| r.experiment.clone()).collect();
+        n.dedup();
+        n
+    };
+    let (na, nb) = (names(&a), names(&b));
+    let by_name = !(na.len() == 1 && nb.len() == 1 && na != nb);
+    let key = |r: &SummaryRow| (if by_name { r.experiment.clone() } else { String::new() }, r.mesh.clone(), r.mode.clone());
     let mut rows = Vec::new();
     let mut bad = false;
     for (ra, da) in &a {

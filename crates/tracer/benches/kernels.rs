@@ -17,7 +17,7 @@ use tracer::cull::{
 use tracer::procedural::uv_sphere;
 use tracer::rng::SplitMix64;
 use tracer::simd::{SimdBrute, SimdPred, simd_available};
-use tracer::triangle::{TriangleSoA, intersect_triangle};
+use tracer::triangle::{MollerTrumbore, TriangleSoA, WatertightRay, intersect_triangle, intersect_watertight};
 use tracer::{Mesh, Ray};
 
 /// A 3,966-triangle sphere (the SunFlower's count) and rays from a camera-like origin at it.
@@ -49,6 +49,20 @@ fn per_test(c: &mut Criterion) {
                 for i in 0..n {
                     hits += intersect_triangle(r.origin, r.dir, tris.v0(i), tris.e1(i), tris.e2(i), 0.0, f32::INFINITY)
                         .is_some() as u32;
+                }
+            }
+            black_box(hits)
+        })
+    });
+    g.bench_function("watertight", |b| {
+        b.iter(|| {
+            let mut hits = 0u32;
+            for r in &rays {
+                let wr = WatertightRay::new(r.origin, r.dir);
+                for i in 0..n {
+                    let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
+                    let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
+                    hits += intersect_watertight(&wr, tris.v0(i), v1, v2, 0.0, f32::INFINITY).is_some() as u32;
                 }
             }
             black_box(hits)
@@ -135,7 +149,7 @@ fn brute_closest_hit(c: &mut Criterion) {
     g.bench_function("sphere", |b| run(b, &tris, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &radii }, &rays));
     if simd_available() {
         let simd = |b: &mut criterion::Bencher, pred: SimdPred<'_>| {
-            let k = SimdBrute { tris: &tris, pred };
+            let k = SimdBrute { tris: &tris, pred, test: MollerTrumbore };
             b.iter(|| {
                 let mut hits = 0u32;
                 for r in &rays {

@@ -118,6 +118,7 @@ pub trait TriTest: Copy + Default + Send + Sync + 'static {
     const NAME: &'static str;
     fn prepare(origin: Vec3, dir: Vec3) -> Self::Ray;
     /// Triangle `i` of `tris` (whose first vertex `v0` the caller has loaded already).
+    #[allow(clippy::too_many_arguments)]
     fn test(
         r: &Self::Ray,
         origin: Vec3,
