@@ -69,7 +69,8 @@ pub fn compare_dirs(base: &Path, new: &Path, time_tolerance: f64) -> Result<(Vec
     };
     let (na, nb) = (names(&a), names(&b));
     let by_name = !(na.len() == 1 && nb.len() == 1 && na != nb);
-    let key = |r: &SummaryRow| (if by_name { r.experiment.clone() } else { String::new() }, r.mesh.clone(), r.mode.clone());
+    let key =
+        |r: &SummaryRow| (if by_name { r.experiment.clone() } else { String::new() }, r.mesh.clone(), r.mode.clone());
     let mut rows = Vec::new();
     let mut bad = false;
     for (ra, da) in &a {

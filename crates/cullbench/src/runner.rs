@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use tracer::render::TriangleTest;
 use tracer::{CullMode, Frame, Kernel, PreparedMesh, Renderer};
 
 /// One timing sample.
@@ -104,6 +105,19 @@ pub struct SummaryRow {
     pub tests_image: String,
     /// Measurement warnings, separated by "; ".
     pub warnings: String,
+    /// The cost model (scalar brute-force cells with the Möller–Trumbore test and reference
+    /// `none`; see `tracer::calibrate`): this mode's predicate cost, the full test's cost on any
+    /// triangle and on a triangle that passed the predicate, ns per (ray, triangle) on one thread,
+    /// measured on this mesh after the timed rounds; and the predicted ratio to `none`,
+    /// `(pred x cull_tests + full_after_pass x triangle_tests) / (full x triangle_tests of none)`.
+    #[serde(default)]
+    pub cost_pred_ns: Option<f64>,
+    #[serde(default)]
+    pub cost_full_ns: Option<f64>,
+    #[serde(default)]
+    pub cost_full_after_pass_ns: Option<f64>,
+    #[serde(default)]
+    pub predicted_ratio: Option<f64>,
 }
 
 pub struct RunOptions {
@@ -480,7 +494,43 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
                 diff_image,
                 tests_image,
                 warnings: warnings.join("; "),
+                cost_pred_ns: None,
+                cost_full_ns: None,
+                cost_full_after_pass_ns: None,
+                predicted_ratio: None,
             });
+        }
+        // The cost model's per-test costs, measured on this mesh now that its timings are done.
+        let model_cells: Vec<usize> = (0..m)
+            .filter(|&k| {
+                let (mode, kernel) = cells[k];
+                kernel == Kernel::Scalar
+                    && exp.triangle_test == TriangleTest::MollerTrumbore
+                    && !matches!(mode, CullMode::Bvh | CullMode::Embree)
+                    && cells[ref_of[k]].0 == CullMode::None
+            })
+            .collect();
+        if !model_cells.is_empty() {
+            progress.detail(format!("{slug}: per-test costs for the cost model"));
+            let modes: Vec<CullMode> = model_cells.iter().map(|&k| cells[k].0).collect();
+            // About 4 million (ray, triangle) pairs per timed pass.
+            let target_rays = (4_000_000 / st.triangles.max(1)).max(64);
+            let costs = tracer::calibrate::measure(&mesh, &scene.camera, &modes, target_rays);
+            let first = rows.len() - m;
+            for &k in &model_cells {
+                let ref_tests = rows[first + ref_of[k]].triangle_tests as f64;
+                let Some(&(_, pred, after)) = costs.modes.iter().find(|c| c.0 == cells[k].0) else { continue };
+                let after = after.unwrap_or(costs.full_ns);
+                let predicted = {
+                    let r = &rows[first + k];
+                    (pred * r.cull_tests as f64 + after * r.triangle_tests as f64) / (costs.full_ns * ref_tests)
+                };
+                let r = &mut rows[first + k];
+                r.cost_pred_ns = Some(pred);
+                r.cost_full_ns = Some(costs.full_ns);
+                r.cost_full_after_pass_ns = Some(after);
+                r.predicted_ratio = Some(predicted);
+            }
         }
         write_csv(&raw_path, &raw)?;
         write_csv(&summary_path, &rows)?;

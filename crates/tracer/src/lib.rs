@@ -9,6 +9,7 @@
 //! - [`shapes`]: sphere and plane intersection;
 //! - [`render`]: the shading path and the parallel, deterministic frame loop;
 //! - [`counters`]: exact ray and test counters, compiled out of timed renders;
+//! - [`calibrate`]: per-test costs on a mesh's own triangles, for the runner's cost model;
 //! - [`rng`]: a tiny seeded generator for tests and procedural meshes (no entropy anywhere).
 //!
 //! Conventions: right-handed, y up, counter-clockwise front faces (shading is two-sided, so winding
@@ -17,6 +18,7 @@
 
 pub mod brute;
 pub mod bvh;
+pub mod calibrate;
 pub mod camera;
 pub mod counters;
 pub mod cull;

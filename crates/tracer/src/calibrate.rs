@@ -1,0 +1,141 @@
+//! Per-test costs of the scalar kernel, measured on a mesh's own triangles and a camera's primary
+//! rays, for the runner's cost model (cold code: it allocates and times loops; nothing here runs
+//! inside a render).
+//!
+//! The model (issue 5): a brute-force cell's time ratio to `none` is predicted as
+//! `(c_pred x cull tests + c_full' x full tests) / (c_full x full tests of none)`, from the cell's
+//! exact counters and the costs measured here, on the scalar kernel's own loop
+//! (`BruteForce::intersect` over the camera's primary rays): `c_full` is the `none` kernel's time
+//! per (ray, triangle); `c_full'` is Möller–Trumbore timed alone on exactly the pairs a predicate
+//! passes; `c_pred` is the rest of that predicate's kernel time, per pair (loop and predicate).
+//! Two full-test costs are measured because they differ:
+//! Möller–Trumbore leaves most far-away triangles after its first barycentric test, so a test on a
+//! random triangle (`full_ns`, what `none` does) is cheaper than a test on a triangle that passed a
+//! culling predicate (`full_after_pass_ns`: the triangles near the ray, which reach the second
+//! cross product more often).
+
+use crate::brute::{BruteForce, MeshAccel};
+use crate::camera::Camera;
+use crate::counters::NoStats;
+use crate::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull, bounding_spheres, reach_sq};
+use crate::mesh::Mesh;
+use crate::ray::Ray;
+use crate::triangle::{TriangleSoA, intersect_triangle};
+use crate::{AngleForm, CullMode};
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Costs in nanoseconds per (ray, triangle) pair, one thread.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Costs {
+    /// Möller–Trumbore on every triangle.
+    pub full_ns: f64,
+    /// Per brute-force culling mode: the predicate's cost per triangle, and Möller–Trumbore's cost
+    /// per triangle that passed it, timed on exactly those pairs (`None` when fewer than 1,000
+    /// pairs passed; for `none`, `full_ns`).
+    pub modes: Vec<(CullMode, f64, Option<f64>)>,
+    /// Rays and triangles per timed pass.
+    pub rays: usize,
+    pub triangles: usize,
+}
+
+/// Times `f` (one pass over all rays and triangles): the fastest of 5 runs, each repeated until it
+/// takes at least 20 ms.
+fn time_pass(mut f: impl FnMut() -> u64) -> f64 {
+    let mut reps = 1u32;
+    loop {
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            black_box(f());
+        }
+        if t0.elapsed().as_secs_f64() >= 0.02 {
+            break;
+        }
+        reps *= 2;
+    }
+    (0..5)
+        .map(|_| {
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                black_box(f());
+            }
+            t0.elapsed().as_secs_f64() / reps as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The pairs the predicate passes, and the brute-force kernel's time per pass with it (closest
+/// hit of every ray: the loop the renderer runs).
+fn pred_pass<P: Predicate>(tris: &TriangleSoA, rays: &[Ray], pred: P) -> (f64, Vec<(u32, u32)>) {
+    let mut passed = Vec::new();
+    for (k, r) in rays.iter().enumerate() {
+        let rd = pred.ray_data(r);
+        for i in 0..tris.len() {
+            if pred.pass(&rd, i, tris.v0(i)) {
+                passed.push((k as u32, i as u32));
+            }
+        }
+    }
+    (kernel_time(&BruteForce::new(tris, pred), rays), passed)
+}
+
+fn kernel_time<A: MeshAccel>(accel: &A, rays: &[Ray]) -> f64 {
+    time_pass(|| {
+        rays.iter().map(|r| accel.intersect(r, 0.0, f32::INFINITY, &mut NoStats).map_or(0, |h| h.3 as u64)).sum()
+    })
+}
+
+/// Möller–Trumbore's time per pair over the given pairs (in their order: ray by ray).
+fn full_on_pairs(tris: &TriangleSoA, rays: &[Ray], pairs: &[(u32, u32)]) -> f64 {
+    time_pass(|| {
+        let mut hits = 0;
+        for &(k, i) in pairs {
+            let (r, i) = (&rays[k as usize], i as usize);
+            hits += intersect_triangle(r.origin, r.dir, tris.v0(i), tris.e1(i), tris.e2(i), 0.0, f32::INFINITY)
+                .is_some() as u64;
+        }
+        hits
+    }) / pairs.len() as f64
+}
+
+/// Measures the costs for `modes` (brute-force ones; others are skipped) on `mesh`, with the
+/// primary rays of `camera` on a grid of about `target_rays` pixels.
+pub fn measure(mesh: &Mesh, camera: &Camera, modes: &[CullMode], target_rays: usize) -> Costs {
+    let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let basis = camera.basis();
+    let (w, h) = (camera.width.max(1), camera.height.max(1));
+    let step = (((w as f64 * h as f64) / target_rays.max(1) as f64).sqrt().floor() as u32).max(1);
+    let rays: Vec<Ray> = (0..h)
+        .step_by(step as usize)
+        .flat_map(|y| (0..w).step_by(step as usize).map(move |x| (x, y)))
+        .map(|(x, y)| basis.ray(x, y))
+        .collect();
+    let pairs = (rays.len() * tris.len()) as f64;
+    let full_ns = 1e9 * kernel_time(&BruteForce::new(&tris, NoCull), &rays) / pairs;
+    let reach = reach_sq(&mesh.positions, &mesh.indices);
+    let (c, r) = bounding_spheres(&mesh.positions, &mesh.indices);
+    let (cx, cy, cz): (Vec<f32>, Vec<f32>, Vec<f32>) =
+        (c.iter().map(|v| v.x).collect(), c.iter().map(|v| v.y).collect(), c.iter().map(|v| v.z).collect());
+    let mut out = Vec::new();
+    for &mode in modes {
+        if mode == CullMode::None {
+            out.push((mode, 0.0, Some(full_ns)));
+            continue;
+        }
+        let (kernel, passed) = match mode {
+            CullMode::Angle { angle_deg, form: AngleForm::Acos } => pred_pass(&tris, &rays, AngleAcos { angle_deg }),
+            CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
+                pred_pass(&tris, &rays, AngleCosine::new(angle_deg))
+            }
+            CullMode::Distance => pred_pass(&tris, &rays, DistanceCull { reach_sq: &reach }),
+            CullMode::Sphere => pred_pass(&tris, &rays, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &r }),
+            CullMode::None | CullMode::Bvh | CullMode::Embree => continue,
+        };
+        // The full tests on exactly the passed pairs, timed alone (when there are enough of them);
+        // the rest of the kernel's time is the predicate's.
+        let after_s = if passed.len() >= 1000 { full_on_pairs(&tris, &rays, &passed) } else { full_ns * 1e-9 };
+        let pred_ns = 1e9 * ((kernel - after_s * passed.len() as f64) / pairs).max(0.0);
+        out.push((mode, pred_ns, (passed.len() >= 1000).then_some(1e9 * after_s)));
+    }
+    Costs { full_ns, modes: out, rays: rays.len(), triangles: tris.len() }
+}
