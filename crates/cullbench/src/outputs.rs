@@ -429,7 +429,7 @@ Each scalar brute-force cell's ratio to `none` predicted from per-test costs and
     if let Some((a, b)) = range("angle", Some("acos")) {
         let _ = writeln!(
             s,
-            "Angle comparison (the paper's acos form): `c_pred / c_full` is {a:.2} to {b:.2} here, and the share of full tests it keeps (at `c_full'` each) comes on top; the wider the angle, the more tests it keeps, which is the paper's slowdown at 60 degrees.\n"
+            "Angle comparison (the paper's acos form): `c_pred / c_full` is {a:.2} to {b:.2} here, and the share of full tests it keeps (at `c_full'` each, see the column above) comes on top, growing with the angle.\n"
         );
     }
     s
