@@ -28,6 +28,12 @@ impl std::fmt::Debug for EmbreeMesh {
 impl EmbreeMesh {
     /// Cold: builds the Embree scene (its build time is the mode's pre-processing time).
     pub fn build(positions: &[Vec3], indices: &[[u32; 3]]) -> Result<EmbreeMesh, String> {
+        Self::build_with(positions, indices, false)
+    }
+
+    /// As [`EmbreeMesh::build`]; `robust` sets `RTC_SCENE_FLAG_ROBUST` (robust traversal, no
+    /// accuracy-reducing optimisations: Embree's answer to rays slipping through shared edges).
+    pub fn build_with(positions: &[Vec3], indices: &[[u32; 3]], robust: bool) -> Result<EmbreeMesh, String> {
         let device = Device::new().map_err(|e| format!("cannot start Embree: {e:?}"))?;
         let mut geom = device.create_geometry(GeometryKind::TRIANGLE).map_err(|e| format!("Embree geometry: {e:?}"))?;
         geom.set_new_buffer::<[f32; 3]>(BufferUsage::VERTEX, 0, Format::FLOAT3, 12, positions.len())
@@ -38,6 +44,10 @@ impl EmbreeMesh {
             .copy_from_slice(indices);
         let geom = geom.commit();
         let mut scene = device.create_scene().map_err(|e| format!("Embree scene: {e:?}"))?;
+        if robust {
+            let flags = scene.get_flags();
+            scene.set_flags(flags | embree3::SceneFlags::ROBUST);
+        }
         scene.attach_geometry(&geom);
         scene.commit();
         Ok(EmbreeMesh { scene, _device: device })

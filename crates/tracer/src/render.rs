@@ -150,7 +150,13 @@ impl PreparedMesh {
         p.test = test;
         #[cfg(feature = "embree")]
         if mode == CullMode::Embree {
-            p.embree = Some(std::sync::Arc::new(crate::embree::EmbreeMesh::build(&mesh.positions, &mesh.indices)?));
+            // The watertight test asks Embree for its robust mode.
+            let robust = test == TriangleTest::Watertight;
+            p.embree = Some(std::sync::Arc::new(crate::embree::EmbreeMesh::build_with(
+                &mesh.positions,
+                &mesh.indices,
+                robust,
+            )?));
         }
         Ok(p)
     }

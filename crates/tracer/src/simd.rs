@@ -351,6 +351,32 @@ mod avx2 {
         }
     }
 
+    /// The full test `T` on lanes `i..i+8` (chosen at compile time: `T::WATERTIGHT` is a const).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn full_test<T: TriTest>(
+        wr: &WatertightRay,
+        ov: &V3,
+        dv: &V3,
+        tr: &TriangleSoA,
+        i: usize,
+        pass: u32,
+        v0: &V3,
+        t_min: f32,
+        t_max: f32,
+    ) -> (__m256, __m256, __m256, u32) {
+        unsafe {
+            if T::WATERTIGHT {
+                woop(wr, tr, i, pass, v0, t_min, t_max)
+            } else {
+                let e1 = load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i);
+                let e2 = load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i);
+                mt(ov, dv, v0, &e1, &e2, t_min, t_max)
+            }
+        }
+    }
+
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn intersect<T: TriTest, S: Stats>(
         k: &SimdBrute<'_, T>,
@@ -373,13 +399,7 @@ mod avx2 {
             let pass = unsafe { pred_bits(k, o, d, &ov, &dv, &v0, i) } & valid;
             if pass != 0 {
                 stats.triangle_tests_add(pass.count_ones() as u64);
-                let (u, v, t, hit) = if T::WATERTIGHT {
-                    unsafe { woop(&wr, tr, i, pass, &v0, t_min, t_best) }
-                } else {
-                    let e1 = unsafe { load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i) };
-                    let e2 = unsafe { load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i) };
-                    unsafe { mt(&ov, &dv, &v0, &e1, &e2, t_min, t_best) }
-                };
+                let (u, v, t, hit) = unsafe { full_test::<T>(&wr, &ov, &dv, tr, i, pass, &v0, t_min, t_best) };
                 let mut m = hit & pass;
                 if m != 0 {
                     let (mut ua, mut va, mut ta) = ([0f32; W], [0f32; W], [0f32; W]);
@@ -429,13 +449,7 @@ mod avx2 {
             let pass = unsafe { pred_bits(k, o, d, &ov, &dv, &v0, i) } & valid;
             let mut hit = 0;
             if pass != 0 {
-                hit = if T::WATERTIGHT {
-                    unsafe { woop(&wr, tr, i, pass, &v0, t_min, t_max) }.3 & pass
-                } else {
-                    let e1 = unsafe { load3_tail(&tr.e1x, &tr.e1y, &tr.e1z, i) };
-                    let e2 = unsafe { load3_tail(&tr.e2x, &tr.e2y, &tr.e2z, i) };
-                    unsafe { mt(&ov, &dv, &v0, &e1, &e2, t_min, t_max) }.3 & pass
-                };
+                hit = unsafe { full_test::<T>(&wr, &ov, &dv, tr, i, pass, &v0, t_min, t_max) }.3 & pass;
             }
             if hit != 0 {
                 // The scalar kernel stops at the first hit: count what it would have counted.

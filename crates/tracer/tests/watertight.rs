@@ -15,6 +15,11 @@
 //! these rays: 1.2 %, 4.0 % and 3.9 % of them on the cube, the sphere and the dolphin (4,774,
 //! 15,810 and 15,497 of 400,000 when measured; the same rays for every mode and kernel). The
 //! ignored test `moller_trumbore_leak_counts` prints them; nothing asserts them.
+//!
+//! Embree (with `--features embree`) is reported, not asserted: it has its own triangle test. As
+//! Debian builds it, 5.0, 4.9 and 5.2 % of these rays slip through by default; with the watertight
+//! choice, which sets its `RTC_SCENE_FLAG_ROBUST`, 3, 491 and 625 of 340,000 (measured
+//! 2026-12-15).
 
 use glam::Vec3;
 use rayon::prelude::*;
