@@ -64,6 +64,7 @@ pub fn compare_dirs(base: &Path, new: &Path, time_tolerance: f64) -> Result<(Vec
     // mode alone.
     let names = |v: &[(SummaryRow, PathBuf)]| {
         let mut n: Vec<String> = v.iter().map(|(r, _)| r.experiment.clone()).collect();
+        n.sort();
         n.dedup();
         n
     };

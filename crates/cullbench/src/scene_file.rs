@@ -176,7 +176,9 @@ pub fn read(path: &Path) -> Result<SceneFile> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene file", path.display()))?;
     let f: SceneFile =
         toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: invalid scene file: {e}", path.display()))?;
-    // TOML has `nan` and `inf` literals; no scene number may be either.
+    // TOML has `nan` and `inf` literals; no scene number may be either. The file is parsed a
+    // second time, untyped, to find them by key path (a scene file is a few hundred bytes, and
+    // parsing from the text is what gives the typed pass its line-and-column messages).
     let value: toml::Value = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if let Some(key) = non_finite(&value, String::new()) {
         bail!("{}: key `{key}`: the value is not a finite number", path.display());
