@@ -80,6 +80,11 @@ impl<T: TriTest> MeshAccel for SimdBrute<'_, T> {
     }
 }
 
+// The helpers are `#[inline(always)]` without `#[target_feature]`: they are always inlined into
+// the two `#[target_feature(enable = "avx2")]` kernels (`intersect`, `occluded`), where the
+// intrinsics then compile with AVX2. With `#[inline]` + `#[target_feature]` each, LLVM kept
+// `pred_bits` and `load3_tail` as calls, one per 8-triangle step (76 % and 8 % of a
+// `distance-simd` profile under `perf record`).
 #[cfg(target_arch = "x86_64")]
 #[allow(unused_unsafe)]
 mod avx2 {
@@ -94,15 +99,13 @@ mod avx2 {
         z: __m256,
     }
 
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn splat3(v: Vec3) -> V3 {
         unsafe { V3 { x: _mm256_set1_ps(v.x), y: _mm256_set1_ps(v.y), z: _mm256_set1_ps(v.z) } }
     }
 
     /// Loads lanes `i..i+8` of three arrays; the caller guarantees `i + 8 <= len`.
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn load3(x: &[f32], y: &[f32], z: &[f32], i: usize) -> V3 {
         unsafe {
             V3 {
@@ -114,8 +117,7 @@ mod avx2 {
     }
 
     /// Lanes `i..i+8`, the missing tail lanes filled with 0 (a degenerate triangle).
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn load3_tail(x: &[f32], y: &[f32], z: &[f32], i: usize) -> V3 {
         let n = x.len();
         if i + W <= n {
@@ -130,8 +132,7 @@ mod avx2 {
         }
     }
 
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn load1_tail(x: &[f32], i: usize) -> __m256 {
         if i + W <= x.len() {
             return unsafe { _mm256_loadu_ps(x.as_ptr().add(i)) };
@@ -142,15 +143,13 @@ mod avx2 {
     }
 
     /// `a - b` per component (same as glam's `Vec3 - Vec3`).
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn sub3(a: &V3, b: &V3) -> V3 {
         unsafe { V3 { x: _mm256_sub_ps(a.x, b.x), y: _mm256_sub_ps(a.y, b.y), z: _mm256_sub_ps(a.z, b.z) } }
     }
 
     /// glam's `cross`: `(a.y b.z - b.y a.z, a.z b.x - b.z a.x, a.x b.y - b.x a.y)`.
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn cross(a: &V3, b: &V3) -> V3 {
         unsafe {
             V3 {
@@ -162,8 +161,7 @@ mod avx2 {
     }
 
     /// glam's `dot`: `(a.x b.x + a.y b.y) + a.z b.z`.
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn dot(a: &V3, b: &V3) -> __m256 {
         unsafe {
             _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a.x, b.x), _mm256_mul_ps(a.y, b.y)), _mm256_mul_ps(a.z, b.z))
@@ -176,15 +174,13 @@ mod avx2 {
         if i + W <= n { 0xFF } else { (1u32 << (n - i)) - 1 }
     }
 
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn bits(m: __m256) -> u32 {
         unsafe { _mm256_movemask_ps(m) as u32 }
     }
 
     /// The predicate's pass mask for lanes `i..i+8` (bit per lane), before the valid-lane mask.
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn pred_bits<T>(k: &SimdBrute<'_, T>, o: Vec3, d: Vec3, ov: &V3, dv: &V3, v0: &V3, i: usize) -> u32 {
         unsafe {
             match k.pred {
@@ -239,8 +235,7 @@ mod avx2 {
     }
 
     /// Möller–Trumbore on 8 lanes: `(u, v, t, hit bits)` with `t_min < t < t_max`.
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn mt(ov: &V3, dv: &V3, v0: &V3, e1: &V3, e2: &V3, t_min: f32, t_max: f32) -> (__m256, __m256, __m256, u32) {
         unsafe {
             let p = cross(dv, e2);
@@ -268,8 +263,7 @@ mod avx2 {
     /// `triangle::intersect_watertight`: `(u, v, t, hit bits)` with `t_min < t < t_max`. Lanes of
     /// `pass` with an edge function of exactly 0 (the scalar test's double-precision fallback) are
     /// redone by the scalar test, so every lane equals it.
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     unsafe fn woop(
         wr: &WatertightRay,
@@ -352,8 +346,7 @@ mod avx2 {
     }
 
     /// The full test `T` on lanes `i..i+8` (chosen at compile time: `T::WATERTIGHT` is a const).
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     unsafe fn full_test<T: TriTest>(
         wr: &WatertightRay,
