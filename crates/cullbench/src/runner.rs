@@ -212,9 +212,25 @@ fn check_writable(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Removes what an atomic write killed between writing and renaming left behind
+/// (`summary.csv.tmp<pid>` and the like; see `write_atomic`).
+fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let stale = ["summary.csv.tmp", "raw.csv.tmp", "manifest.toml.tmp"].iter().any(|p| {
+            name.strip_prefix(p).is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+        });
+        if stale {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let out = &opts.out;
     check_writable(out)?;
+    remove_stale_temporaries(out);
     std::fs::create_dir_all(out.join("images"))?;
     let summary_path = out.join("summary.csv");
     let raw_path = out.join("raw.csv");

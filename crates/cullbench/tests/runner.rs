@@ -269,7 +269,10 @@ fn sigkill_at_several_points_then_resume_loses_and_duplicates_nothing() {
         }
     }
     assert!(kept.len() < 8, "the sweep finished before the last kill: the test did not interrupt it");
+    // What a kill between an atomic write's write and rename leaves behind is cleaned up.
+    std::fs::write(part.join("summary.csv.tmp999999"), "half a file").unwrap();
     run(&["run", e, "--out", part.to_str().unwrap(), "--resume"]);
+    assert!(!part.join("summary.csv.tmp999999").exists(), "a stale temporary file was left");
     let resumed = read_rows(&summary);
     assert_same_cells(&read_rows(&full.join("summary.csv")), &resumed);
     for old in &kept {
