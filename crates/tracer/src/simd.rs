@@ -345,6 +345,17 @@ mod avx2 {
         }
     }
 
+    /// The watertight test's per-ray set-up, computed only when `T` is that test (for
+    /// Möller–Trumbore the value is never read, and the branch folds away at compile time).
+    #[inline(always)]
+    fn watertight_ray<T: TriTest>(o: Vec3, d: Vec3) -> WatertightRay {
+        if T::WATERTIGHT {
+            WatertightRay::new(o, d)
+        } else {
+            WatertightRay { origin: o, k: [0, 1, 2], shear: [0.0; 3] }
+        }
+    }
+
     /// The full test `T` on lanes `i..i+8` (chosen at compile time: `T::WATERTIGHT` is a const).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
@@ -382,7 +393,7 @@ mod avx2 {
         let n = tr.len();
         let (o, d) = (ray.origin, ray.dir);
         let (ov, dv) = unsafe { (splat3(o), splat3(d)) };
-        let wr = WatertightRay::new(o, d);
+        let wr = watertight_ray::<T>(o, d);
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
         let mut i = 0;
@@ -434,7 +445,7 @@ mod avx2 {
         let (o, d) = (ray.origin, ray.dir);
         let (ov, dv) = unsafe { (splat3(o), splat3(d)) };
         let culls = !matches!(k.pred, SimdPred::None);
-        let wr = WatertightRay::new(o, d);
+        let wr = watertight_ray::<T>(o, d);
         let mut i = 0;
         while i < n {
             let valid = valid_bits(n, i);
