@@ -142,6 +142,13 @@ pub enum KernelArg {
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SimdIsaArg {
+    Auto,
+    Avx2,
+    Avx512,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TriangleTestArg {
     Mt,
     Watertight,
@@ -169,9 +176,12 @@ pub struct RenderArgs {
     /// How the angle comparison is computed.
     #[arg(long, value_enum, default_value = "acos")]
     pub angle_form: AngleFormArg,
-    /// Brute-force kernel: one triangle at a time, or 8 per step (AVX2).
+    /// Brute-force kernel: one triangle at a time, or 8 (AVX2) or 16 (AVX-512) per step.
     #[arg(long, value_enum, default_value = "scalar")]
     pub kernel: KernelArg,
+    /// Instruction set of the simd kernel (auto: AVX-512 where the CPU has it, else AVX2).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub simd_isa: SimdIsaArg,
     /// Full ray/triangle test: Möller–Trumbore (the paper's) or watertight (Woop et al. 2013).
     #[arg(long, value_enum, default_value = "mt")]
     pub triangle_test: TriangleTestArg,

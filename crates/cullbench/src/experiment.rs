@@ -6,6 +6,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use tracer::render::TriangleTest;
+use tracer::simd::SimdIsa;
 use tracer::{AngleForm, CullMode, Kernel};
 
 fn d_reference() -> String {
@@ -60,6 +61,9 @@ pub struct ExperimentFile {
     /// Full ray/triangle test of every cell: `mt` (Möller–Trumbore, the paper's; default) or
     /// `watertight` (Woop, Benthin and Wald 2013).
     pub triangle_test: Option<String>,
+    /// Instruction set of the `simd` kernel: `auto` (default: AVX-512 where the CPU has it, else
+    /// AVX2), `avx2` or `avx512`.
+    pub simd_isa: Option<String>,
     /// What `--quick` changes.
     pub quick: Option<QuickSpec>,
 }
@@ -103,6 +107,8 @@ pub struct Experiment {
     /// Kernels, each running every mode (the BVH once, with the first).
     pub kernels: Vec<Kernel>,
     pub triangle_test: TriangleTest,
+    /// The `simd` kernel's instruction set, resolved (`auto` is the widest this CPU has).
+    pub simd_isa: Option<SimdIsa>,
     pub width: u32,
     pub height: u32,
     pub max_depth: Option<u32>,
@@ -273,6 +279,21 @@ impl Experiment {
             Some(t) => TriangleTest::parse(t)
                 .ok_or_else(|| anyhow!("{p}: key `triangle_test`: unknown test {t:?} (mt or watertight)"))?,
         };
+        let simd_isa = match f.simd_isa.as_deref() {
+            None | Some("auto") => tracer::simd::best_isa(),
+            Some(s) => {
+                let isa = SimdIsa::parse(s).ok_or_else(|| {
+                    anyhow!("{p}: key `simd_isa`: unknown instruction set {s:?} (auto, avx2 or avx512)")
+                })?;
+                if !isa.available() {
+                    bail!("{p}: key `simd_isa`: this CPU does not have {s}");
+                }
+                if !kernels.contains(&Kernel::Simd) {
+                    bail!("{p}: key `simd_isa`: no cell runs the simd kernel (add \"simd\" to `kernels`)");
+                }
+                Some(isa)
+            }
+        };
         // Both settings are checked whichever runs, so that a file's `[quick]` section cannot
         // hide a mistake until somebody first runs it with --quick.
         let q = f.quick.unwrap_or(QUICK_DEFAULT);
@@ -329,6 +350,7 @@ impl Experiment {
             modes,
             kernels,
             triangle_test,
+            simd_isa,
             width,
             height,
             max_depth: f.max_depth,

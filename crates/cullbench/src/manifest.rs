@@ -12,7 +12,9 @@ pub struct Manifest {
     pub rustc: String,
     pub profile: String,
     pub target_features: Vec<String>,
-    /// What the SIMD kernel runs on this CPU (detected at run time).
+    /// The instruction set the `simd` kernel ran on (`"avx512 (16 lanes)"`): the experiment's
+    /// `simd_isa`, or the widest this CPU has (detected at run time). In runs without simd cells,
+    /// what it would have used.
     pub simd: String,
     pub cpu_model: String,
     pub cores: usize,

@@ -1,12 +1,13 @@
 //! `cullbench render`: one mesh, one mode, one image; wall time and counters.
 
-use crate::cli::{AngleFormArg, KernelArg, ModeArg, RenderArgs, TriangleTestArg};
+use crate::cli::{AngleFormArg, KernelArg, ModeArg, RenderArgs, SimdIsaArg, TriangleTestArg};
 use crate::{scene_file, source};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::process::ExitCode;
 use std::time::Instant;
 use tracer::render::TriangleTest;
+use tracer::simd::SimdIsa;
 use tracer::{AngleForm, Counters, CullMode, Kernel, PreparedMesh, Renderer};
 
 #[derive(Serialize)]
@@ -49,6 +50,8 @@ struct RenderReport {
     angle_form: Option<&'static str>,
     kernel: &'static str,
     triangle_test: &'static str,
+    /// The simd kernel's instruction set (`avx2`, `avx512`); absent for other kernels.
+    simd_isa: Option<&'static str>,
     width: u32,
     height: u32,
     threads: usize,
@@ -107,8 +110,16 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
         TriangleTestArg::Mt => TriangleTest::MollerTrumbore,
         TriangleTestArg::Watertight => TriangleTest::Watertight,
     };
-    let prep = PreparedMesh::with_options(&mesh, mode, kernel, test)
+    let mut prep = PreparedMesh::with_options(&mesh, mode, kernel, test)
         .map_err(|e| anyhow::anyhow!("--mode {} --kernel {}: {e}", mode.name(), kernel.name()))?;
+    let isa = match a.simd_isa {
+        SimdIsaArg::Auto => None,
+        SimdIsaArg::Avx2 => Some(SimdIsa::Avx2),
+        SimdIsaArg::Avx512 => Some(SimdIsa::Avx512),
+    };
+    if let Some(isa) = isa {
+        prep.set_simd_isa(isa).map_err(|e| anyhow::anyhow!("--simd-isa {}: {e}", isa.name()))?;
+    }
     let preprocess_s = t0.elapsed().as_secs_f64();
 
     let t0 = Instant::now();
@@ -141,6 +152,10 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
         },
         kernel: prep.kernel.name(),
         triangle_test: prep.test.name(),
+        simd_isa: match (prep.kernel, prep.mode) {
+            (Kernel::Simd, m) if !matches!(m, CullMode::Bvh | CullMode::Embree) => prep.simd_isa.map(SimdIsa::name),
+            _ => None,
+        },
         width: a.width,
         height: a.height,
         threads: renderer.threads(),
@@ -164,7 +179,8 @@ fn print_text(r: &RenderReport) {
         _ => r.mode.to_string(),
     };
     println!("mesh        {} ({} triangles)", r.mesh, r.triangles);
-    println!("mode        {mode} ({} kernel, {} triangle test)", r.kernel, r.triangle_test);
+    let isa = r.simd_isa.map(|i| format!(" on {i}")).unwrap_or_default();
+    println!("mode        {mode} ({} kernel{isa}, {} triangle test)", r.kernel, r.triangle_test);
     println!("image       {}x{} -> {}", r.width, r.height, r.out);
     println!("threads     {}", r.threads);
     println!("render      {:.4} s", r.time_s);

@@ -247,6 +247,9 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     manifest.repetitions = exp.repetitions;
     manifest.warmup = exp.warmup;
     manifest.triangle_test = exp.triangle_test.name().into();
+    if exp.kernels.contains(&Kernel::Simd) {
+        manifest.simd = exp.simd_isa.map_or_else(|| "none".into(), |i| i.describe());
+    }
     manifest.quick = opts.quick;
     manifest.shard = opts.shard.map(|(k, n)| format!("{k}/{n}")).unwrap_or_default();
 
@@ -257,6 +260,14 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
             bail!(
                 "{}: cannot resume: the folder holds a run of another experiment file, --quick setting or shard; use another --out",
                 out.display()
+            );
+        }
+        if exp.kernels.contains(&Kernel::Simd) && !old.simd.is_empty() && old.simd != manifest.simd {
+            bail!(
+                "{}: cannot resume: its simd cells ran on {}, this run would use {}; use another --out",
+                out.display(),
+                old.simd,
+                manifest.simd
             );
         }
         manifest.started = old.started;
@@ -350,8 +361,11 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         for (k, (mode, kernel)) in cells.iter().enumerate() {
             progress.detail(format!("{slug} {}: counting pass", labels[k]));
             let t0 = Instant::now();
-            let prep =
+            let mut prep =
                 PreparedMesh::with_options(&mesh, *mode, *kernel, exp.triangle_test).map_err(anyhow::Error::msg)?;
+            if let (Kernel::Simd, Some(isa)) = (*kernel, exp.simd_isa) {
+                prep.set_simd_isa(isa).map_err(anyhow::Error::msg)?;
+            }
             let pre_s = t0.elapsed().as_secs_f64();
             counted.push(renderer.render(&scene, &mesh, &prep, true));
             preps.push((prep, pre_s));

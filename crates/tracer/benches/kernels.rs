@@ -16,7 +16,7 @@ use tracer::cull::{
 };
 use tracer::procedural::uv_sphere;
 use tracer::rng::SplitMix64;
-use tracer::simd::{SimdBrute, SimdPred, simd_available};
+use tracer::simd::{Avx2, Avx512, Isa, SimdBrute, SimdPredicate};
 use tracer::triangle::{MollerTrumbore, TriangleSoA, WatertightRay, intersect_triangle, intersect_watertight};
 use tracer::{Mesh, Ray};
 
@@ -147,22 +147,46 @@ fn brute_closest_hit(c: &mut Criterion) {
     g.bench_function("angle_cosine_30", |b| run(b, &tris, AngleCosine::new(30.0), &rays));
     g.bench_function("distance", |b| run(b, &tris, DistanceCull { reach_sq: &reach }, &rays));
     g.bench_function("sphere", |b| run(b, &tris, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &radii }, &rays));
-    if simd_available() {
-        let simd = |b: &mut criterion::Bencher, pred: SimdPred<'_>| {
-            let k = SimdBrute { tris: &tris, pred, test: MollerTrumbore };
+    // The SIMD kernel on each instruction set this CPU has: one ray at a time (`intersect`, as
+    // secondary rays run) and the blocked kernel (`intersect_many`, as timed renders run the
+    // primary rays).
+    fn simd<P: SimdPredicate + Copy, I: Isa>(
+        g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+        name: &str,
+        tris: &TriangleSoA,
+        pred: P,
+        isa: I,
+        rays: &[Ray],
+    ) {
+        let Some(k) = SimdBrute::new(tris, pred, MollerTrumbore, isa) else { return };
+        let isa = I::ISA.name();
+        g.bench_function(format!("{isa}_{name}"), |b| {
             b.iter(|| {
                 let mut hits = 0u32;
-                for r in &rays {
+                for r in rays {
                     hits += k.intersect(r, 0.0, f32::INFINITY, &mut NoStats).is_some() as u32;
                 }
                 black_box(hits)
             })
-        };
-        g.bench_function("simd_none", |b| simd(b, SimdPred::None));
-        g.bench_function("simd_angle_cosine_30", |b| simd(b, SimdPred::AngleCosine { k: 30f32.to_radians().cos() }));
-        g.bench_function("simd_distance", |b| simd(b, SimdPred::Distance { reach_sq: &reach }));
-        g.bench_function("simd_sphere", |b| simd(b, SimdPred::Sphere { cx: &cx, cy: &cy, cz: &cz, r: &radii }));
+        });
+        let t_max = vec![f32::INFINITY; rays.len()];
+        let mut out = vec![None; rays.len()];
+        g.bench_function(format!("{isa}_{name}_blocked"), |b| {
+            b.iter(|| {
+                k.intersect_many(rays, 0.0, &t_max, &mut out);
+                black_box(out.iter().filter(|h| h.is_some()).count())
+            })
+        });
     }
+    let (dist, sph) = (DistanceCull { reach_sq: &reach }, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &radii });
+    simd(&mut g, "none", &tris, NoCull, Avx2, &rays);
+    simd(&mut g, "angle_cosine_30", &tris, AngleCosine::new(30.0), Avx2, &rays);
+    simd(&mut g, "distance", &tris, dist, Avx2, &rays);
+    simd(&mut g, "sphere", &tris, sph, Avx2, &rays);
+    simd(&mut g, "none", &tris, NoCull, Avx512, &rays);
+    simd(&mut g, "angle_cosine_30", &tris, AngleCosine::new(30.0), Avx512, &rays);
+    simd(&mut g, "distance", &tris, dist, Avx512, &rays);
+    simd(&mut g, "sphere", &tris, sph, Avx512, &rays);
     g.finish();
 }
 

@@ -5,7 +5,7 @@
 //! Hot-kernel rules for this file: no allocation, no `dyn`, no `Result`, no logging or locking per
 //! ray. The predicate `P` and the statistics sink `S` are type parameters, fixed once per render.
 
-use crate::counters::Stats;
+use crate::counters::{NoStats, Stats};
 use crate::cull::Predicate;
 use crate::ray::Ray;
 use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA};
@@ -19,6 +19,16 @@ pub type TriHit = (f32, f32, f32, u32);
 pub trait MeshAccel: Sync {
     fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit>;
     fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool;
+
+    /// Closest hits of a block of rays, `out[k]` for `rays[k]` in `(t_min, t_max[k])`, each the
+    /// hit [`MeshAccel::intersect`] gives; nothing is counted. Kernels that gain from blocking
+    /// (the SIMD brute force) override it; the renderer calls it for the primary rays of a row in
+    /// timed renders. The slices have one length.
+    fn intersect_many(&self, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [Option<TriHit>]) {
+        for ((ray, &tm), o) in rays.iter().zip(t_max).zip(out.iter_mut()) {
+            *o = self.intersect(ray, t_min, tm, &mut NoStats);
+        }
+    }
 }
 
 /// Brute force over all triangles with predicate `P` and full test `T`.

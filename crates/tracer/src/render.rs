@@ -22,7 +22,7 @@ use crate::mesh::Mesh;
 use crate::ray::{Hit, NO_HIT_ID, ObjectId, Ray, RayKind};
 use crate::scene::Scene;
 use crate::shapes::{intersect_plane, intersect_sphere};
-use crate::simd::{SimdBrute, SimdPred};
+use crate::simd::{SimdBrute, SimdIsa, SimdPredicate};
 use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA, Watertight};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -65,6 +65,9 @@ pub struct PreparedMesh {
     pub embree: Option<std::sync::Arc<crate::embree::EmbreeMesh>>,
     /// The full ray/triangle test of the brute-force kernels and the BVH (Embree has its own).
     pub test: TriangleTest,
+    /// The instruction set of the SIMD kernel (kernel `simd` only): the widest this CPU has
+    /// unless [`PreparedMesh::set_simd_isa`] chose another.
+    pub simd_isa: Option<SimdIsa>,
 }
 
 /// Which full ray/triangle test a render uses (see [`crate::triangle`]); chosen once per render.
@@ -124,6 +127,7 @@ impl PreparedMesh {
             #[cfg(feature = "embree")]
             embree: None,
             test: TriangleTest::MollerTrumbore,
+            simd_isa: None,
         }
     }
 
@@ -148,6 +152,9 @@ impl PreparedMesh {
         let mut p = PreparedMesh::new(mesh, mode);
         p.kernel = kernel;
         p.test = test;
+        if kernel == Kernel::Simd {
+            p.simd_isa = crate::simd::best_isa();
+        }
         #[cfg(feature = "embree")]
         if mode == CullMode::Embree {
             // The watertight test asks Embree for its robust mode.
@@ -159,6 +166,19 @@ impl PreparedMesh {
             )?));
         }
         Ok(p)
+    }
+
+    /// Runs the SIMD kernel with instruction set `isa` instead of the widest one; an error when
+    /// this CPU lacks it or the kernel is not `simd`.
+    pub fn set_simd_isa(&mut self, isa: SimdIsa) -> Result<(), String> {
+        if self.kernel != Kernel::Simd {
+            return Err(format!("a SIMD instruction set ({}) needs the simd kernel", isa.name()));
+        }
+        if !isa.available() {
+            return Err(format!("this CPU does not have {}", isa.name()));
+        }
+        self.simd_isa = Some(isa);
+        Ok(())
     }
 
     /// Calls `v.visit` with this mesh's kernel for its mode and kernel: the one place a
@@ -176,21 +196,22 @@ impl PreparedMesh {
         let test = T::default();
         let tris = &prep.tris;
         if prep.kernel == Kernel::Simd && !matches!(prep.mode, CullMode::Bvh | CullMode::Embree) {
-            let pred = match prep.mode {
-                CullMode::None => SimdPred::None,
-                CullMode::Angle { angle_deg, form: AngleForm::Acos } => SimdPred::AngleAcos { angle_deg },
-                CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
-                    SimdPred::AngleCosine { k: AngleCosine::new(angle_deg).k }
+            let isa = prep.simd_isa.expect("PreparedMesh::with_options sets the SIMD instruction set");
+            match prep.mode {
+                CullMode::None => return simd_visit(tris, NoCull, test, isa, v),
+                CullMode::Angle { angle_deg, form: AngleForm::Acos } => {
+                    return simd_visit(tris, AngleAcos { angle_deg }, test, isa, v);
                 }
-                CullMode::Distance => SimdPred::Distance { reach_sq: &prep.reach_sq },
+                CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
+                    return simd_visit(tris, AngleCosine::new(angle_deg), test, isa, v);
+                }
+                CullMode::Distance => return simd_visit(tris, DistanceCull { reach_sq: &prep.reach_sq }, test, isa, v),
                 CullMode::Sphere => {
                     let [cx, cy, cz] = &prep.sphere_c;
-                    SimdPred::Sphere { cx, cy, cz, r: &prep.sphere_r }
+                    return simd_visit(tris, SphereCull { cx, cy, cz, r: &prep.sphere_r }, test, isa, v);
                 }
                 CullMode::Bvh | CullMode::Embree => unreachable!(),
-            };
-            assert!(crate::simd::simd_available(), "PreparedMesh::with_kernel checks for AVX2");
-            return v.visit(&SimdBrute { tris, pred, test });
+            }
         }
         match prep.mode {
             CullMode::None => v.visit(&BruteForce { tris, pred: NoCull, test }),
@@ -221,6 +242,24 @@ impl PreparedMesh {
             }
         }
     }
+}
+
+/// The SIMD kernel for predicate `P` and test `T` on instruction set `isa`, matched once.
+fn simd_visit<P: SimdPredicate, T: TriTest, V: AccelVisitor>(
+    tris: &TriangleSoA,
+    pred: P,
+    test: T,
+    isa: SimdIsa,
+    v: V,
+) -> V::Output {
+    assert!(isa.available(), "PreparedMesh checks the instruction set when it is chosen");
+    #[cfg(target_arch = "x86_64")]
+    match isa {
+        SimdIsa::Avx2 => v.visit(&SimdBrute::new(tris, pred, test, crate::simd::Avx2).expect("checked above")),
+        SimdIsa::Avx512 => v.visit(&SimdBrute::new(tris, pred, test, crate::simd::Avx512).expect("checked above")),
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    unreachable!("no SIMD instruction set on this architecture")
 }
 
 /// What [`PreparedMesh::with_accel`] calls with the concrete kernel (a generic closure, which
@@ -345,14 +384,42 @@ impl<A: MeshAccel> Tracer<'_, A> {
         let mut rgb = Vec::with_capacity(3 * w as usize);
         let mut ids = Vec::with_capacity(w as usize);
         let mut tests = Vec::with_capacity(if count { w as usize } else { 0 });
-        for x in 0..w {
-            let before = stats.triangle_tests_so_far();
-            let ray = basis.ray(x, y);
-            let (c, id) = self.trace_primary(&ray, &mut stats);
-            rgb.extend_from_slice(&to_rgb8(c));
-            ids.push(id);
-            if count {
+        if count {
+            for x in 0..w {
+                let before = stats.triangle_tests_so_far();
+                let ray = basis.ray(x, y);
+                let (c, id) = self.trace_primary(&ray, &mut stats);
+                rgb.extend_from_slice(&to_rgb8(c));
+                ids.push(id);
                 tests.push((stats.triangle_tests_so_far() - before).min(u32::MAX as u64) as u32);
+            }
+        } else {
+            // Timed renders: the row's primary rays meet the mesh as one block
+            // (`MeshAccel::intersect_many`, which the SIMD kernel tiles), then each pixel is
+            // shaded. Every hit is the one `trace_primary` finds (tests/render.rs compares the
+            // images of timed and counting renders).
+            let rays: Vec<Ray> = (0..w).map(|x| basis.ray(x, y)).collect();
+            let mut hits = Vec::with_capacity(rays.len());
+            let mut t_max = Vec::with_capacity(rays.len());
+            for ray in &rays {
+                stats.ray(RayKind::Primary);
+                let hit = self.intersect_objects(ray, f32::INFINITY, &mut stats);
+                t_max.push(hit.map_or(f32::INFINITY, |h| h.t));
+                hits.push(hit);
+            }
+            let mut mesh_hits = vec![None; rays.len()];
+            self.accel.intersect_many(&rays, 0.0, &t_max, &mut mesh_hits);
+            for ((ray, hit), mesh_hit) in rays.iter().zip(hits).zip(mesh_hits) {
+                let hit = match mesh_hit {
+                    Some((t, u, v, tri)) => Some(Hit { t, u, v, object: ObjectId::Triangle(tri) }),
+                    None => hit,
+                };
+                let (c, id) = match hit {
+                    Some(hit) => (self.shade(ray, &hit, 0, &mut stats), hit.object.to_id()),
+                    None => (self.scene.background, NO_HIT_ID),
+                };
+                rgb.extend_from_slice(&to_rgb8(c));
+                ids.push(id);
             }
         }
         let counters = stats.into_counters();
@@ -377,6 +444,16 @@ impl<A: MeshAccel> Tracer<'_, A> {
 
     /// Closest hit over every object in `(0, t_max)`.
     fn intersect<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
+        let best = self.intersect_objects(ray, t_max, stats);
+        let t_best = best.map_or(t_max, |h| h.t);
+        match self.accel.intersect(ray, 0.0, t_best, stats) {
+            Some((t, u, v, tri)) => Some(Hit { t, u, v, object: ObjectId::Triangle(tri) }),
+            None => best,
+        }
+    }
+
+    /// Closest hit over the primitive objects (not the mesh) in `(0, t_max)`.
+    fn intersect_objects<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut t_best = t_max;
         for (i, s) in self.scene.spheres.iter().enumerate() {
@@ -392,9 +469,6 @@ impl<A: MeshAccel> Tracer<'_, A> {
                 t_best = t;
                 best = Some(Hit { t, u: 0.0, v: 0.0, object: ObjectId::Plane(i as u32) });
             }
-        }
-        if let Some((t, u, v, tri)) = self.accel.intersect(ray, 0.0, t_best, stats) {
-            best = Some(Hit { t, u, v, object: ObjectId::Triangle(tri) });
         }
         best
     }

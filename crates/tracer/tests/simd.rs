@@ -4,11 +4,11 @@
 use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
 use tracer::counters::Counters;
-use tracer::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull, bounding_spheres, reach_sq};
+use tracer::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, SphereCull, bounding_spheres, reach_sq};
 use tracer::procedural::torus;
 use tracer::render::TriangleTest;
 use tracer::rng::SplitMix64;
-use tracer::simd::{SimdBrute, SimdPred, simd_available};
+use tracer::simd::{Avx2, Avx512, Isa, SimdBrute, SimdIsa, SimdPredicate, simd_available};
 use tracer::triangle::{MollerTrumbore, TriTest, TriangleSoA, Watertight};
 use tracer::{AngleForm, CullMode, Kernel, Mesh, PreparedMesh, Ray, Renderer, Scene};
 
@@ -31,33 +31,63 @@ fn rays(mesh: &Mesh, n: usize, seed: u64) -> Vec<(Ray, f32)> {
         .collect()
 }
 
-fn compare<P: Predicate + Copy>(mesh: &Mesh, scalar: P, simd: SimdPred<'_>, tris: &TriangleSoA, what: &str) {
-    compare_with(mesh, scalar, simd, tris, MollerTrumbore, what);
-    compare_with(mesh, scalar, simd, tris, Watertight, &format!("{what} (watertight)"));
+/// Every available instruction set, both full tests.
+fn compare<P: SimdPredicate + Copy>(mesh: &Mesh, pred: P, tris: &TriangleSoA, what: &str) {
+    let mut isas = 0;
+    if SimdIsa::Avx2.available() {
+        compare_with(mesh, pred, tris, MollerTrumbore, Avx2, &format!("{what} avx2"));
+        compare_with(mesh, pred, tris, Watertight, Avx2, &format!("{what} avx2 (watertight)"));
+        isas += 1;
+    }
+    if SimdIsa::Avx512.available() {
+        compare_with(mesh, pred, tris, MollerTrumbore, Avx512, &format!("{what} avx512"));
+        compare_with(mesh, pred, tris, Watertight, Avx512, &format!("{what} avx512 (watertight)"));
+        isas += 1;
+    } else {
+        eprintln!("no AVX-512 on this CPU: only the AVX2 kernel is compared");
+    }
+    assert!(isas > 0);
 }
 
-fn compare_with<P: Predicate, T: TriTest>(
+fn bits(h: Option<(f32, f32, f32, u32)>) -> Option<(u32, u32, u32, u32)> {
+    h.map(|h| (h.0.to_bits(), h.1.to_bits(), h.2.to_bits(), h.3))
+}
+
+fn compare_with<P: SimdPredicate + Copy, T: TriTest, I: Isa>(
     mesh: &Mesh,
-    scalar: P,
-    simd: SimdPred<'_>,
+    pred: P,
     tris: &TriangleSoA,
     test: T,
+    isa: I,
     what: &str,
 ) {
-    let a = BruteForce { tris, pred: scalar, test };
-    let b = SimdBrute { tris, pred: simd, test };
+    let a = BruteForce { tris, pred, test };
+    let b = SimdBrute::new(tris, pred, test, isa).expect("the instruction set was checked");
     let (mut ca, mut cb) = (Counters::default(), Counters::default());
     let mut hits = 0;
-    for (k, (r, t_max)) in rays(mesh, 3000, 11).iter().enumerate() {
+    let rays = rays(mesh, 3000, 11);
+    for (k, (r, t_max)) in rays.iter().enumerate() {
         let ha = a.intersect(r, 0.0, *t_max, &mut ca);
         let hb = b.intersect(r, 0.0, *t_max, &mut cb);
-        let bits = |h: Option<(f32, f32, f32, u32)>| h.map(|h| (h.0.to_bits(), h.1.to_bits(), h.2.to_bits(), h.3));
         assert_eq!(bits(ha), bits(hb), "{what}: closest hit of ray {k}");
         assert_eq!(a.occluded(r, 0.0, *t_max, &mut ca), b.occluded(r, 0.0, *t_max, &mut cb), "{what}: occluded {k}");
         assert_eq!(ca, cb, "{what}: counters after ray {k}");
         hits += ha.is_some() as usize;
     }
     assert!(hits > 300, "{what}: only {hits} hits");
+    // The blocked kernel gives every ray the one-ray kernel's closest hit, in blocks of several
+    // sizes (1, fewer than the lanes, and more than a chunk's worth of rays).
+    let (rs, tm): (Vec<Ray>, Vec<f32>) = rays.iter().copied().unzip();
+    for block in [1, 5, 700, rs.len()] {
+        for (c, (rc, tc)) in rs.chunks(block).zip(tm.chunks(block)).enumerate() {
+            let mut out = vec![Some((1.0, 2.0, 3.0, 4)); rc.len()];
+            b.intersect_many(rc, 0.0, tc, &mut out);
+            for (k, (r, t)) in rc.iter().zip(tc).enumerate() {
+                let one = a.intersect(r, 0.0, *t, &mut Counters::default());
+                assert_eq!(bits(out[k]), bits(one), "{what}: intersect_many, block {block}, ray {}", c * block + k);
+            }
+        }
+    }
 }
 
 #[test]
@@ -79,19 +109,12 @@ fn simd_matches_scalar_for_every_predicate() {
         let (c, r) = bounding_spheres(&mesh.positions, &mesh.indices);
         let (cx, cy, cz): (Vec<f32>, Vec<f32>, Vec<f32>) =
             (c.iter().map(|v| v.x).collect(), c.iter().map(|v| v.y).collect(), c.iter().map(|v| v.z).collect());
-        compare(mesh, NoCull, SimdPred::None, &tris, "none");
-        compare(mesh, DistanceCull { reach_sq: &reach }, SimdPred::Distance { reach_sq: &reach }, &tris, "distance");
-        compare(
-            mesh,
-            SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &r },
-            SimdPred::Sphere { cx: &cx, cy: &cy, cz: &cz, r: &r },
-            &tris,
-            "sphere",
-        );
+        compare(mesh, NoCull, &tris, "none");
+        compare(mesh, DistanceCull { reach_sq: &reach }, &tris, "distance");
+        compare(mesh, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &r }, &tris, "sphere");
         for a in [10.0f32, 30.0, 60.0, 120.0] {
-            compare(mesh, AngleAcos { angle_deg: a }, SimdPred::AngleAcos { angle_deg: a }, &tris, "angle acos");
-            let k = AngleCosine::new(a);
-            compare(mesh, k, SimdPred::AngleCosine { k: k.k }, &tris, "angle cosine");
+            compare(mesh, AngleAcos { angle_deg: a }, &tris, "angle acos");
+            compare(mesh, AngleCosine::new(a), &tris, "angle cosine");
         }
     }
 }
@@ -115,8 +138,28 @@ fn simd_frames_equal_scalar_frames() {
         for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight] {
             let prep = |k| PreparedMesh::with_options(&mesh, mode, k, test).unwrap();
             let a = r.render(&scene, &mesh, &prep(Kernel::Scalar), true);
-            let b = r.render(&scene, &mesh, &prep(Kernel::Simd), true);
-            assert_eq!(a, b, "{mode:?} {test:?}");
+            let a_timed = r.render(&scene, &mesh, &prep(Kernel::Scalar), false);
+            for isa in [SimdIsa::Avx2, SimdIsa::Avx512] {
+                if !isa.available() {
+                    continue;
+                }
+                let mut p = prep(Kernel::Simd);
+                p.set_simd_isa(isa).unwrap();
+                let b = r.render(&scene, &mesh, &p, true);
+                assert_eq!(a, b, "{mode:?} {test:?} {isa:?}: counting renders");
+                // Timed renders run the primary rays through the blocked kernel.
+                let b_timed = r.render(&scene, &mesh, &p, false);
+                assert_eq!(
+                    (&a_timed.rgb, &a_timed.primary_ids),
+                    (&b_timed.rgb, &b_timed.primary_ids),
+                    "{mode:?} {test:?} {isa:?}: timed renders"
+                );
+                assert_eq!(
+                    (&a.rgb, &a.primary_ids),
+                    (&b_timed.rgb, &b_timed.primary_ids),
+                    "{mode:?} {test:?} {isa:?}: timed against counting"
+                );
+            }
         }
     }
 }
