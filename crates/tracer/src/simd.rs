@@ -162,9 +162,6 @@ pub unsafe trait Lanes: Copy {
     type M: Copy;
     /// All `W` bits set.
     const FULL: u32;
-    /// Whether Möller–Trumbore stops half-way when no lane's `u` is in range (measured per
-    /// instruction set: it pays with 8 lanes, not with 16).
-    const EARLY_OUT: bool;
     unsafe fn splat(x: f32) -> Self::F;
     unsafe fn zero() -> Self::F;
     /// `W` floats from `p` (unaligned).
@@ -425,8 +422,11 @@ unsafe fn mt<L: Lanes>(
         m = L::and(m, L::le(u, one));
         // Early out: when no lane's `u` is in range, no lane can hit, and the second half of the
         // test (`q`, `v`, `t`) is skipped. Only work whose result would be masked off is skipped,
-        // so the decisions stay the scalar ones.
-        if L::EARLY_OUT && L::bits(m) == 0 {
+        // so the decisions stay the scalar ones. Measured on the anchors' workload (640x480,
+        // spheres of 3,966 and 11,002 triangles, AVX-512, 2 threads): `none-simd` from 2.38 and
+        // 2.43 to 2.90 and 3.33 G tests/s. (The criterion workload, rays at random points inside
+        // a sphere, gains less: its neighbouring triangles pass the `u` test together less often.)
+        if L::bits(m) == 0 {
             return (zero, zero, zero, 0);
         }
         let q = cross(&s, e1);
@@ -849,7 +849,6 @@ mod x86 {
         type F = __m256;
         type M = __m256;
         const FULL: u32 = 0xFF;
-        const EARLY_OUT: bool = true;
         #[inline(always)]
         unsafe fn splat(x: f32) -> __m256 {
             unsafe { _mm256_set1_ps(x) }
@@ -929,7 +928,6 @@ mod x86 {
         type F = __m512;
         type M = __mmask16;
         const FULL: u32 = 0xFFFF;
-        const EARLY_OUT: bool = false;
         #[inline(always)]
         unsafe fn splat(x: f32) -> __m512 {
             unsafe { _mm512_set1_ps(x) }
