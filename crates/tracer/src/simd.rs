@@ -424,8 +424,8 @@ unsafe fn mt<L: Lanes>(
         // test (`q`, `v`, `t`) is skipped. Only work whose result would be masked off is skipped,
         // so the decisions stay the scalar ones. Measured on the anchors' workload (640x480,
         // spheres of 3,966 and 11,002 triangles, AVX-512, 2 threads): `none-simd` from 2.38 and
-        // 2.43 to 2.90 and 3.33 G tests/s. (The criterion workload, rays at random points inside
-        // a sphere, gains less: its neighbouring triangles pass the `u` test together less often.)
+        // 2.43 to 2.90 and 3.33 G tests/s. (On the criterion workload, rays at random points
+        // inside a sphere, AVX-512 gained nothing measurable.)
         if L::bits(m) == 0 {
             return (zero, zero, zero, 0);
         }
