@@ -147,7 +147,37 @@ pub fn bounding_spheres(positions: &[Vec3], indices: &[[u32; 3]]) -> (Vec<Vec3>,
 // The predicates as free functions: one per mode, the single source of truth that the kernels and
 // the table-driven tests both call.
 
-/// The paper's angle comparison, as the paper computes it. `dir` need not be unit length.
+/// Coefficients of `acos(x) ~ sqrt(1 - x) (A[0] + A[1] x + ... + A[7] x^7)` on `[0, 1]`,
+/// Abramowitz and Stegun, Handbook of Mathematical Functions, formula 4.4.46 (absolute error at
+/// most 2e-8).
+pub const ACOS_COEFFS: [f32; 8] = [
+    1.570_796_305_0,
+    -0.214_598_801_6,
+    0.088_978_987_4,
+    -0.050_174_304_6,
+    0.030_891_881_0,
+    -0.017_088_125_6,
+    0.006_670_090_1,
+    -0.001_262_491_1,
+];
+
+/// `acos(x)` for `x` in `[-1, 1]`, in radians: [`ACOS_COEFFS`] by Horner's rule (a multiply, then
+/// an add: no fused multiply-add), `pi - acos(-x)` for negative `x`. The angle test uses this
+/// rather than the platform's `acosf`, so that the SIMD kernel can compute the same numbers in
+/// its lanes, and every platform decides the same. `acos(1) = 0` and `acos(-1) = pi` (as f32)
+/// exactly; within 5e-7 of the true value on a grid of 2,000,001 points (4.0e-7 at worst; an f32
+/// step is 2.4e-7 near pi), and monotone there (tests/cull.rs).
+#[inline(always)]
+pub fn acos(x: f32) -> f32 {
+    let a = x.abs();
+    let c = &ACOS_COEFFS;
+    let p = ((((((c[7] * a + c[6]) * a + c[5]) * a + c[4]) * a + c[3]) * a + c[2]) * a + c[1]) * a + c[0];
+    let r = (1.0 - a).sqrt() * p;
+    if x < 0.0 { std::f32::consts::PI - r } else { r }
+}
+
+/// The paper's angle comparison, as the paper computes it (normalise, dot, arc cosine, compare
+/// degrees; the arc cosine is [`acos`]). `dir_unit` is the normalised ray direction.
 /// A ray that starts exactly on the vertex (`|a| = 0`) passes: the angle is undefined and the
 /// triangle may be hit, so it is tested (the cosine form decides the same).
 #[inline(always)]
@@ -158,7 +188,7 @@ pub fn angle_acos_pass(origin: Vec3, dir_unit: Vec3, v0: Vec3, angle_deg: f32) -
         return true;
     }
     let cos = (dir_unit.dot(a) / la).clamp(-1.0, 1.0);
-    cos.acos().to_degrees() <= angle_deg
+    acos(cos).to_degrees() <= angle_deg
 }
 
 /// The angle comparison without sqrt or acos: `dir . a >= k |dir| |a|` with `k = cos(angle)`,

@@ -16,8 +16,8 @@
 //! predicates (glam's scalar `cross` and `dot` orders, no fused multiply-add, exact division), so
 //! `u`, `v`, `t` and every predicate decision are the same numbers; lanes that pass are then taken
 //! in triangle order with the scalar kernel's strict `t < t_best`, so the same triangle wins, and
-//! the counters count the same events. The paper's acos angle form has no vector `acos` here: its
-//! lanes call the scalar predicate, which keeps the decisions identical. Tests in `tests/simd.rs`
+//! the counters count the same events. The paper's acos angle form uses the crate's own
+//! [`crate::cull::acos`] polynomial in both kernels, so its lanes compute the scalar numbers too. Tests in `tests/simd.rs`
 //! check all of it for both instruction sets.
 //!
 //! Ray blocking: [`MeshAccel::intersect_many`] (the renderer's primary rays in timed renders) walks
@@ -27,7 +27,7 @@
 
 use crate::brute::{MeshAccel, TriHit};
 use crate::counters::{NoStats, Stats};
-use crate::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull, angle_acos_pass};
+use crate::cull::{ACOS_COEFFS, AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull};
 use crate::ray::Ray;
 use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA, WatertightRay, intersect_watertight};
 use glam::Vec3;
@@ -171,6 +171,12 @@ pub unsafe trait Lanes: Copy {
     unsafe fn sub(a: Self::F, b: Self::F) -> Self::F;
     unsafe fn mul(a: Self::F, b: Self::F) -> Self::F;
     unsafe fn div(a: Self::F, b: Self::F) -> Self::F;
+    /// Correctly rounded, as `f32::sqrt`.
+    unsafe fn sqrt(a: Self::F) -> Self::F;
+    /// Clears the sign bit, as `f32::abs`.
+    unsafe fn abs(a: Self::F) -> Self::F;
+    /// Per lane, `a` where `m` is set, else `b`.
+    unsafe fn select(m: Self::M, a: Self::F, b: Self::F) -> Self::F;
     /// Ordered comparisons: false when either lane is NaN. (`ne` is ordered too, unlike Rust's
     /// `!=`; its one use, `det != 0`, is and-ed with ordered tests of values computed from `det`,
     /// which a NaN `det` fails, so the decision is the scalar one.)
@@ -296,23 +302,39 @@ impl SimdPredicate for AngleAcos {
     fn covers(&self, _: usize) -> bool {
         true
     }
+    /// `cull::angle_acos_pass` lane by lane: the same length, division, clamp and
+    /// [`crate::cull::acos`] polynomial, and `to_degrees`'s multiplication.
     #[inline(always)]
     unsafe fn bits<L: Lanes, const TAIL: bool>(
         &self,
         rd: &(Vec3, Vec3),
+        ov: &V3<L>,
         _: &V3<L>,
-        _: &V3<L>,
-        _: &V3<L>,
-        tris: &TriangleSoA,
-        i: usize,
+        v0: &V3<L>,
+        _: &TriangleSoA,
+        _: usize,
     ) -> u32 {
-        let mut m = 0u32;
-        for l in 0..L::W.min(tris.len() - i) {
-            if angle_acos_pass(rd.0, rd.1, tris.v0(i + l), self.angle_deg) {
-                m |= 1 << l;
+        unsafe {
+            let a = sub3(v0, ov);
+            let la = L::sqrt(dot(&a, &a));
+            let zero = L::zero();
+            let du = splat3::<L>(rd.1);
+            let x = L::div(dot(&du, &a), la);
+            // f32::clamp(-1, 1): a NaN stays NaN.
+            let (lo, hi) = (L::splat(-1.0), L::splat(1.0));
+            let x = L::select(L::lt(x, lo), lo, L::select(L::gt(x, hi), hi, x));
+            let ax = L::abs(x);
+            let c = &ACOS_COEFFS;
+            let mut p = L::splat(c[7]);
+            for &ck in c[..7].iter().rev() {
+                p = L::add(L::mul(p, ax), L::splat(ck));
             }
+            let r = L::mul(L::sqrt(L::sub(L::splat(1.0), ax)), p);
+            let acos = L::select(L::lt(x, zero), L::sub(L::splat(std::f32::consts::PI), r), r);
+            // f32::to_degrees: one multiplication by 180 / pi.
+            let deg = L::mul(acos, L::splat(1f32.to_degrees()));
+            L::bits(L::or(L::eq(la, zero), L::le(deg, L::splat(self.angle_deg))))
         }
-        m
     }
 }
 
@@ -882,6 +904,18 @@ mod x86 {
             unsafe { _mm256_div_ps(a, b) }
         }
         #[inline(always)]
+        unsafe fn sqrt(a: __m256) -> __m256 {
+            unsafe { _mm256_sqrt_ps(a) }
+        }
+        #[inline(always)]
+        unsafe fn abs(a: __m256) -> __m256 {
+            unsafe { _mm256_andnot_ps(_mm256_set1_ps(-0.0), a) }
+        }
+        #[inline(always)]
+        unsafe fn select(m: __m256, a: __m256, b: __m256) -> __m256 {
+            unsafe { _mm256_blendv_ps(b, a, m) }
+        }
+        #[inline(always)]
         unsafe fn ge(a: __m256, b: __m256) -> __m256 {
             unsafe { _mm256_cmp_ps::<_CMP_GE_OQ>(a, b) }
         }
@@ -959,6 +993,18 @@ mod x86 {
         #[inline(always)]
         unsafe fn div(a: __m512, b: __m512) -> __m512 {
             unsafe { _mm512_div_ps(a, b) }
+        }
+        #[inline(always)]
+        unsafe fn sqrt(a: __m512) -> __m512 {
+            unsafe { _mm512_sqrt_ps(a) }
+        }
+        #[inline(always)]
+        unsafe fn abs(a: __m512) -> __m512 {
+            unsafe { _mm512_abs_ps(a) }
+        }
+        #[inline(always)]
+        unsafe fn select(m: __mmask16, a: __m512, b: __m512) -> __m512 {
+            unsafe { _mm512_mask_blend_ps(m, b, a) }
         }
         #[inline(always)]
         unsafe fn ge(a: __m512, b: __m512) -> __mmask16 {

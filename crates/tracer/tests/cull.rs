@@ -162,3 +162,28 @@ fn predicate_edge_cases() {
     // Distance to the *line*: a vertex behind the origin but near the line passes.
     assert!(distance_pass(o, Vec3::X, 1.0, Vec3::new(-5.0, 0.5, 0.0), 1.0));
 }
+
+#[test]
+fn acos_polynomial_is_accurate_and_exact_at_the_ends() {
+    use tracer::cull::acos;
+    assert_eq!(acos(1.0), 0.0);
+    assert_eq!(acos(-1.0), std::f32::consts::PI);
+    assert_eq!(acos(-1.0).to_degrees(), 180.0);
+    assert!((acos(0.0) - std::f32::consts::FRAC_PI_2).abs() <= 2.5e-7);
+    let mut worst = 0f64;
+    let n = 2_000_001;
+    for k in 0..n {
+        let x = -1.0 + 2.0 * k as f32 / (n - 1) as f32;
+        let err = (acos(x) as f64 - (x as f64).acos()).abs();
+        worst = worst.max(err);
+        assert!(acos(x) >= 0.0 && acos(x) <= std::f32::consts::PI);
+    }
+    assert!(worst <= 5e-7, "worst error {worst:e} rad");
+    // Monotone: a larger cosine never gives a larger angle (the threshold test relies on it).
+    let mut prev = acos(-1.0);
+    for k in 1..n {
+        let x = -1.0 + 2.0 * k as f32 / (n - 1) as f32;
+        assert!(acos(x) <= prev, "acos not monotone at {x}");
+        prev = acos(x);
+    }
+}
