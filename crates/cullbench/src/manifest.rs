@@ -70,7 +70,7 @@ pub fn machine() -> Manifest {
         profile: env!("CULLBENCH_PROFILE").into(),
         target_features,
         cpu_model,
-        simd: tracer::simd::simd_isa().into(),
+        simd: tracer::simd::simd_isa(),
         cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
         started: now_rfc3339(),

@@ -150,6 +150,7 @@ pub fn bounding_spheres(positions: &[Vec3], indices: &[[u32; 3]]) -> (Vec<Vec3>,
 /// Coefficients of `acos(x) ~ sqrt(1 - x) (A[0] + A[1] x + ... + A[7] x^7)` on `[0, 1]`,
 /// Abramowitz and Stegun, Handbook of Mathematical Functions, formula 4.4.46 (absolute error at
 /// most 2e-8).
+#[allow(clippy::excessive_precision)] // the book's digits, as printed; rounded to f32 here
 pub const ACOS_COEFFS: [f32; 8] = [
     1.570_796_305_0,
     -0.214_598_801_6,

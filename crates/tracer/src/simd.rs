@@ -153,6 +153,7 @@ impl<P: SimdPredicate, T: TriTest, I: Isa> MeshAccel for SimdBrute<'_, P, T, I> 
 /// # Safety
 /// Every method is `unsafe`: call them only from code compiled with the instruction set (the
 /// entry points of [`Isa`]), into which they are always inlined.
+#[allow(clippy::missing_safety_doc)] // one rule for every method, stated above
 pub unsafe trait Lanes: Copy {
     /// Lanes per vector.
     const W: usize;
