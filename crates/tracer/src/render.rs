@@ -27,9 +27,9 @@ use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA, Watertight};
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// Which brute-force kernel runs: one triangle at a time (the paper's algorithm) or 8 per step
-/// ([`crate::simd`]). Both give the same closest hits, decisions and counters. The BVH has one
-/// kernel and ignores this.
+/// Which brute-force kernel runs: one triangle at a time (the paper's algorithm) or 16 (AVX-512)
+/// or 8 (AVX2) per step ([`crate::simd`]; the instruction set is `PreparedMesh::simd_isa`). Both
+/// give the same closest hits, decisions and counters. The BVH has one kernel and ignores this.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Kernel {
     #[default]
