@@ -120,3 +120,49 @@ fn bvh_of_one_triangle_and_of_coincident_triangles() {
     assert_eq!(bvh.intersect(&r, 0.0, f32::INFINITY, &mut NoStats).unwrap().3, 0);
     assert_eq!(BruteForce::new(&tris, NoCull).intersect(&r, 0.0, f32::INFINITY, &mut NoStats).unwrap().3, 0);
 }
+
+/// Large meshes build their top levels in parallel (`PAR_MIN` triangles and up): the tree must be
+/// the same on any thread count, hold every triangle once, and nest its boxes.
+#[test]
+fn parallel_build_is_deterministic_and_well_formed() {
+    let mesh = soup(40_000, 5);
+    let build = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| Bvh::build(&mesh.positions, &mesh.indices))
+    };
+    let (a, b, c) = (build(1), build(2), build(4));
+    assert_eq!(a.nodes, b.nodes);
+    assert_eq!(a.nodes, c.nodes);
+    assert_eq!(a.tri_ids, b.tri_ids);
+    assert_eq!(a.tri_ids, c.tri_ids);
+    let mut seen = vec![0u32; mesh.triangle_count()];
+    let mut stack = vec![(0usize, 0usize)];
+    let mut leaves = 0;
+    while let Some((i, depth)) = stack.pop() {
+        let n = a.nodes[i];
+        assert!(depth < tracer::bvh::MAX_DEPTH);
+        if n.count > 0 {
+            leaves += 1;
+            for k in n.first..n.first + n.count {
+                seen[a.tri_ids[k as usize] as usize] += 1;
+                let t = mesh.triangle(a.tri_ids[k as usize] as usize);
+                for p in t {
+                    for ax in 0..3 {
+                        assert!(n.bmin[ax] <= p[ax] && p[ax] <= n.bmax[ax], "leaf {i} does not hold its triangle");
+                    }
+                }
+            }
+        } else {
+            for child in [n.first as usize, n.first as usize + 1] {
+                let cn = a.nodes[child];
+                for ax in 0..3 {
+                    assert!(n.bmin[ax] <= cn.bmin[ax] && cn.bmax[ax] <= n.bmax[ax], "node {child} outside its parent");
+                }
+                stack.push((child, depth + 1));
+            }
+        }
+    }
+    assert!(seen.iter().all(|&s| s == 1), "every triangle in exactly one leaf");
+    assert!(leaves > 1000);
+    check(&mesh, 4_000, 6);
+}

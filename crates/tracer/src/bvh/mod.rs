@@ -5,11 +5,14 @@
 //! [`TriangleSoA`] with the original index of each kept for hit records. Traversal is in
 //! [`traverse`] (the hot file).
 //!
-//! Build: top-down, 16 centroid bins per axis, the surface area heuristic with a traversal cost of
-//! 1 and a triangle cost of 1; a node becomes a leaf when no split is cheaper than testing its
+//! Build: top-down, 16 centroid bins per axis (all three binned in one pass over the node's
+//! triangles, which are moved as records so the passes read memory in order), the surface area
+//! heuristic with a traversal cost of 1 and a triangle cost of 1; a node becomes a leaf when no split is cheaper than testing its
 //! triangles, when it holds at most [`MIN_LEAF`] triangles, or when its centroids coincide. Boxes
 //! are grown by a relative 1e-6 of the mesh's extent so that rounding in the slab test can never
-//! miss a triangle that touches a box face.
+//! miss a triangle that touches a box face. Subtrees of at least `PAR_MIN` triangles build their
+//! two children on two rayon tasks and concatenate them in a fixed order, so the tree and its layout
+//! are the same on any number of threads (tests/bvh.rs).
 
 pub mod traverse;
 
@@ -64,118 +67,164 @@ impl Aabb {
     }
 }
 
+/// A triangle during the build: its box, its centroid and its file index, moved as one record
+/// (the partition swaps records, so the binning passes read memory in order).
+#[derive(Clone, Copy)]
+struct Prim {
+    b: Aabb,
+    c: Vec3,
+    id: u32,
+}
+
+/// Subtrees with at least this many triangles build their two children on two rayon tasks.
+const PAR_MIN: usize = 8192;
+
+/// The split of a node, or `None` when it becomes a leaf: bounds, then binned SAH over all three
+/// axes in one pass, then the in-place partition. Returns the node's box and the left count.
+fn split(prims: &mut [Prim], depth: usize) -> (Aabb, Option<usize>) {
+    let count = prims.len();
+    let mut b = Aabb::EMPTY;
+    let mut cb = Aabb::EMPTY;
+    for p in prims.iter() {
+        b.merge(&p.b);
+        cb.grow(p.c);
+    }
+    let extent = cb.hi - cb.lo;
+    if count <= MIN_LEAF || depth + 1 >= MAX_DEPTH || extent.max_element() <= 0.0 {
+        return (b, None);
+    }
+    let scale = Vec3::select(extent.cmpgt(Vec3::ZERO), Vec3::splat(BINS as f32) / extent, Vec3::ZERO);
+    let bin_of = |c: Vec3, axis: usize| (((c[axis] - cb.lo[axis]) * scale[axis]) as usize).min(BINS - 1);
+    let mut bin_box = [[Aabb::EMPTY; BINS]; 3];
+    let mut bin_n = [[0usize; BINS]; 3];
+    for p in prims.iter() {
+        for axis in 0..3 {
+            let k = bin_of(p.c, axis);
+            bin_n[axis][k] += 1;
+            bin_box[axis][k].merge(&p.b);
+        }
+    }
+    let mut best = (f32::INFINITY, 0usize, 0usize); // (cost, axis, split bin)
+    for axis in 0..3 {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        let (bin_box, bin_n) = (&bin_box[axis], &bin_n[axis]);
+        let mut left_area = [0.0f32; BINS];
+        let mut left_n = [0usize; BINS];
+        let (mut acc, mut accn) = (Aabb::EMPTY, 0);
+        for k in 0..BINS - 1 {
+            acc.merge(&bin_box[k]);
+            accn += bin_n[k];
+            left_area[k] = acc.area();
+            left_n[k] = accn;
+        }
+        let (mut acc, mut accn) = (Aabb::EMPTY, 0);
+        for k in (1..BINS).rev() {
+            acc.merge(&bin_box[k]);
+            accn += bin_n[k];
+            let (ln, rn) = (left_n[k - 1], accn);
+            if ln == 0 || rn == 0 {
+                continue;
+            }
+            let cost = left_area[k - 1] * ln as f32 + acc.area() * rn as f32;
+            if cost < best.0 {
+                best = (cost, axis, k);
+            }
+        }
+    }
+    let leaf_cost = b.area() * count as f32;
+    let split_cost = b.area() + best.0;
+    if !best.0.is_finite() || split_cost >= leaf_cost {
+        return (b, None);
+    }
+    let (axis, k) = (best.1, best.2);
+    // Partition: bins below k to the left (stable order inside each side is not needed).
+    let (mut i, mut j) = (0, prims.len());
+    while i < j {
+        if bin_of(prims[i].c, axis) < k {
+            i += 1;
+        } else {
+            j -= 1;
+            prims.swap(i, j);
+        }
+    }
+    (b, Some(i))
+}
+
+/// Builds the subtree over `prims` (leaf-order triangles `first..first + prims.len()`) into a
+/// node array of its own: the root at 0, child indices relative to the array. Large subtrees
+/// build their children in parallel and concatenate them in a fixed order, so the tree and its
+/// layout do not depend on the thread count or the scheduling.
+fn subtree(prims: &mut [Prim], first: usize, depth: usize, pad: f32) -> Vec<Node> {
+    let boxed = |b: &Aabb, first: usize, count: usize| Node {
+        bmin: (b.lo - Vec3::splat(pad)).to_array(),
+        first: first as u32,
+        bmax: (b.hi + Vec3::splat(pad)).to_array(),
+        count: count as u32,
+    };
+    if prims.len() >= PAR_MIN {
+        let (b, cut) = split(prims, depth);
+        let Some(cut) = cut else { return vec![boxed(&b, first, prims.len())] };
+        let (lp, rp) = prims.split_at_mut(cut);
+        let (l, r) = rayon::join(|| subtree(lp, first, depth + 1, pad), || subtree(rp, first + cut, depth + 1, pad));
+        // [root, left root, right root, rest of left, rest of right].
+        let mut out = Vec::with_capacity(1 + l.len() + r.len());
+        out.push(boxed(&b, 1, 0));
+        let (ol, or) = (3usize, 3 + (l.len() - 1));
+        let remap = |n: &Node, offset: usize| {
+            if n.count > 0 { *n } else { Node { first: (n.first as usize - 1 + offset) as u32, ..*n } }
+        };
+        out.push(remap(&l[0], ol));
+        out.push(remap(&r[0], or));
+        out.extend(l[1..].iter().map(|n| remap(n, ol)));
+        out.extend(r[1..].iter().map(|n| remap(n, or)));
+        return out;
+    }
+    let mut nodes = vec![Node::default(); 1];
+    // (node index, offset into prims, count, depth)
+    let mut stack = vec![(0usize, 0usize, prims.len(), depth)];
+    while let Some((ni, at, count, depth)) = stack.pop() {
+        let slice = &mut prims[at..at + count];
+        let (b, cut) = split(slice, depth);
+        let Some(cut) = cut else {
+            nodes[ni] = boxed(&b, first + at, count);
+            continue;
+        };
+        let left = nodes.len();
+        nodes.push(Node::default());
+        nodes.push(Node::default());
+        nodes[ni] = boxed(&b, left, 0);
+        stack.push((left + 1, at + cut, count - cut, depth + 1));
+        stack.push((left, at, cut, depth + 1));
+    }
+    nodes
+}
+
 impl Bvh {
-    /// Builds the hierarchy over `indices` (triangles of `positions`).
+    /// Builds the hierarchy over `indices` (triangles of `positions`). Uses the rayon pool it is
+    /// called in for large meshes; the result is the same for any thread count.
     pub fn build(positions: &[Vec3], indices: &[[u32; 3]]) -> Bvh {
-        let n = indices.len();
-        let mut boxes = Vec::with_capacity(n);
-        let mut centroids = Vec::with_capacity(n);
-        let mut all = Aabb::EMPTY;
-        for t in indices {
+        use rayon::prelude::*;
+        let prim = |(id, t): (usize, &[u32; 3])| {
             let mut b = Aabb::EMPTY;
             for &i in t {
                 b.grow(positions[i as usize]);
             }
-            all.merge(&b);
-            centroids.push(0.5 * (b.lo + b.hi));
-            boxes.push(b);
+            Prim { b, c: 0.5 * (b.lo + b.hi), id: id as u32 }
+        };
+        let mut prims: Vec<Prim> = if indices.len() >= PAR_MIN {
+            indices.par_iter().enumerate().map(prim).collect()
+        } else {
+            indices.iter().enumerate().map(prim).collect()
+        };
+        let mut all = Aabb::EMPTY;
+        for p in &prims {
+            all.merge(&p.b);
         }
         let pad = 1e-6 * (all.hi - all.lo).max_element().max(f32::MIN_POSITIVE);
-        let mut order: Vec<u32> = (0..n as u32).collect();
-        let mut nodes = vec![Node::default(); 1];
-        // (node index, first, count, depth)
-        let mut stack = vec![(0usize, 0usize, n, 0usize)];
-        while let Some((ni, first, count, depth)) = stack.pop() {
-            let mut b = Aabb::EMPTY;
-            let mut cb = Aabb::EMPTY;
-            for &t in &order[first..first + count] {
-                b.merge(&boxes[t as usize]);
-                cb.grow(centroids[t as usize]);
-            }
-            let make_leaf = |nodes: &mut Vec<Node>| {
-                nodes[ni] = Node {
-                    bmin: (b.lo - Vec3::splat(pad)).to_array(),
-                    first: first as u32,
-                    bmax: (b.hi + Vec3::splat(pad)).to_array(),
-                    count: count as u32,
-                };
-            };
-            let extent = cb.hi - cb.lo;
-            if count <= MIN_LEAF || depth + 1 >= MAX_DEPTH || extent.max_element() <= 0.0 {
-                make_leaf(&mut nodes);
-                continue;
-            }
-            // Binned SAH over all three axes.
-            let mut best = (f32::INFINITY, 0usize, 0usize); // (cost, axis, split bin)
-            for axis in 0..3 {
-                if extent[axis] <= 0.0 {
-                    continue;
-                }
-                let scale = BINS as f32 / extent[axis];
-                let mut bin_box = [Aabb::EMPTY; BINS];
-                let mut bin_n = [0usize; BINS];
-                for &t in &order[first..first + count] {
-                    let k = (((centroids[t as usize][axis] - cb.lo[axis]) * scale) as usize).min(BINS - 1);
-                    bin_n[k] += 1;
-                    bin_box[k].merge(&boxes[t as usize]);
-                }
-                let mut left_area = [0.0f32; BINS];
-                let mut left_n = [0usize; BINS];
-                let (mut acc, mut accn) = (Aabb::EMPTY, 0);
-                for k in 0..BINS - 1 {
-                    acc.merge(&bin_box[k]);
-                    accn += bin_n[k];
-                    left_area[k] = acc.area();
-                    left_n[k] = accn;
-                }
-                let (mut acc, mut accn) = (Aabb::EMPTY, 0);
-                for k in (1..BINS).rev() {
-                    acc.merge(&bin_box[k]);
-                    accn += bin_n[k];
-                    let (ln, rn) = (left_n[k - 1], accn);
-                    if ln == 0 || rn == 0 {
-                        continue;
-                    }
-                    let cost = left_area[k - 1] * ln as f32 + acc.area() * rn as f32;
-                    if cost < best.0 {
-                        best = (cost, axis, k);
-                    }
-                }
-            }
-            let leaf_cost = b.area() * count as f32;
-            let split_cost = b.area() + best.0;
-            if !best.0.is_finite() || split_cost >= leaf_cost {
-                make_leaf(&mut nodes);
-                continue;
-            }
-            let (axis, k) = (best.1, best.2);
-            let scale = BINS as f32 / extent[axis];
-            let slice = &mut order[first..first + count];
-            // Partition: bins below k to the left (stable order inside each side is not needed).
-            let mut i = 0;
-            let mut j = slice.len();
-            while i < j {
-                let c = centroids[slice[i] as usize][axis];
-                if ((((c - cb.lo[axis]) * scale) as usize).min(BINS - 1)) < k {
-                    i += 1;
-                } else {
-                    j -= 1;
-                    slice.swap(i, j);
-                }
-            }
-            let left_count = i;
-            let left = nodes.len();
-            nodes.push(Node::default());
-            nodes.push(Node::default());
-            nodes[ni] = Node {
-                bmin: (b.lo - Vec3::splat(pad)).to_array(),
-                first: left as u32,
-                bmax: (b.hi + Vec3::splat(pad)).to_array(),
-                count: 0,
-            };
-            stack.push((left + 1, first + left_count, count - left_count, depth + 1));
-            stack.push((left, first, left_count, depth + 1));
-        }
+        let nodes = subtree(&mut prims, 0, 0, pad);
+        let order: Vec<u32> = prims.iter().map(|p| p.id).collect();
         let reordered: Vec<[u32; 3]> = order.iter().map(|&t| indices[t as usize]).collect();
         Bvh { nodes, tris: TriangleSoA::new(positions, &reordered), tri_ids: order }
     }
