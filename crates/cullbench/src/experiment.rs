@@ -285,11 +285,11 @@ impl Experiment {
                 let isa = SimdIsa::parse(s).ok_or_else(|| {
                     anyhow!("{p}: key `simd_isa`: unknown instruction set {s:?} (auto, avx2 or avx512)")
                 })?;
-                if !isa.available() {
-                    bail!("{p}: key `simd_isa`: this CPU does not have {s}");
-                }
                 if !kernels.contains(&Kernel::Simd) {
                     bail!("{p}: key `simd_isa`: no cell runs the simd kernel (add \"simd\" to `kernels`)");
+                }
+                if !isa.available() {
+                    bail!("{p}: key `simd_isa`: this CPU does not have {s}");
                 }
                 Some(isa)
             }

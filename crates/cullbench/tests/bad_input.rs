@@ -52,6 +52,8 @@ const EXPERIMENTS: &[(&str, &[&str])] = &[
     ("repetitions_negative.toml", &["key `repetitions`", "-1 must be at least 1"]),
     ("scene_bad.toml", &["negative_radius.toml", "radius", "must be positive"]),
     ("scene_missing.toml", &["key `scene`", "no-such-scene.toml does not exist"]),
+    ("simd_isa_unknown.toml", &["key `simd_isa`", "unknown instruction set \"sse\""]),
+    ("simd_isa_without_simd.toml", &["key `simd_isa`", "no cell runs the simd kernel"]),
     ("syntax_line3.toml", &["line 3, column 9"]),
     ("syntax_unclosed.toml", &["line 2", "unclosed array"]),
     ("unknown_key.toml", &["line 3, column 1", "unknown field `colour`"]),

@@ -377,4 +377,23 @@ fn simd_cells_equal_scalar_cells() {
         }
         assert_eq!(cell(&rows, mesh, "bvh")["pixels_differing"], "0");
     }
+    // The manifest names the instruction set the simd cells ran on; `simd_isa` forces AVX2, with
+    // the same deterministic columns.
+    let best = tracer::simd::best_isa().unwrap().describe();
+    let manifest = std::fs::read_to_string(out.join("manifest.toml")).unwrap();
+    assert!(manifest.contains(&format!("simd = \"{best}\"")), "{manifest}");
+    let forced = d.join("avx2.toml");
+    std::fs::write(&forced, std::fs::read_to_string(&exp).unwrap() + "simd_isa = \"avx2\"\n").unwrap();
+    let out2 = d.join("out-avx2");
+    run(&["run", forced.to_str().unwrap(), "--out", out2.to_str().unwrap()]);
+    let manifest = std::fs::read_to_string(out2.join("manifest.toml")).unwrap();
+    assert!(manifest.contains("simd = \"avx2 (8 lanes)\""), "{manifest}");
+    let rows2 = read_rows(&out2.join("summary.csv"));
+    for mesh in ["dolphin", "apel"] {
+        for mode in ["none-simd", "distance-simd", "angle-20-simd"] {
+            for k in DETERMINISTIC {
+                assert_eq!(cell(&rows, mesh, mode)[k], cell(&rows2, mesh, mode)[k], "{mesh} {mode} {k}");
+            }
+        }
+    }
 }
