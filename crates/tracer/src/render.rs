@@ -10,7 +10,7 @@
 //! thread count. The culling mode is matched once per render ([`Renderer::render`]) into a kernel
 //! monomorphised for its predicate; counting is a type parameter too, off in timed renders.
 
-use crate::brute::{BruteForce, MeshAccel};
+use crate::brute::{BruteForce, MeshAccel, TriHit};
 use crate::bvh::Bvh;
 use crate::bvh::traverse::BvhWith;
 use crate::camera::CameraBasis;
@@ -373,6 +373,15 @@ struct Tracer<'a, A> {
     accel: &'a A,
 }
 
+/// The closest hit given the primitives' closest hit and the mesh's, found within it.
+#[inline]
+fn with_mesh_hit(objects: Option<Hit>, mesh: Option<TriHit>) -> Option<Hit> {
+    match mesh {
+        Some((t, u, v, tri)) => Some(Hit { t, u, v, object: ObjectId::Triangle(tri) }),
+        None => objects,
+    }
+}
+
 #[inline]
 fn reflect(d: Vec3, n: Vec3) -> Vec3 {
     d - 2.0 * d.dot(n) * n
@@ -410,14 +419,7 @@ impl<A: MeshAccel> Tracer<'_, A> {
             let mut mesh_hits = vec![None; rays.len()];
             self.accel.intersect_many(&rays, 0.0, &t_max, &mut mesh_hits);
             for ((ray, hit), mesh_hit) in rays.iter().zip(hits).zip(mesh_hits) {
-                let hit = match mesh_hit {
-                    Some((t, u, v, tri)) => Some(Hit { t, u, v, object: ObjectId::Triangle(tri) }),
-                    None => hit,
-                };
-                let (c, id) = match hit {
-                    Some(hit) => (self.shade(ray, &hit, 0, &mut stats), hit.object.to_id()),
-                    None => (self.scene.background, NO_HIT_ID),
-                };
+                let (c, id) = self.shade_primary(ray, with_mesh_hit(hit, mesh_hit), &mut stats);
                 rgb.extend_from_slice(&to_rgb8(c));
                 ids.push(id);
             }
@@ -428,7 +430,13 @@ impl<A: MeshAccel> Tracer<'_, A> {
 
     fn trace_primary<S: Stats>(&self, ray: &Ray, stats: &mut S) -> (Vec3, u32) {
         stats.ray(RayKind::Primary);
-        match self.intersect(ray, f32::INFINITY, stats) {
+        let hit = self.intersect(ray, f32::INFINITY, stats);
+        self.shade_primary(ray, hit, stats)
+    }
+
+    /// A primary ray's colour and ID from its closest hit.
+    fn shade_primary<S: Stats>(&self, ray: &Ray, hit: Option<Hit>, stats: &mut S) -> (Vec3, u32) {
+        match hit {
             Some(hit) => (self.shade(ray, &hit, 0, stats), hit.object.to_id()),
             None => (self.scene.background, NO_HIT_ID),
         }
@@ -446,10 +454,7 @@ impl<A: MeshAccel> Tracer<'_, A> {
     fn intersect<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
         let best = self.intersect_objects(ray, t_max, stats);
         let t_best = best.map_or(t_max, |h| h.t);
-        match self.accel.intersect(ray, 0.0, t_best, stats) {
-            Some((t, u, v, tri)) => Some(Hit { t, u, v, object: ObjectId::Triangle(tri) }),
-            None => best,
-        }
+        with_mesh_hit(best, self.accel.intersect(ray, 0.0, t_best, stats))
     }
 
     /// Closest hit over the primitive objects (not the mesh) in `(0, t_max)`.

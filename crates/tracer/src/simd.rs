@@ -466,11 +466,12 @@ unsafe fn mt<L: Lanes>(
 /// The watertight test on `W` lanes, in the same operations and order as
 /// `triangle::intersect_watertight`: `(u, v, t, hit bits)` with `t_min < t < t_max`. Lanes of
 /// `pass` with an edge function of exactly 0 (the scalar test's double-precision fallback) are
-/// redone by the scalar test, so every lane equals it.
+/// redone by the scalar test, so every lane equals it. `ov` is `wr.origin` in every lane.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn woop<L: Lanes, const TAIL: bool>(
     wr: &WatertightRay,
+    ov: &V3<L>,
     tr: &TriangleSoA,
     i: usize,
     pass: u32,
@@ -479,10 +480,9 @@ unsafe fn woop<L: Lanes, const TAIL: bool>(
     t_max: f32,
 ) -> (L::F, L::F, L::F, u32) {
     unsafe {
-        let ov = splat3::<L>(wr.origin);
         let v1 = load3::<L, TAIL>(&tr.v1[0], &tr.v1[1], &tr.v1[2], i);
         let v2 = load3::<L, TAIL>(&tr.v2[0], &tr.v2[1], &tr.v2[2], i);
-        let (a, b, c) = (sub3(v0, &ov), sub3(&v1, &ov), sub3(&v2, &ov));
+        let (a, b, c) = (sub3(v0, ov), sub3(&v1, ov), sub3(&v2, ov));
         let comp = |v: &V3<L>, k: usize| match k {
             0 => v.x,
             1 => v.y,
@@ -561,7 +561,7 @@ unsafe fn full_test<L: Lanes, T: TriTest, const TAIL: bool>(
 ) -> (L::F, L::F, L::F, u32) {
     unsafe {
         if T::WATERTIGHT {
-            woop::<L, TAIL>(wr, tr, i, pass, v0, t_min, t_max)
+            woop::<L, TAIL>(wr, ov, tr, i, pass, v0, t_min, t_max)
         } else {
             let e1 = load3::<L, TAIL>(&tr.e1x, &tr.e1y, &tr.e1z, i);
             let e2 = load3::<L, TAIL>(&tr.e2x, &tr.e2y, &tr.e2z, i);
