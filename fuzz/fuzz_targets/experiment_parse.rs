@@ -8,10 +8,10 @@ use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiment.toml");
-    if let Ok(e) = cullbench::experiment::Experiment::parse(&path, data, false) {
+    if let Ok(e) = cullbench::config::experiment::Experiment::parse(&path, data, false) {
         // A parsed experiment has cells and a sane image size.
         assert!(!e.modes.is_empty() && !e.meshes.is_empty() && !e.kernels.is_empty());
         assert!(e.width >= 1 && e.height >= 1 && e.repetitions >= 1);
     }
-    let _ = cullbench::experiment::Experiment::parse(Path::new("experiment.toml"), data, true);
+    let _ = cullbench::config::experiment::Experiment::parse(Path::new("experiment.toml"), data, true);
 });

@@ -11,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
     let path = Path::new("/nonexistent-fuzz-dir/input.obj");
     if let Ok((mesh, scan)) = tracer::Mesh::load_obj_bytes(path, data) {
         assert!(mesh.triangle_count() > 0);
-        let stats = cullbench::stats::mesh_stats(&mesh, Some(&scan));
+        let stats = cullbench::mesh::properties::mesh_properties(&mesh, Some(&scan));
         assert_eq!(stats.triangles, mesh.triangle_count());
         for i in 0..mesh.triangle_count() {
             let n = mesh.geometric_normal(i);

@@ -1,9 +1,13 @@
-//! Argument parsing (clap) and dispatch to the commands.
+//! What the user typed: the clap types of every subcommand, and `From` impls of its value enums
+//! into the tracer's types. Imports nothing of this crate; `commands` turns these into work.
 
 use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use tracer::TriangleTest;
+use tracer::simd::SimdIsa;
+use tracer::{AngleForm, Kernel};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -216,28 +220,40 @@ pub fn parse() -> Result<Cli, ExitCode> {
     })
 }
 
-pub fn dispatch(cli: Cli) -> Result<ExitCode> {
-    match cli.command {
-        Command::Render(a) => crate::render_cmd::run(&a),
-        Command::Stats(a) => crate::mesh_cmds::stats(&a),
-        Command::Meshgen(a) => crate::mesh_cmds::meshgen(&a),
-        Command::Run(a) => {
-            let tol = if a.no_timing { f64::INFINITY } else { 0.10 };
-            crate::run_cmd::run(
-                &a.file,
-                a.out,
-                a.resume,
-                a.quick,
-                a.shard.as_deref(),
-                a.baseline.as_deref().map(|b| (b, tol)),
-            )
+impl From<KernelArg> for Kernel {
+    fn from(k: KernelArg) -> Kernel {
+        match k {
+            KernelArg::Scalar => Kernel::Scalar,
+            KernelArg::Simd => Kernel::Simd,
         }
-        Command::Reproduce(a) => crate::run_cmd::reproduce(a.out, a.quick, a.resume),
-        Command::Merge(a) => crate::run_cmd::merge(&a.dirs, &a.out),
-        Command::Report(a) => crate::run_cmd::report(&a.dir),
-        Command::Compare(a) => {
-            let tol = if a.no_timing { f64::INFINITY } else { a.time_tolerance };
-            crate::compare::run(&a.baseline, &a.new, tol, &a.format)
+    }
+}
+
+impl From<TriangleTestArg> for TriangleTest {
+    fn from(t: TriangleTestArg) -> TriangleTest {
+        match t {
+            TriangleTestArg::Mt => TriangleTest::MollerTrumbore,
+            TriangleTestArg::Watertight => TriangleTest::Watertight,
+        }
+    }
+}
+
+impl From<AngleFormArg> for AngleForm {
+    fn from(f: AngleFormArg) -> AngleForm {
+        match f {
+            AngleFormArg::Acos => AngleForm::Acos,
+            AngleFormArg::Cosine => AngleForm::Cosine,
+        }
+    }
+}
+
+/// `auto` is no forced instruction set.
+impl From<SimdIsaArg> for Option<SimdIsa> {
+    fn from(i: SimdIsaArg) -> Option<SimdIsa> {
+        match i {
+            SimdIsaArg::Auto => None,
+            SimdIsaArg::Avx2 => Some(SimdIsa::Avx2),
+            SimdIsaArg::Avx512 => Some(SimdIsa::Avx512),
         }
     }
 }

@@ -1,22 +1,24 @@
 //! The runner behind the `cullbench` command: experiments, sweeps, timing, diffs, tables, plots
 //! and reports. It is a library so that the fuzz targets (fuzz/) and the binary share one parser;
-//! the binary (`main.rs`) is only `cli::parse` and `cli::dispatch`. The runner never intersects
-//! rays: that is the `tracer` crate's job.
+//! the binary (`main.rs`) is only `cli::parse` and `commands::dispatch`. The runner never
+//! intersects rays: that is the `tracer` crate's job.
+//!
+//! Layers, each using only those below it (checked by `tests/layers.rs`):
+//!
+//! ```text
+//! cli, commands          what the user typed; one file per subcommand
+//! run, report            measurement (never writes Markdown); tables, claims, plots, REPORT.md
+//! config, analysis       experiment and scene files; timing statistics, image diff, compare
+//! mesh                   mesh sources, the stand-in generator, mesh properties
+//! results                row types, CSV and manifest I/O, labels, atomic writes
+//! tracer                 (the other crate)
+//! ```
 
+pub mod analysis;
 pub mod cli;
-pub mod compare;
-pub mod diff;
-pub mod experiment;
-pub mod manifest;
-pub mod mesh_cmds;
-pub mod meshgen;
-pub mod outputs;
-pub mod paper;
-pub mod plots;
-pub mod render_cmd;
-pub mod run_cmd;
-pub mod runner;
-pub mod scene_file;
-pub mod source;
-pub mod stats;
-pub mod stats_math;
+pub mod commands;
+pub mod config;
+pub mod mesh;
+pub mod report;
+pub mod results;
+pub mod run;

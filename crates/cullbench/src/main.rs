@@ -9,7 +9,7 @@ fn main() -> ExitCode {
         Ok(a) => a,
         Err(code) => return code,
     };
-    match cli::dispatch(args) {
+    match cullbench::commands::dispatch(args) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("cullbench: error: {e:#}");

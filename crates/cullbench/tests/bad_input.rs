@@ -24,15 +24,9 @@ fn files(dir: &Path) -> Vec<String> {
 
 /// Runs `cullbench args`, asserts exit 2 and that stderr names `file` and says each of `words`.
 fn expect_error(args: &[&str], file: &str, words: &[&str]) {
-    let o = bin().args(args).output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{args:?} should exit 2:\n{err}");
+    let all: Vec<&str> = std::iter::once(file).chain(words.iter().copied()).collect();
+    let err = expect_exit_2(args, &all);
     assert!(err.starts_with("cullbench: error: "), "{args:?}: {err}");
-    assert!(err.contains(file), "{args:?}: the message should name {file}:\n{err}");
-    for w in words {
-        assert!(err.contains(w), "{args:?}: the message should say {w:?}:\n{err}");
-    }
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 const EXPERIMENTS: &[(&str, &[&str])] = &[
@@ -88,7 +82,7 @@ fn every_corpus_file_has_an_expectation() {
 
 #[test]
 fn bad_experiment_files_exit_2_naming_file_and_key() {
-    let out = tmpdir("bad-input", "experiments");
+    let out = tmpdir("experiments");
     for &(file, words) in EXPERIMENTS {
         let p = corpus("experiments").join(file);
         let o = out.join(file);
@@ -100,7 +94,7 @@ fn bad_experiment_files_exit_2_naming_file_and_key() {
 
 #[test]
 fn bad_scene_files_exit_2_naming_file_and_key() {
-    let out = tmpdir("bad-input", "scenes");
+    let out = tmpdir("scenes");
     let mesh = repo().join("meshes/dolphin.obj");
     for &(file, words) in SCENES {
         let p = corpus("scenes").join(file);
@@ -125,7 +119,7 @@ fn bad_scene_files_exit_2_naming_file_and_key() {
 
 #[test]
 fn bad_obj_files_exit_2_in_stats_render_and_run() {
-    let out = tmpdir("bad-input", "obj");
+    let out = tmpdir("obj");
     for file in files(&obj_corpus()) {
         let p = obj_corpus().join(&file);
         let ps = p.to_str().unwrap();
@@ -155,7 +149,7 @@ fn bad_obj_files_exit_2_in_stats_render_and_run() {
 
 #[test]
 fn unwritable_output_folders_exit_2() {
-    let d = tmpdir("bad-input", "unwritable");
+    let d = tmpdir("unwritable");
     // A regular file where a folder must go: refused whoever runs the test (root included).
     let file = d.join("a-file");
     std::fs::write(&file, "").unwrap();

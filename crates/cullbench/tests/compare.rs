@@ -4,11 +4,7 @@
 mod common;
 use common::*;
 
-use std::path::{Path, PathBuf};
-
-fn tmpdir(name: &str) -> PathBuf {
-    common::tmpdir("compare", name)
-}
+use std::path::Path;
 
 fn smoke(out: &Path, baseline: Option<&Path>) -> std::process::Output {
     let exp = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/smoke.toml");

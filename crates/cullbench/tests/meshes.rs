@@ -5,11 +5,6 @@ mod common;
 use common::*;
 
 use serde_json::Value;
-use std::path::PathBuf;
-
-fn tmpdir(name: &str) -> PathBuf {
-    common::tmpdir("meshes", name)
-}
 
 fn stats_json(files: &[&str]) -> Vec<Value> {
     let o = bin().arg("stats").args(files).arg("--json").output().unwrap();

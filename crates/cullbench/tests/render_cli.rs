@@ -1,17 +1,13 @@
 //! `cullbench render` end to end: a mesh written by the test, JSON output, the PNG, and the error
 //! paths (exit code 2 with a message naming the file or option, never a panic).
 
+mod common;
+use common::*;
 use std::path::PathBuf;
-use std::process::Command;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cullbench"))
-}
-
+/// A path for a file of its own name, in a folder of its own.
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cullbench-render-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    tmpdir(name).join(name)
 }
 
 /// Each test writes its own copy (tests run in parallel and share the temporary folder).
@@ -77,12 +73,7 @@ fn render_writes_png_and_one_json_object() {
 }
 
 fn expect_error(args: &[&str], must_mention: &str) {
-    let o = bin().args(args).output().unwrap();
-    assert_eq!(o.status.code(), Some(2), "args {args:?}");
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains(must_mention), "stderr for {args:?} should mention {must_mention:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(o.stdout.is_empty() || !String::from_utf8_lossy(&o.stdout).contains('{'));
+    expect_exit_2(args, &[must_mention]);
 }
 
 #[test]

@@ -8,10 +8,6 @@ use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-fn tmpdir(name: &str) -> PathBuf {
-    common::tmpdir("runner", name)
-}
-
 type Row = HashMap<String, String>;
 
 fn read_rows(p: &Path) -> Vec<Row> {
@@ -158,7 +154,8 @@ fn smoke_experiment_end_to_end() {
 fn two_mesh_experiment(dir: &Path) -> PathBuf {
     let m = repo().join("meshes");
     let text = format!(
-        "meshes = [\"{}\", \"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}, {{ mode = \"angle\", angle_deg = [20] }}]\n\
+        "meshes = [\"{}\", \"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}, \
+         {{ mode = \"angle\", angle_deg = [20] }}]\n\
          width = 24\nheight = 18\nrepetitions = 1\nwarmup = 0\n",
         m.join("dolphin.obj").display(),
         m.join("apel.obj").display()
@@ -224,8 +221,9 @@ fn sigkill_at_several_points_then_resume_loses_and_duplicates_nothing() {
     let exp = d.join("four.toml");
     std::fs::write(
         &exp,
-        "meshes = [\"generated:sphere:600\", \"generated:sphere:1200\", \"generated:sphere:2400\", \"generated:sphere:4800\"]\n\
-         modes = [{ mode = \"none\" }, { mode = \"distance\" }]\nwidth = 40\nheight = 30\nrepetitions = 3\nwarmup = 1\n",
+        "meshes = [\"generated:sphere:600\", \"generated:sphere:1200\", \"generated:sphere:2400\", \
+         \"generated:sphere:4800\"]\nmodes = [{ mode = \"none\" }, { mode = \"distance\" }]\nwidth = 40\nheight = 30\n\
+         repetitions = 3\nwarmup = 1\n",
     )
     .unwrap();
     let e = exp.to_str().unwrap();
@@ -303,14 +301,9 @@ fn expect_error(text: &str, must_mention: &[&str]) {
     let d = tmpdir("errors");
     let p = d.join("bad.toml");
     std::fs::write(&p, text).unwrap();
-    let o = bin().args(["run", p.to_str().unwrap(), "--out", d.join("out").to_str().unwrap()]).output().unwrap();
-    assert_eq!(o.status.code(), Some(2), "{text}");
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("bad.toml"), "error should name the file: {err}");
-    for m in must_mention {
-        assert!(err.contains(m), "error for {text:?} should mention {m:?}: {err}");
-    }
-    assert!(!err.contains("panicked"));
+    let words: Vec<&str> = std::iter::once("bad.toml").chain(must_mention.iter().copied()).collect();
+    let err = expect_exit_2(&["run", p.to_str().unwrap(), "--out", d.join("out").to_str().unwrap()], &words);
+    assert!(err.starts_with("cullbench: error: "), "{err}");
 }
 
 #[test]

@@ -12,7 +12,7 @@ use tracer::bvh::Bvh;
 use tracer::counters::NoStats;
 use tracer::cull::{
     AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull, angle_acos_pass, angle_cos_pass,
-    bounding_spheres, distance_pass, reach_sq, sphere_pass,
+    bounding_spheres, bounding_spheres_soa, distance_pass, reach_sq, sphere_pass,
 };
 use tracer::procedural::uv_sphere;
 use tracer::rng::SplitMix64;
@@ -124,12 +124,7 @@ fn brute_closest_hit(c: &mut Criterion) {
     let (mesh, rays) = workload();
     let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
     let reach = reach_sq(&mesh.positions, &mesh.indices);
-    let (centres, radii) = bounding_spheres(&mesh.positions, &mesh.indices);
-    let (cx, cy, cz): (Vec<f32>, Vec<f32>, Vec<f32>) = (
-        centres.iter().map(|v| v.x).collect(),
-        centres.iter().map(|v| v.y).collect(),
-        centres.iter().map(|v| v.z).collect(),
-    );
+    let ([cx, cy, cz], radii) = bounding_spheres_soa(&mesh.positions, &mesh.indices);
     let mut g = c.benchmark_group("brute_closest_hit");
     g.throughput(Throughput::Elements((tris.len() * rays.len()) as u64));
     fn run<P: Predicate>(b: &mut criterion::Bencher, tris: &TriangleSoA, pred: P, rays: &[Ray]) {

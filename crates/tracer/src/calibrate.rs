@@ -17,7 +17,9 @@
 use crate::brute::{BruteForce, MeshAccel};
 use crate::camera::Camera;
 use crate::counters::NoStats;
-use crate::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull, bounding_spheres, reach_sq};
+use crate::cull::{
+    AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull, bounding_spheres_soa, reach_sq,
+};
 use crate::mesh::Mesh;
 use crate::ray::Ray;
 use crate::triangle::{TriangleSoA, intersect_triangle};
@@ -113,9 +115,7 @@ pub fn measure(mesh: &Mesh, camera: &Camera, modes: &[CullMode], target_rays: us
     let pairs = (rays.len() * tris.len()) as f64;
     let full_ns = 1e9 * kernel_time(&BruteForce::new(&tris, NoCull), &rays) / pairs;
     let reach = reach_sq(&mesh.positions, &mesh.indices);
-    let (c, r) = bounding_spheres(&mesh.positions, &mesh.indices);
-    let (cx, cy, cz): (Vec<f32>, Vec<f32>, Vec<f32>) =
-        (c.iter().map(|v| v.x).collect(), c.iter().map(|v| v.y).collect(), c.iter().map(|v| v.z).collect());
+    let ([cx, cy, cz], r) = bounding_spheres_soa(&mesh.positions, &mesh.indices);
     let mut out = Vec::new();
     for &mode in modes {
         if mode == CullMode::None {

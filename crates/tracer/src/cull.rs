@@ -1,9 +1,9 @@
 //! Culling: the paper's per-triangle pre-tests, decided before the full triangle test.
 //!
 //! Hot-kernel rules for this file: the predicates are `#[inline(always)]`, allocate nothing and have
-//! no `dyn`, `Result`, logging or locking. A mode is one [`CullMode`] value; the renderer matches on
-//! it once per render and runs a kernel monomorphised for that mode's [`Predicate`] type, so no
-//! per-ray or per-triangle dispatch happens.
+//! no `dyn`, `Result`, logging or locking. A mode is one [`CullMode`] value; [`crate::prepared`]
+//! matches on it once per render and runs a kernel monomorphised for that mode's [`Predicate`]
+//! type, so no per-ray or per-triangle dispatch happens.
 //!
 //! The modes:
 //! - `None`: every triangle gets the full test (the paper's baseline; no bound around the mesh).
@@ -74,6 +74,13 @@ impl CullMode {
         }
     }
 
+    /// Whether the mode is an accelerator (`Bvh`, `Embree`): it has one kernel of its own, so the
+    /// brute-force kernel choice (scalar or SIMD) does not apply, and it needs no per-triangle
+    /// pre-test data.
+    pub fn is_accelerator(&self) -> bool {
+        matches!(self, CullMode::Bvh | CullMode::Embree)
+    }
+
     /// Whether the mode promises the same closest hit as `None` on every ray, bit for bit.
     /// Embree finds the same surfaces with its own triangle test, so its images may differ in
     /// the last bits; they are diffed and reported, but not held to bit-identity.
@@ -141,6 +148,13 @@ pub fn bounding_spheres(positions: &[Vec3], indices: &[[u32; 3]]) -> (Vec<Vec3>,
         radii.push(r);
     }
     (centres, radii)
+}
+
+/// Cold: [`bounding_spheres`] in the layout [`SphereCull`] reads: the centres split into one array
+/// per coordinate (`[x, y, z]`), and the radii.
+pub fn bounding_spheres_soa(positions: &[Vec3], indices: &[[u32; 3]]) -> ([Vec<f32>; 3], Vec<f32>) {
+    let (c, r) = bounding_spheres(positions, indices);
+    ([c.iter().map(|v| v.x).collect(), c.iter().map(|v| v.y).collect(), c.iter().map(|v| v.z).collect()], r)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -310,7 +324,7 @@ impl Predicate for DistanceCull<'_> {
     }
 }
 
-/// Mode `sphere`; per-triangle centres and radii from [`bounding_spheres`], one array per
+/// Mode `sphere`; per-triangle centres and radii from [`bounding_spheres_soa`], one array per
 /// coordinate.
 #[derive(Clone, Copy, Debug)]
 pub struct SphereCull<'a> {

@@ -3,11 +3,19 @@
 //!
 //! Codemap (see ARCHITECTURE.md at the workspace root):
 //! - [`ray`], [`camera`], [`material`], [`scene`]: the small value types of the Whitted part;
-//! - [`mesh`], [`obj`]: OBJ loading and its line-by-line check (cold code, returns `Result`);
-//! - [`triangle`], [`cull`], [`brute`], [`simd`], [`bvh::traverse`]: the hot kernels (files with their own
-//!   rules); [`bvh`]: the SAH build;
+//! - [`mesh`] (with [`mesh::obj`]): OBJ loading and its line-by-line check (cold code, returns `Result`);
+//! - [`triangle`], [`cull`], [`brute`], [`simd`], [`bvh::traverse`]: the hot kernels (files with
+//!   their own rules); [`bvh`]: the SAH build;
+//! - [`simd`] is a folder, one concern per file: `mod.rs` (the public API: [`SimdIsa`],
+//!   [`simd::best_isa`], [`simd::SimdBrute`]), `lanes.rs` (the [`simd::Lanes`] operations),
+//!   `predicate.rs` ([`simd::SimdPredicate`]), `tritest.rs` (the full tests on lanes), `scan.rs`
+//!   (the one-ray and blocked loops), `isa.rs` ([`simd::Isa`] and the `#[target_feature]` entry
+//!   points), `x86.rs` (the AVX2 and AVX-512 intrinsics);
 //! - [`shapes`]: sphere and plane intersection;
-//! - [`render`]: the shading path and the parallel, deterministic frame loop;
+//! - [`prepared`]: [`PreparedMesh`], [`Kernel`], [`TriangleTest`] and [`AccelVisitor`]: the one
+//!   match from mode x kernel x test to a concrete kernel ([`PreparedMesh::with_accel`]);
+//! - [`render`]: the Whitted shading path, [`Frame`] and the parallel, deterministic frame loop
+//!   ([`Renderer`]);
 //! - [`counters`]: exact ray and test counters, compiled out of timed renders;
 //! - [`calibrate`]: per-test costs on a mesh's own triangles, for the runner's cost model;
 //! - [`rng`]: a tiny seeded generator for tests and procedural meshes (no entropy anywhere).
@@ -26,7 +34,7 @@ pub mod cull;
 pub mod embree;
 pub mod material;
 pub mod mesh;
-pub mod obj;
+pub mod prepared;
 pub mod procedural;
 pub mod ray;
 pub mod render;
@@ -41,6 +49,8 @@ pub use counters::Counters;
 pub use cull::{AngleForm, CullMode};
 pub use material::{Light, Material};
 pub use mesh::{Mesh, MeshError};
+pub use prepared::{AccelVisitor, Kernel, PreparedMesh, TriangleTest};
 pub use ray::Ray;
-pub use render::{Frame, Kernel, PreparedMesh, Renderer};
+pub use render::{Frame, Renderer};
 pub use scene::{Plane, Scene, Sphere};
+pub use simd::SimdIsa;

@@ -2,6 +2,9 @@
 //! bit for bit, and the same any-hit answer, for rays from outside, from the surface (as secondary
 //! rays start) and aimed exactly at vertices and edges.
 
+mod common;
+
+use common::{centre_and_size, hit_bits, random_triangle, ray_from_outside};
 use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
 use tracer::bvh::Bvh;
@@ -36,20 +39,14 @@ fn check(mesh: &Mesh, rays: usize, seed: u64) -> (usize, usize) {
     let brute = BruteForce::new(&tris, NoCull);
     let bvh = Bvh::build(&mesh.positions, &mesh.indices);
     assert!(bvh.depth() <= tracer::bvh::MAX_DEPTH);
-    let (lo, hi) = mesh.bounds();
-    let centre = 0.5 * (lo + hi);
-    let size = (hi - lo).length();
+    let (centre, size) = centre_and_size(mesh);
     let mut rng = SplitMix64::new(seed);
     let (mut hits, mut occluded, mut grazing_mismatches) = (0, 0, 0);
     for k in 0..rays {
-        let tri = mesh.triangle((rng.next_u64() % mesh.triangle_count() as u64) as usize);
+        let tri = mesh.triangle(random_triangle(&mut rng, mesh));
         let ray = match k % 4 {
             // From outside towards the mesh.
-            0 => {
-                let o = centre + size * rng.unit_vec3();
-                let target = centre + 0.5 * size * rng.range(0.0, 1.0) * rng.unit_vec3();
-                Ray::new(o, (target - o).normalize())
-            }
+            0 => ray_from_outside(&mut rng, centre, size, 0.5),
             // From a point on a triangle, in a random direction.
             1 => {
                 let (a, b) = (rng.next_f32() * 0.5, rng.next_f32() * 0.5);
@@ -71,8 +68,7 @@ fn check(mesh: &Mesh, rays: usize, seed: u64) -> (usize, usize) {
         let t_max = if k % 3 == 0 { size * rng.range(0.1, 2.0) } else { f32::INFINITY };
         let a = brute.intersect(&ray, 0.0, t_max, &mut NoStats);
         let b = bvh.intersect(&ray, 0.0, t_max, &mut NoStats);
-        let bits = |h: Option<(f32, f32, f32, u32)>| h.map(|h| (h.0.to_bits(), h.1.to_bits(), h.2.to_bits(), h.3));
-        if bits(a) != bits(b) {
+        if hit_bits(a) != hit_bits(b) {
             let (ha, hb) = (a.expect("brute hit"), b.expect("bvh hit"));
             let n = mesh.geometric_normal(ha.3 as usize);
             let grazing = n.dot(ray.dir).abs() < 0.05;

@@ -3,6 +3,9 @@
 //! on nearly every ray, distances within 1e-4, and a render within 0.5 % of the reference pixels.
 #![cfg(feature = "embree")]
 
+mod common;
+
+use common::{differing_pixels, scene_for};
 use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
 use tracer::counters::NoStats;
@@ -11,7 +14,7 @@ use tracer::embree::EmbreeMesh;
 use tracer::procedural::torus;
 use tracer::rng::SplitMix64;
 use tracer::triangle::TriangleSoA;
-use tracer::{CullMode, Kernel, PreparedMesh, Ray, Renderer, Scene};
+use tracer::{CullMode, Kernel, PreparedMesh, Ray, Renderer};
 
 #[test]
 fn embree_finds_the_same_surfaces_as_brute_force() {
@@ -50,13 +53,12 @@ fn embree_finds_the_same_surfaces_as_brute_force() {
 #[test]
 fn embree_render_is_within_half_a_percent_of_the_reference() {
     let mesh = torus(Vec3::ZERO, 1.0, 0.4, 32, 16);
-    let (lo, hi) = mesh.bounds();
-    let scene = Scene::default_for_mesh(lo, hi, 64, 48);
+    let scene = scene_for(&mesh, 64, 48);
     let r = Renderer::new(2).unwrap();
     let a = r.render(&scene, &mesh, &PreparedMesh::new(&mesh, CullMode::None), false);
     let b =
         r.render(&scene, &mesh, &PreparedMesh::with_kernel(&mesh, CullMode::Embree, Kernel::Scalar).unwrap(), false);
-    let differing = a.rgb.chunks(3).zip(b.rgb.chunks(3)).filter(|(x, y)| x != y).count();
+    let differing = differing_pixels(&a, &b);
     eprintln!("embree render: {differing} of {} pixels differ from none", 64 * 48);
     assert!(differing * 200 <= 64 * 48, "{differing} pixels differ");
 }

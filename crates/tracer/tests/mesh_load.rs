@@ -1,12 +1,12 @@
 //! OBJ loading: the shapes of file the renderer must accept, and clear errors for the rest.
 
+mod common;
+
 use std::path::PathBuf;
 use tracer::{Mesh, MeshError};
 
 fn write(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tracer-mesh-load-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+    let p = common::temp_dir("mesh-load").join(name);
     std::fs::write(&p, text).unwrap();
     p
 }

@@ -2,6 +2,8 @@
 //! file, the line where there is one, and what is wrong, or loads with counted warnings. The CLI
 //! side (exit code 2) is tested in the runner's tests/bad_input.rs over the same files.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use tracer::Mesh;
 
@@ -118,8 +120,7 @@ fn ten_million_lines_load() {
     }
     let lines = s.bytes().filter(|&b| b == b'\n').count();
     assert!(lines >= 10_000_000, "{lines}");
-    let dir = std::env::temp_dir().join(format!("tracer-10m-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("10m");
     let path = dir.join("grid.obj");
     std::fs::write(&path, &s).unwrap();
     drop(s);

@@ -1,10 +1,12 @@
 //! Whole renders of small meshes: conservative modes give bit-identical images, the frame is the
 //! same for any thread count, and the counters obey the brute-force invariants.
 
+mod common;
+
+use common::differing_pixels;
 use glam::Vec3;
 use tracer::procedural::{torus, uv_sphere};
-use tracer::render::TriangleTest;
-use tracer::{AngleForm, CullMode, Frame, Kernel, Mesh, PreparedMesh, Renderer, Scene};
+use tracer::{AngleForm, CullMode, Frame, Kernel, Mesh, PreparedMesh, Renderer, Scene, TriangleTest};
 
 const W: u32 = 48;
 const H: u32 = 36;
@@ -25,8 +27,7 @@ fn torus_mesh() -> Mesh {
 }
 
 fn scene_for(mesh: &Mesh) -> Scene {
-    let (lo, hi) = mesh.bounds();
-    Scene::default_for_mesh(lo, hi, W, H)
+    common::scene_for(mesh, W, H)
 }
 
 /// The same scene with a glass mesh: refraction rays travel inside the mesh and hit it from within.
@@ -40,10 +41,6 @@ fn glass_scene_for(mesh: &Mesh) -> Scene {
 
 fn render(r: &Renderer, scene: &Scene, mesh: &Mesh, mode: CullMode, count: bool) -> Frame {
     r.render(scene, mesh, &PreparedMesh::new(mesh, mode), count)
-}
-
-fn differing_pixels(a: &Frame, b: &Frame) -> usize {
-    a.rgb.chunks(3).zip(b.rgb.chunks(3)).filter(|(x, y)| x != y).count()
 }
 
 #[test]
@@ -110,7 +107,7 @@ fn one_and_two_threads_and_two_runs_give_identical_frames_and_counters() {
     let mut checked = 0;
     for mode in modes {
         for &kernel in &kernels {
-            if kernel == Kernel::Simd && matches!(mode, CullMode::Bvh | CullMode::Embree) {
+            if kernel == Kernel::Simd && mode.is_accelerator() {
                 continue;
             }
             for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight] {

@@ -1,29 +1,28 @@
 //! The SIMD kernel against the scalar one: identical closest hits, any-hit answers, cull
 //! decisions (through the counters) and whole frames, for every brute-force mode.
 
+mod common;
+
+use common::{centre_and_size, hit_bits, random_triangle, ray_from_outside, scene_for};
 use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
 use tracer::counters::Counters;
-use tracer::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, SphereCull, bounding_spheres, reach_sq};
+use tracer::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, SphereCull, bounding_spheres_soa, reach_sq};
 use tracer::procedural::torus;
-use tracer::render::TriangleTest;
 use tracer::rng::SplitMix64;
 use tracer::simd::{Avx2, Avx512, Isa, SimdBrute, SimdIsa, SimdPredicate, simd_available};
 use tracer::triangle::{MollerTrumbore, TriTest, TriangleSoA, Watertight};
-use tracer::{AngleForm, CullMode, Kernel, Mesh, PreparedMesh, Ray, Renderer, Scene};
+use tracer::{AngleForm, CullMode, Kernel, Mesh, PreparedMesh, Ray, Renderer, TriangleTest};
 
 fn rays(mesh: &Mesh, n: usize, seed: u64) -> Vec<(Ray, f32)> {
-    let (lo, hi) = mesh.bounds();
-    let (c, size) = (0.5 * (lo + hi), (hi - lo).length());
+    let (c, size) = centre_and_size(mesh);
     let mut rng = SplitMix64::new(seed);
     (0..n)
         .map(|k| {
             let ray = if k % 2 == 0 {
-                let o = c + size * rng.unit_vec3();
-                let t = c + 0.4 * size * rng.range(0.0, 1.0) * rng.unit_vec3();
-                Ray::new(o, (t - o).normalize())
+                ray_from_outside(&mut rng, c, size, 0.4)
             } else {
-                let tri = mesh.triangle((rng.next_u64() % mesh.triangle_count() as u64) as usize);
+                let tri = mesh.triangle(random_triangle(&mut rng, mesh));
                 Ray::new(tri[0] + 0.3 * (tri[1] - tri[0]) + 0.3 * (tri[2] - tri[0]), rng.unit_vec3())
             };
             (ray, if k % 3 == 0 { size * rng.range(0.05, 1.0) } else { f32::INFINITY })
@@ -49,10 +48,6 @@ fn compare<P: SimdPredicate + Copy>(mesh: &Mesh, pred: P, tris: &TriangleSoA, wh
     assert!(isas > 0);
 }
 
-fn bits(h: Option<(f32, f32, f32, u32)>) -> Option<(u32, u32, u32, u32)> {
-    h.map(|h| (h.0.to_bits(), h.1.to_bits(), h.2.to_bits(), h.3))
-}
-
 fn compare_with<P: SimdPredicate + Copy, T: TriTest, I: Isa>(
     mesh: &Mesh,
     pred: P,
@@ -69,7 +64,7 @@ fn compare_with<P: SimdPredicate + Copy, T: TriTest, I: Isa>(
     for (k, (r, t_max)) in rays.iter().enumerate() {
         let ha = a.intersect(r, 0.0, *t_max, &mut ca);
         let hb = b.intersect(r, 0.0, *t_max, &mut cb);
-        assert_eq!(bits(ha), bits(hb), "{what}: closest hit of ray {k}");
+        assert_eq!(hit_bits(ha), hit_bits(hb), "{what}: closest hit of ray {k}");
         assert_eq!(a.occluded(r, 0.0, *t_max, &mut ca), b.occluded(r, 0.0, *t_max, &mut cb), "{what}: occluded {k}");
         assert_eq!(ca, cb, "{what}: counters after ray {k}");
         hits += ha.is_some() as usize;
@@ -84,7 +79,12 @@ fn compare_with<P: SimdPredicate + Copy, T: TriTest, I: Isa>(
             b.intersect_many(rc, 0.0, tc, &mut out);
             for (k, (r, t)) in rc.iter().zip(tc).enumerate() {
                 let one = a.intersect(r, 0.0, *t, &mut Counters::default());
-                assert_eq!(bits(out[k]), bits(one), "{what}: intersect_many, block {block}, ray {}", c * block + k);
+                assert_eq!(
+                    hit_bits(out[k]),
+                    hit_bits(one),
+                    "{what}: intersect_many, block {block}, ray {}",
+                    c * block + k
+                );
             }
         }
     }
@@ -106,9 +106,7 @@ fn simd_matches_scalar_for_every_predicate() {
     for mesh in [&big, &small] {
         let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
         let reach = reach_sq(&mesh.positions, &mesh.indices);
-        let (c, r) = bounding_spheres(&mesh.positions, &mesh.indices);
-        let (cx, cy, cz): (Vec<f32>, Vec<f32>, Vec<f32>) =
-            (c.iter().map(|v| v.x).collect(), c.iter().map(|v| v.y).collect(), c.iter().map(|v| v.z).collect());
+        let ([cx, cy, cz], r) = bounding_spheres_soa(&mesh.positions, &mesh.indices);
         compare(mesh, NoCull, &tris, "none");
         compare(mesh, DistanceCull { reach_sq: &reach }, &tris, "distance");
         compare(mesh, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &r }, &tris, "sphere");
@@ -126,8 +124,7 @@ fn simd_frames_equal_scalar_frames() {
         return;
     }
     let mesh = torus(Vec3::ZERO, 1.0, 0.4, 16, 8);
-    let (lo, hi) = mesh.bounds();
-    let scene = Scene::default_for_mesh(lo, hi, 40, 30);
+    let scene = scene_for(&mesh, 40, 30);
     let r = Renderer::new(2).unwrap();
     for mode in [
         CullMode::None,

@@ -21,15 +21,17 @@
 //! choice, which sets its `RTC_SCENE_FLAG_ROBUST`, 3, 491 and 625 of 340,000 (measured
 //! 2026-12-15).
 
+mod common;
+
+use common::{centre_and_size, random_triangle};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use tracer::brute::MeshAccel;
 use tracer::counters::NoStats;
 use tracer::procedural::uv_sphere;
-use tracer::render::{AccelVisitor, TriangleTest};
 use tracer::rng::SplitMix64;
-use tracer::{CullMode, Kernel, Mesh, PreparedMesh, Ray};
+use tracer::{AccelVisitor, CullMode, Kernel, Mesh, PreparedMesh, Ray, TriangleTest};
 
 const RAYS_PER_MESH: usize = 340_000;
 
@@ -123,11 +125,9 @@ impl<'a> Target<'a> {
     fn ray(&self, k: usize, seed: u64) -> (Ray, f32) {
         let mesh = self.mesh;
         let mut rng = SplitMix64::new(seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        let (lo, hi) = mesh.bounds();
-        let centre = 0.5 * (lo + hi);
-        let size = (hi - lo).length();
+        let (centre, size) = centre_and_size(mesh);
         loop {
-            let i = (rng.next_u64() % mesh.triangle_count() as u64) as usize;
+            let i = random_triangle(&mut rng, mesh);
             let tri = mesh.triangle(i);
             let e = (rng.next_u64() % 3) as usize;
             let (a, b) = (tri[e], tri[(e + 1) % 3]);

@@ -15,11 +15,25 @@ pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
 }
 
-/// A fresh, empty temporary folder for one test: `suite` is the test file, `name` the test (tests
-/// run in parallel, so no two may share a folder).
-pub fn tmpdir(suite: &str, name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cullbench-{suite}-{}-{name}", std::process::id()));
+/// A fresh, empty temporary folder for one test, named after the test file (this crate) and
+/// `name` (tests run in parallel, so no two may share a folder).
+pub fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cullbench-{}-{}-{name}", env!("CARGO_CRATE_NAME"), std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// Runs `cullbench args` and asserts that it fails as bad input does: exit 2, a message on stderr
+/// that says each of `words`, no panic, no JSON on stdout. Returns the message.
+pub fn expect_exit_2(args: &[&str], words: &[&str]) -> String {
+    let o = bin().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{args:?} should exit 2:\n{err}");
+    for w in words {
+        assert!(err.contains(w), "{args:?}: the message should say {w:?}:\n{err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!String::from_utf8_lossy(&o.stdout).contains('{'), "{args:?}: JSON on stdout despite the error");
+    err
 }

@@ -7,12 +7,12 @@
 //!
 //! Build: top-down, 16 centroid bins per axis (all three binned in one pass over the node's
 //! triangles, which are moved as records so the passes read memory in order), the surface area
-//! heuristic with a traversal cost of 1 and a triangle cost of 1; a node becomes a leaf when no split is cheaper than testing its
-//! triangles, when it holds at most [`MIN_LEAF`] triangles, or when its centroids coincide. Boxes
-//! are grown by a relative 1e-6 of the mesh's extent so that rounding in the slab test can never
-//! miss a triangle that touches a box face. Subtrees of at least `PAR_MIN` triangles build their
-//! two children on two rayon tasks and concatenate them in a fixed order, so the tree and its layout
-//! are the same on any number of threads (tests/bvh.rs).
+//! heuristic with a traversal cost of 1 and a triangle cost of 1; a node becomes a leaf when no
+//! split is cheaper than testing its triangles, when it holds at most [`MIN_LEAF`] triangles, or
+//! when its centroids coincide. Boxes are grown by a relative 1e-6 of the mesh's extent so that
+//! rounding in the slab test can never miss a triangle that touches a box face. Subtrees of at
+//! least `PAR_MIN` triangles build their two children on two rayon tasks and concatenate them in a
+//! fixed order, so the tree and its layout are the same on any number of threads (tests/bvh.rs).
 
 pub mod traverse;
 

@@ -1,13 +1,13 @@
 //! Figures, each written as SVG and PNG (plotters with an embedded font, so they render on a
 //! machine without fonts; PNGs are drawn into a buffer and saved with the image crate).
 
-use crate::outputs::distinct;
-use crate::runner::SummaryRow;
+use super::distinct;
+use crate::results::SummaryRow;
 use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use std::path::Path;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();

@@ -1,8 +1,8 @@
 //! Where meshes come from: an OBJ path, or a generated spec `generated:sphere:N` (a closed sphere
 //! of exactly N triangles, made on demand and never written to disk).
 
-use crate::meshgen;
-use crate::stats::{MeshStats, mesh_stats};
+use super::generator;
+use super::properties::{MeshProperties, mesh_properties};
 use anyhow::{Context, Result, bail};
 use tracer::Mesh;
 
@@ -32,8 +32,8 @@ pub fn parse_generated(spec: &str) -> Result<Generated> {
                 .replace('_', "")
                 .parse()
                 .with_context(|| format!("{spec}: the triangle count {n:?} is not a whole number"))?;
-            if !(meshgen::SPHERE_MIN..=meshgen::SPHERE_MAX).contains(&n) {
-                bail!("{spec}: the triangle count must be in [{}, {}]", meshgen::SPHERE_MIN, meshgen::SPHERE_MAX);
+            if !(generator::SPHERE_MIN..=generator::SPHERE_MAX).contains(&n) {
+                bail!("{spec}: the triangle count must be in [{}, {}]", generator::SPHERE_MIN, generator::SPHERE_MAX);
             }
             Ok(Generated::Sphere(n))
         }
@@ -43,20 +43,20 @@ pub fn parse_generated(spec: &str) -> Result<Generated> {
 
 fn generated(spec: &str) -> Result<Mesh> {
     match parse_generated(spec)? {
-        Generated::Sphere(n) => meshgen::sphere(n).map_err(anyhow::Error::msg),
+        Generated::Sphere(n) => generator::sphere(n).map_err(anyhow::Error::msg),
     }
 }
 
 /// Loads a mesh and computes its statistics (for files, vertices as the file lists them).
-pub fn load_with_stats(spec: &str) -> Result<(Mesh, MeshStats)> {
+pub fn load_with_properties(spec: &str) -> Result<(Mesh, MeshProperties)> {
     if spec.starts_with(GENERATED_PREFIX) {
         let mesh = load_mesh(spec)?;
-        let stats = mesh_stats(&mesh, None);
+        let stats = mesh_properties(&mesh, None);
         return Ok((mesh, stats));
     }
     let path = std::path::Path::new(spec);
     let bytes = std::fs::read(path).map_err(|source| tracer::MeshError::Io { path: path.to_path_buf(), source })?;
     let (mesh, scan) = Mesh::load_obj_bytes(path, &bytes)?;
-    let stats = mesh_stats(&mesh, Some(&scan));
+    let stats = mesh_properties(&mesh, Some(&scan));
     Ok((mesh, stats))
 }

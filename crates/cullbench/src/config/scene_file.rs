@@ -212,33 +212,7 @@ pub fn build(file: Option<&SceneFile>, origin: &str, min: Vec3, max: Vec3, width
         }
         Frame::World => (Box::new(|p: [f32; 3]| Vec3::from(p)) as Box<dyn Fn([f32; 3]) -> Vec3>, 1.0),
     };
-    let mut names: Vec<String> = DEFAULT_MATERIAL_NAMES.iter().map(|s| s.to_string()).collect();
-    if let Some(ms) = &f.materials {
-        for m in ms {
-            let mat = Material {
-                ambient: m.ambient.into(),
-                diffuse: m.diffuse.into(),
-                specular: m.specular.into(),
-                shininess: m.shininess,
-                reflectivity: m.reflectivity,
-                transparency: m.transparency,
-                ior: m.ior,
-            };
-            if !(0.0..=1.0).contains(&m.reflectivity) || !(0.0..=1.0).contains(&m.transparency) {
-                bail!("{origin}: material {:?}: reflectivity and transparency must be in [0, 1]", m.name);
-            }
-            if !(m.ior > 0.0) {
-                bail!("{origin}: material {:?}: ior {} must be positive", m.name, m.ior);
-            }
-            match names.iter().position(|n| *n == m.name) {
-                Some(i) => scene.materials[i] = mat,
-                None => {
-                    names.push(m.name.clone());
-                    scene.materials.push(mat);
-                }
-            }
-        }
-    }
+    let names = apply_materials(f, origin, &mut scene)?;
     let lookup = |what: &str, name: &str| -> Result<u32> {
         names
             .iter()
@@ -292,25 +266,7 @@ pub fn build(file: Option<&SceneFile>, origin: &str, min: Vec3, max: Vec3, width
         scene.planes = ps
             .iter()
             .enumerate()
-            .map(|(i, p)| {
-                let what = format!("planes[{i}]");
-                let checker = match (p.checker_size, &p.checker_material) {
-                    (Some(s), Some(m)) => Some((s * len, lookup(&what, m)?)),
-                    (None, None) => None,
-                    _ => bail!("{origin}: {what}: checker_size and checker_material go together"),
-                };
-                if let Some((s, _)) = checker
-                    && !(s > 0.0)
-                {
-                    bail!("{origin}: {what}: checker_size must be positive");
-                }
-                Ok(Plane {
-                    point: p.point.map(&pt).unwrap_or(floor),
-                    normal: Vec3::from(p.normal).normalize_or_zero(),
-                    material: lookup(&what, &p.material)?,
-                    checker,
-                })
-            })
+            .map(|(i, p)| plane(p, &format!("planes[{i}]"), origin, floor, len, &pt, &lookup))
             .collect::<Result<_>>()?;
     }
     if let Some(ls) = &f.lights {
@@ -321,4 +277,65 @@ pub fn build(file: Option<&SceneFile>, origin: &str, min: Vec3, max: Vec3, width
     }
     scene.validate().map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
     Ok(scene)
+}
+
+/// The file's materials added to (or, same name, replacing) the scene's; returns every material
+/// name in index order.
+fn apply_materials(f: &SceneFile, origin: &str, scene: &mut Scene) -> Result<Vec<String>> {
+    let mut names: Vec<String> = DEFAULT_MATERIAL_NAMES.iter().map(|s| s.to_string()).collect();
+    if let Some(ms) = &f.materials {
+        for m in ms {
+            let mat = Material {
+                ambient: m.ambient.into(),
+                diffuse: m.diffuse.into(),
+                specular: m.specular.into(),
+                shininess: m.shininess,
+                reflectivity: m.reflectivity,
+                transparency: m.transparency,
+                ior: m.ior,
+            };
+            if !(0.0..=1.0).contains(&m.reflectivity) || !(0.0..=1.0).contains(&m.transparency) {
+                bail!("{origin}: material {:?}: reflectivity and transparency must be in [0, 1]", m.name);
+            }
+            if !(m.ior > 0.0) {
+                bail!("{origin}: material {:?}: ior {} must be positive", m.name, m.ior);
+            }
+            match names.iter().position(|n| *n == m.name) {
+                Some(i) => scene.materials[i] = mat,
+                None => {
+                    names.push(m.name.clone());
+                    scene.materials.push(mat);
+                }
+            }
+        }
+    }
+    Ok(names)
+}
+
+/// One `[[planes]]` entry, in the scene's units.
+fn plane(
+    p: &PlaneDesc,
+    what: &str,
+    origin: &str,
+    floor: Vec3,
+    len: f32,
+    pt: &dyn Fn([f32; 3]) -> Vec3,
+    lookup: &dyn Fn(&str, &str) -> Result<u32>,
+) -> Result<Plane> {
+    let checker = match (p.checker_size, &p.checker_material) {
+        (Some(s), Some(m)) => Some((s * len, lookup(what, m)?)),
+        (None, None) => None,
+        _ => bail!("{origin}: {what}: checker_size and checker_material go together"),
+    };
+    if let Some((s, _)) = checker
+        && !(s > 0.0)
+    {
+        bail!("{origin}: {what}: checker_size must be positive");
+    }
+    Ok(Plane {
+        point: p.point.map(pt).unwrap_or(floor),
+        normal: Vec3::from(p.normal).normalize_or_zero(),
+        material: lookup(what, &p.material)?,
+        checker,
+    })
 }

@@ -1,43 +1,30 @@
 //! `cullbench render`: one mesh, one mode, one image; wall time and counters.
 
-use crate::cli::{AngleFormArg, KernelArg, ModeArg, RenderArgs, SimdIsaArg, TriangleTestArg};
-use crate::{scene_file, source};
+use crate::cli::{AngleFormArg, ModeArg, RenderArgs};
+use crate::config::scene_file;
+use crate::mesh::source;
+use crate::results::rows::named_counters;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::process::ExitCode;
 use std::time::Instant;
-use tracer::render::TriangleTest;
+use tracer::TriangleTest;
 use tracer::simd::SimdIsa;
 use tracer::{AngleForm, Counters, CullMode, Kernel, PreparedMesh, Renderer};
 
-#[derive(Serialize)]
-struct CountersJson {
-    rays_primary: u64,
-    rays_shadow: u64,
-    rays_reflection: u64,
-    rays_refraction: u64,
-    rays_total: u64,
-    cull_tests: u64,
-    triangle_tests: u64,
-    triangle_hits: u64,
-    object_tests: u64,
-    nodes_visited: u64,
-}
+/// The counters as one JSON object, in column order, with `rays_total` last.
+struct CountersJson(Counters);
 
-impl From<Counters> for CountersJson {
-    fn from(c: Counters) -> Self {
-        CountersJson {
-            rays_primary: c.rays_primary,
-            rays_shadow: c.rays_shadow,
-            rays_reflection: c.rays_reflection,
-            rays_refraction: c.rays_refraction,
-            rays_total: c.rays_total(),
-            cull_tests: c.cull_tests,
-            triangle_tests: c.triangle_tests,
-            triangle_hits: c.triangle_hits,
-            object_tests: c.object_tests,
-            nodes_visited: c.nodes_visited,
+impl Serialize for CountersJson {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let named = named_counters(&self.0);
+        let mut m = s.serialize_map(Some(named.len() + 1))?;
+        for (k, v) in named {
+            m.serialize_entry(k, &v)?;
         }
+        m.serialize_entry("rays_total", &self.0.rays_total())?;
+        m.end()
     }
 }
 
@@ -77,11 +64,7 @@ pub fn mode_from_args(mode: ModeArg, angle_deg: f32, form: AngleFormArg) -> Resu
             if !(angle_deg > 0.0 && angle_deg <= 180.0) {
                 bail!("--angle-deg {angle_deg}: the angle must be in (0, 180] degrees");
             }
-            let form = match form {
-                AngleFormArg::Acos => AngleForm::Acos,
-                AngleFormArg::Cosine => AngleForm::Cosine,
-            };
-            CullMode::Angle { angle_deg, form }
+            CullMode::Angle { angle_deg, form: AngleForm::from(form) }
         }
     })
 }
@@ -102,22 +85,11 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
     let renderer = Renderer::new(a.threads).context("cannot start the thread pool")?;
 
     let t0 = Instant::now();
-    let kernel = match a.kernel {
-        KernelArg::Scalar => Kernel::Scalar,
-        KernelArg::Simd => Kernel::Simd,
-    };
-    let test = match a.triangle_test {
-        TriangleTestArg::Mt => TriangleTest::MollerTrumbore,
-        TriangleTestArg::Watertight => TriangleTest::Watertight,
-    };
+    let kernel = Kernel::from(a.kernel);
+    let test = TriangleTest::from(a.triangle_test);
     let mut prep = PreparedMesh::with_options(&mesh, mode, kernel, test)
         .map_err(|e| anyhow::anyhow!("--mode {} --kernel {}: {e}", mode.name(), kernel.name()))?;
-    let isa = match a.simd_isa {
-        SimdIsaArg::Auto => None,
-        SimdIsaArg::Avx2 => Some(SimdIsa::Avx2),
-        SimdIsaArg::Avx512 => Some(SimdIsa::Avx512),
-    };
-    if let Some(isa) = isa {
+    if let Some(isa) = Option::<SimdIsa>::from(a.simd_isa) {
         prep.set_simd_isa(isa).map_err(|e| anyhow::anyhow!("--simd-isa {}: {e}", isa.name()))?;
     }
     let preprocess_s = t0.elapsed().as_secs_f64();
@@ -153,7 +125,7 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
         kernel: prep.kernel.name(),
         triangle_test: prep.test.name(),
         simd_isa: match (prep.kernel, prep.mode) {
-            (Kernel::Simd, m) if !matches!(m, CullMode::Bvh | CullMode::Embree) => prep.simd_isa.map(SimdIsa::name),
+            (Kernel::Simd, m) if !m.is_accelerator() => prep.simd_isa.map(SimdIsa::name),
             _ => None,
         },
         width: a.width,
@@ -162,7 +134,7 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
         time_s,
         preprocess_s,
         count_time_s,
-        counters: counters.map(Into::into),
+        counters: counters.map(CountersJson),
         out: a.out.display().to_string(),
     };
     if a.json {
@@ -185,11 +157,15 @@ fn print_text(r: &RenderReport) {
     println!("threads     {}", r.threads);
     println!("render      {:.4} s", r.time_s);
     println!("preprocess  {:.6} s", r.preprocess_s);
-    if let Some(c) = &r.counters {
+    if let Some(CountersJson(c)) = &r.counters {
         println!("counting    {:.4} s (separate pass)", r.count_time_s.unwrap_or(0.0));
         println!(
             "rays        {} total: {} primary, {} shadow, {} reflection, {} refraction",
-            c.rays_total, c.rays_primary, c.rays_shadow, c.rays_reflection, c.rays_refraction
+            c.rays_total(),
+            c.rays_primary,
+            c.rays_shadow,
+            c.rays_reflection,
+            c.rays_refraction
         );
         println!("cull tests  {}", c.cull_tests);
         println!("tri tests   {}", c.triangle_tests);

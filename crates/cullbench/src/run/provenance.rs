@@ -1,42 +1,9 @@
-//! Provenance written with every run: what ran, where, built how, from which commit and file.
+//! The machine and build facts a run records in its manifest (everything but the experiment's
+//! own fields).
 
-use serde::{Deserialize, Serialize};
+use crate::results::Manifest;
 use std::process::Command;
 use std::time::SystemTime;
-
-#[derive(Clone, Debug, Serialize, Deserialize, Default)]
-pub struct Manifest {
-    pub cullbench_version: String,
-    pub commit: String,
-    pub dirty: bool,
-    pub rustc: String,
-    pub profile: String,
-    pub target_features: Vec<String>,
-    /// The instruction set the `simd` kernel ran on (`"avx512 (16 lanes)"`): the experiment's
-    /// `simd_isa`, or the widest this CPU has (detected at run time). In runs without simd cells,
-    /// what it would have used.
-    pub simd: String,
-    pub cpu_model: String,
-    pub cores: usize,
-    pub threads: usize,
-    pub experiment: String,
-    pub experiment_file: String,
-    pub experiment_sha256: String,
-    pub command_line: String,
-    pub started: String,
-    pub finished: String,
-    pub width: u32,
-    pub height: u32,
-    pub repetitions: u32,
-    pub warmup: u32,
-    pub quick: bool,
-    /// `K/N` when this run is one shard of a sweep.
-    pub shard: String,
-    /// The full ray/triangle test (`mt` or `watertight`); absent in runs made before it existed,
-    /// which all used `mt`.
-    #[serde(default)]
-    pub triangle_test: String,
-}
 
 pub fn now_rfc3339() -> String {
     humantime::format_rfc3339_seconds(SystemTime::now()).to_string()
@@ -47,7 +14,7 @@ fn git(args: &[&str]) -> Option<String> {
     o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
 }
 
-/// The machine and build facts (everything but the experiment's own fields).
+/// The machine and build facts of this process.
 pub fn machine() -> Manifest {
     let cpu_model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()

@@ -1,4 +1,5 @@
-//! Mesh statistics: the paper's three properties and what a user needs to trust a mesh.
+//! Mesh properties (what the `stats` command prints): the paper's three properties and what a
+//! user needs to trust a mesh.
 //!
 //! Conventions (they reproduce the paper's figures):
 //! - `triangles`: after triangulation (what the renderer tests);
@@ -12,10 +13,10 @@ use glam::Vec3;
 use serde::Serialize;
 use std::collections::HashSet;
 use tracer::Mesh;
-use tracer::obj::ObjScan;
+use tracer::mesh::obj::ObjScan;
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct MeshStats {
+pub struct MeshProperties {
     pub file: String,
     pub triangles: usize,
     pub vertices: usize,
@@ -34,7 +35,7 @@ pub struct MeshStats {
 
 /// Statistics of a loaded mesh. `file` gives the file's own vertices when the mesh came from one
 /// (the loader may split vertices that carry different normals); `None` uses the mesh's arrays.
-pub fn mesh_stats(mesh: &Mesh, file: Option<&ObjScan>) -> MeshStats {
+pub fn mesh_properties(mesh: &Mesh, file: Option<&ObjScan>) -> MeshProperties {
     let t = mesh.triangle_count();
     let mut longest_sum = 0.0f64;
     let mut degenerate = mesh.degenerate_skipped;
@@ -62,7 +63,7 @@ pub fn mesh_stats(mesh: &Mesh, file: Option<&ObjScan>) -> MeshStats {
     let duplicate_positions = positions.iter().filter(|p| !seen.insert(p.to_array().map(f32::to_bits))).count();
     let v = positions.len();
     let (lo, hi) = mesh.bounds();
-    MeshStats {
+    MeshProperties {
         file: mesh.name.clone(),
         triangles: t,
         vertices: v,

@@ -1,5 +1,5 @@
-//! Summary statistics of timing samples: median, MAD, and a seeded bootstrap interval for the
-//! ratio of two medians from paired samples.
+//! Timing statistics: median, MAD, and a seeded bootstrap interval for the ratio of two medians
+//! from paired samples.
 
 use tracer::rng::SplitMix64;
 

@@ -10,7 +10,8 @@ use glam::Vec3;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
-use crate::obj::{ObjScan, check_obj};
+pub mod obj;
+use obj::{ObjScan, check_obj};
 
 /// A triangle mesh in the file's coordinates (never rescaled: the culling tests see the file's
 /// own numbers, as in the paper).
@@ -47,7 +48,8 @@ pub enum MeshError {
     #[error("{path}: vertex {index} has a non-finite coordinate ({value})")]
     NonFinite { path: PathBuf, index: usize, value: String },
     #[error(
-        "{path}: vertex {index} ({value}) is beyond ±{MAX_COORDINATE:e}, where single-precision triangle tests overflow"
+        "{path}: vertex {index} ({value}) is beyond ±{MAX_COORDINATE:e}, \
+         where single-precision triangle tests overflow"
     )]
     TooLarge { path: PathBuf, index: usize, value: String },
     #[error("{path}: face {face} references vertex {index}, but the file has {count} vertices")]
@@ -95,7 +97,7 @@ impl Mesh {
 
     /// Loads an OBJ file; all its groups and objects become one mesh.
     ///
-    /// The text is checked line by line first ([`crate::obj::check_obj`]), so a bad file is
+    /// The text is checked line by line first ([`obj::check_obj`]), so a bad file is
     /// reported with its line. Things a surface ray tracer ignores load with a warning and a count:
     /// faces of one or two vertices, `l` and `p` elements, unsupported keywords, unreferenced
     /// vertices, a missing `mtllib` file, and zero-area triangles, which are dropped (no ray can

@@ -1,0 +1,34 @@
+//! The top layer: one file per subcommand, each turning the parsed arguments (`cli`) into calls
+//! of the layers below (`config`, `mesh`, `run`, `analysis`, `report`, `results`) and an exit code
+//! (0 ok, 1 ran and found a difference, 2 error).
+
+pub mod compare;
+pub mod merge;
+pub mod meshgen;
+pub mod render;
+pub mod report;
+pub mod run;
+pub mod stats;
+
+use crate::cli::{Cli, Command};
+use anyhow::Result;
+use std::process::ExitCode;
+
+pub fn dispatch(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Render(a) => render::run(&a),
+        Command::Stats(a) => stats::run(&a),
+        Command::Meshgen(a) => meshgen::run(&a),
+        Command::Run(a) => {
+            let tol = if a.no_timing { f64::INFINITY } else { 0.10 };
+            run::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref(), a.baseline.as_deref().map(|b| (b, tol)))
+        }
+        Command::Reproduce(a) => run::reproduce(a.out, a.quick, a.resume),
+        Command::Merge(a) => merge::run(&a.dirs, &a.out),
+        Command::Report(a) => report::run(&a.dir),
+        Command::Compare(a) => {
+            let tol = if a.no_timing { f64::INFINITY } else { a.time_tolerance };
+            compare::run(&a.baseline, &a.new, tol, &a.format)
+        }
+    }
+}

@@ -1,0 +1,108 @@
+//! `cullbench run` and `cullbench reproduce`: measure (the run layer), then write the report.
+
+use crate::config::experiment::Experiment;
+use crate::report::{self, Group};
+use crate::results::folders::PAPER_EXPERIMENTS;
+use crate::results::{Manifest, SummaryRow, write_csv};
+use crate::run::{self, RunOptions, RunOutcome};
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (k, n) = s.split_once('/').with_context(|| format!("--shard {s}: the form is K/N, e.g. 1/4"))?;
+    let (k, n): (usize, usize) = (
+        k.parse().with_context(|| format!("--shard {s}: K is not a whole number"))?,
+        n.parse().with_context(|| format!("--shard {s}: N is not a whole number"))?,
+    );
+    if n == 0 || k == 0 || k > n {
+        bail!("--shard {s}: needs 1 <= K <= N");
+    }
+    Ok((k, n))
+}
+
+/// Runs one experiment into `out` and writes its report.
+fn run_and_report(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
+    let o = run::run(exp, opts)?;
+    report::write_experiment_outputs(&opts.out, exp.name.as_str(), &exp.description, &o.rows, &o.manifest)?;
+    Ok(o)
+}
+
+fn report_outcome(name: &str, out: &Path, o: &RunOutcome) -> ExitCode {
+    eprintln!("cullbench: {name}: {} cells in {}", o.rows.len(), out.display());
+    if o.conservative_failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        for f in &o.conservative_failures {
+            eprintln!("cullbench: DIFFERENCE: conservative mode changed the image: {f}");
+        }
+        ExitCode::from(1)
+    }
+}
+
+/// `cullbench run`; with `baseline` (a folder and a time tolerance), the finished run is then
+/// compared with it (exit 1 if either the run or the comparison found a difference).
+pub fn run(
+    file: &Path,
+    out: Option<PathBuf>,
+    resume: bool,
+    quick: bool,
+    shard: Option<&str>,
+    baseline: Option<(&Path, f64)>,
+) -> Result<ExitCode> {
+    let exp = Experiment::load(file, quick)?;
+    let shard = shard.map(parse_shard).transpose()?;
+    let out = out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
+    let o = run_and_report(&exp, &RunOptions { out: out.clone(), resume, quick, shard })?;
+    let code = report_outcome(&exp.name, &out, &o);
+    match baseline {
+        None => Ok(code),
+        Some((base, tol)) => {
+            let cmp = super::compare::run(base, &out, tol, "md")?;
+            Ok(if code != ExitCode::SUCCESS { code } else { cmp })
+        }
+    }
+}
+
+fn experiments_dir() -> Result<PathBuf> {
+    let here = PathBuf::from("experiments");
+    if here.join(PAPER_EXPERIMENTS[0]).is_file() {
+        return Ok(here);
+    }
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
+    if src.join(PAPER_EXPERIMENTS[0]).is_file() {
+        return Ok(src);
+    }
+    bail!("experiments/{}: not found; run reproduce from the cullbench checkout", PAPER_EXPERIMENTS[0])
+}
+
+/// The title of a reproduce folder's REPORT.md.
+pub const REPRODUCE_TITLE: &str = "cullbench: the paper's Tables 1 and 2 reproduced";
+
+/// `cullbench reproduce`: the paper's experiments, each into its sub-folder, and one report over
+/// all of them.
+pub fn reproduce(out: Option<PathBuf>, quick: bool, resume: bool) -> Result<ExitCode> {
+    let out = out.unwrap_or_else(|| PathBuf::from("results/latest"));
+    let dir = experiments_dir()?;
+    let mut code = ExitCode::SUCCESS;
+    let mut exps = Vec::new();
+    for f in PAPER_EXPERIMENTS {
+        let exp = Experiment::load(&dir.join(f), quick)?;
+        let sub = out.join(&exp.name);
+        let o = run_and_report(&exp, &RunOptions { out: sub.clone(), resume, quick, shard: None })?;
+        if report_outcome(&exp.name, &sub, &o) != ExitCode::SUCCESS {
+            code = ExitCode::from(1);
+        }
+        exps.push((exp, o.rows, o.manifest));
+    }
+    let manifests: Vec<Manifest> = exps.iter().map(|(_, _, m)| m.clone()).collect();
+    let groups: Vec<Group> = exps
+        .iter()
+        .map(|(e, rows, _)| Group { name: &e.name, description: &e.description, rows, prefix: format!("{}/", e.name) })
+        .collect();
+    report::write_outputs(&out, REPRODUCE_TITLE, &groups, &manifests)?;
+    let all: Vec<SummaryRow> = exps.iter().flat_map(|(_, r, _)| r.iter().cloned()).collect();
+    write_csv(&out.join("summary.csv"), &all)?;
+    eprintln!("cullbench: report in {}", out.join("REPORT.md").display());
+    Ok(code)
+}

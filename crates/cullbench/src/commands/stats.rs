@@ -1,0 +1,65 @@
+//! `cullbench stats`: the mesh properties of OBJ files and generated specs.
+
+use crate::cli::StatsArgs;
+use crate::mesh::properties::MeshProperties;
+use crate::mesh::source;
+use anyhow::Result;
+use std::fmt::Write as _;
+use std::process::ExitCode;
+
+pub fn run(a: &StatsArgs) -> Result<ExitCode> {
+    let mut all = Vec::new();
+    for f in &a.files {
+        let (mesh, st) = source::load_with_properties(f)?;
+        for w in &mesh.warnings {
+            eprintln!("cullbench: warning: {w}");
+        }
+        all.push(st);
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&all)?);
+    } else {
+        print!("{}", stats_table(&all));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A readable fixed-width table of mesh statistics.
+pub fn stats_table(all: &[MeshProperties]) -> String {
+    let mut s = String::new();
+    let w = all.iter().map(|m| m.file.len()).max().unwrap_or(4).max(4);
+    let _ = writeln!(
+        s,
+        "{:<w$}  {:>9}  {:>9}  {:>16}  {:>13}  {:>10}  {:>12}  {:>10}  bbox",
+        "file",
+        "triangles",
+        "vertices",
+        "longest_side_avg",
+        "neighbors_avg",
+        "degenerate",
+        "unreferenced",
+        "duplicates"
+    );
+    for m in all {
+        let _ = writeln!(
+            s,
+            "{:<w$}  {:>9}  {:>9}  {:>16.6}  {:>13.6}  {:>10}  {:>12}  {:>10}  [{:.4}, {:.4}, {:.4}] .. [{:.4}, \
+             {:.4}, {:.4}]",
+            m.file,
+            m.triangles,
+            m.vertices,
+            m.longest_side_avg,
+            m.neighbors_avg,
+            m.degenerate,
+            m.unreferenced,
+            m.duplicate_positions,
+            m.bbox_min[0],
+            m.bbox_min[1],
+            m.bbox_min[2],
+            m.bbox_max[0],
+            m.bbox_max[1],
+            m.bbox_max[2],
+        );
+    }
+    s
+}

@@ -1,0 +1,357 @@
+//! Experiment files (experiments/*.toml): what to sweep. Keys are the Rust field names below and
+//! are documented in experiments/README.md. Unknown keys and bad values are errors that name the
+//! file and the key.
+
+use crate::mesh::source;
+use crate::results::labels::{self, MODE_NAMES, mode_label};
+use anyhow::{Context, Result, anyhow, bail};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use tracer::TriangleTest;
+use tracer::simd::SimdIsa;
+use tracer::{AngleForm, CullMode, Kernel};
+
+fn d_reference() -> String {
+    "none".into()
+}
+fn d_width() -> u32 {
+    128
+}
+fn d_height() -> u32 {
+    96
+}
+fn d_repetitions() -> i64 {
+    5
+}
+fn d_warmup() -> i64 {
+    1
+}
+
+/// The file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentFile {
+    /// Defaults to the file's stem; names the output tables (`<name>.md`).
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: String,
+    /// OBJ paths (relative to this file's folder) or `generated:sphere:N`.
+    pub meshes: Vec<String>,
+    pub modes: Vec<ModeSpec>,
+    /// The mode every cell is compared with (timing ratio, test ratio, image diff).
+    #[serde(default = "d_reference")]
+    pub reference: String,
+    #[serde(default = "d_width")]
+    pub width: u32,
+    #[serde(default = "d_height")]
+    pub height: u32,
+    /// Recursion limit; absent: the scene's (5 in the default scene).
+    pub max_depth: Option<u32>,
+    /// Scene file (relative to this file's folder); absent: the default scene.
+    pub scene: Option<String>,
+    #[serde(default = "d_repetitions")]
+    pub repetitions: i64,
+    #[serde(default = "d_warmup")]
+    pub warmup: i64,
+    /// Worker threads, 0 = every core.
+    #[serde(default)]
+    pub threads: usize,
+    /// CSV of the paper's figures (relative to this file's folder) to show beside ours.
+    pub paper: Option<String>,
+    /// Brute-force kernels to run every mode with: `scalar` (the paper's algorithm) and/or `simd`.
+    pub kernels: Option<Vec<String>>,
+    /// Full ray/triangle test of every cell: `mt` (Möller–Trumbore, the paper's; default) or
+    /// `watertight` (Woop, Benthin and Wald 2013).
+    pub triangle_test: Option<String>,
+    /// Instruction set of the `simd` kernel: `auto` (default: AVX-512 where the CPU has it, else
+    /// AVX2), `avx2` or `avx512`.
+    pub simd_isa: Option<String>,
+    /// What `--quick` changes.
+    pub quick: Option<QuickSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeSpec {
+    /// `none`, `angle`, `distance`, `sphere` or `bvh`.
+    pub mode: String,
+    /// For `angle`: one or more thresholds in degrees, each in (0, 180].
+    pub angle_deg: Option<Vec<f64>>,
+    /// For `angle`: `acos` (the paper's, default) or `cosine`.
+    pub angle_form: Option<String>,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct QuickSpec {
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub repetitions: Option<i64>,
+    pub warmup: Option<i64>,
+}
+
+/// `--quick` defaults when the file has no `[quick]` section.
+pub const QUICK_DEFAULT: QuickSpec =
+    QuickSpec { width: Some(64), height: Some(48), repetitions: Some(2), warmup: Some(0) };
+
+/// A validated experiment with paths resolved.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    pub name: String,
+    pub description: String,
+    pub file: PathBuf,
+    /// SHA-256 of the file's bytes.
+    pub file_sha256: String,
+    /// (spec as written, spec to load).
+    pub meshes: Vec<(String, String)>,
+    /// Every cell's mode, the reference first.
+    pub modes: Vec<CullMode>,
+    /// Kernels, each running every mode (the BVH once, with the first).
+    pub kernels: Vec<Kernel>,
+    pub triangle_test: TriangleTest,
+    /// The `simd` kernel's instruction set, resolved (`auto` is the widest this CPU has).
+    pub simd_isa: Option<SimdIsa>,
+    pub width: u32,
+    pub height: u32,
+    pub max_depth: Option<u32>,
+    pub scene: Option<PathBuf>,
+    pub repetitions: u32,
+    pub warmup: u32,
+    pub threads: usize,
+    pub paper: Option<PathBuf>,
+}
+
+impl Experiment {
+    pub fn load(path: &Path, quick: bool) -> Result<Experiment> {
+        let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read experiment file", path.display()))?;
+        Self::parse(path, &bytes, quick)
+    }
+
+    /// Parses and checks experiment-file bytes; `path` names them in messages and is the folder
+    /// relative paths start from (the files they name must exist). The fuzz target's entry point.
+    pub fn parse(path: &Path, bytes: &[u8], quick: bool) -> Result<Experiment> {
+        let text = std::str::from_utf8(bytes).map_err(|_| anyhow!("{}: not UTF-8 text", path.display()))?;
+        let f: ExperimentFile =
+            toml::from_str(text).map_err(|e| anyhow!("{}: invalid experiment file: {e}", path.display()))?;
+        let sha = {
+            use sha2::Digest;
+            let d = sha2::Sha256::digest(bytes);
+            d.iter().map(|b| format!("{b:02x}")).collect::<String>()
+        };
+        Self::from_file(path, f, sha, quick)
+    }
+
+    fn from_file(path: &Path, f: ExperimentFile, file_sha256: String, quick: bool) -> Result<Experiment> {
+        let p = path.display();
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let resolve = |s: &str| -> PathBuf {
+            let q = Path::new(s);
+            if q.is_absolute() { q.to_path_buf() } else { dir.join(q) }
+        };
+        let meshes = parse_meshes(path, &f.meshes, &resolve)?;
+        let modes = parse_modes(path, &f.modes, &f.reference)?;
+        let kernels = parse_kernels(path, f.kernels.as_deref())?;
+        let triangle_test = match f.triangle_test.as_deref() {
+            None => TriangleTest::MollerTrumbore,
+            Some(t) => TriangleTest::parse(t)
+                .ok_or_else(|| anyhow!("{p}: key `triangle_test`: unknown test {t:?} (mt or watertight)"))?,
+        };
+        let simd_isa = parse_simd_isa(path, f.simd_isa.as_deref(), &kernels)?;
+        let (width, height, repetitions, warmup) = sizes(path, &f, quick)?;
+        let scene = f.scene.as_deref().map(resolve);
+        if let Some(s) = &scene
+            && !s.is_file()
+        {
+            bail!("{p}: key `scene`: scene file {} does not exist", s.display());
+        }
+        let paper = f.paper.as_deref().map(resolve);
+        if let Some(s) = &paper
+            && !s.is_file()
+        {
+            bail!("{p}: key `paper`: file {} does not exist", s.display());
+        }
+        let name = match f.name {
+            Some(n) => n,
+            None => path.file_stem().and_then(|s| s.to_str()).unwrap_or("experiment").to_string(),
+        };
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+            bail!("{p}: key `name`: {name:?} must be letters, digits, - or _");
+        }
+        Ok(Experiment {
+            name,
+            description: f.description,
+            file: path.to_path_buf(),
+            file_sha256,
+            meshes,
+            modes,
+            kernels,
+            triangle_test,
+            simd_isa,
+            width,
+            height,
+            max_depth: f.max_depth,
+            scene,
+            repetitions: repetitions as u32,
+            warmup: warmup as u32,
+            threads: f.threads,
+            paper,
+        })
+    }
+}
+
+/// `meshes`: each (spec as written, spec to load); files must exist, generated specs must parse.
+fn parse_meshes(path: &Path, specs: &[String], resolve: &dyn Fn(&str) -> PathBuf) -> Result<Vec<(String, String)>> {
+    let p = path.display();
+    if specs.is_empty() {
+        bail!("{p}: key `meshes`: at least one mesh is needed");
+    }
+    let mut meshes = Vec::new();
+    for (i, m) in specs.iter().enumerate() {
+        if m.starts_with(source::GENERATED_PREFIX) {
+            source::parse_generated(m).map_err(|e| anyhow!("{p}: key `meshes[{i}]`: {e:#}"))?;
+            meshes.push((m.clone(), m.clone()));
+        } else {
+            let r = resolve(m);
+            if !r.is_file() {
+                bail!(
+                    "{p}: key `meshes[{i}]`: mesh file {} does not exist (paths are relative to the experiment \
+                     file's folder)",
+                    r.display()
+                );
+            }
+            meshes.push((m.clone(), r.display().to_string()));
+        }
+    }
+    Ok(meshes)
+}
+
+/// `modes` and `reference`: every cell's mode, the reference first, none listed twice.
+fn parse_modes(path: &Path, specs: &[ModeSpec], reference: &str) -> Result<Vec<CullMode>> {
+    let p = path.display();
+    if specs.is_empty() {
+        bail!("{p}: key `modes`: at least one mode is needed");
+    }
+    let mut modes = Vec::new();
+    for (i, m) in specs.iter().enumerate() {
+        let key = format!("modes[{i}]");
+        if !MODE_NAMES.contains(&m.mode.as_str()) {
+            bail!("{p}: key `{key}.mode`: unknown mode {:?} ({})", m.mode, or_list(&MODE_NAMES));
+        }
+        if m.mode != "angle" {
+            if m.angle_deg.is_some() || m.angle_form.is_some() {
+                bail!("{p}: key `{key}.angle_deg`: only mode `angle` takes an angle");
+            }
+            modes.extend(labels::parse_mode(&m.mode, None));
+            continue;
+        }
+        let form = match m.angle_form.as_deref() {
+            None => AngleForm::Acos,
+            Some(s) => labels::parse_angle_form(s)
+                .ok_or_else(|| anyhow!("{p}: key `{key}.angle_form`: unknown angle form {s:?} (acos or cosine)"))?,
+        };
+        let angles = m.angle_deg.as_ref().filter(|a| !a.is_empty()).ok_or_else(|| {
+            anyhow!("{p}: key `{key}.angle_deg`: mode `angle` needs a list of angles, e.g. [30, 45, 60]")
+        })?;
+        for &a in angles {
+            if !(a > 0.0 && a <= 180.0) {
+                bail!("{p}: key `{key}.angle_deg`: {a} is outside (0, 180] degrees");
+            }
+            modes.extend(labels::parse_mode("angle", Some((a as f32, form))));
+        }
+    }
+    let reference = labels::parse_mode(reference, None).filter(CullMode::is_conservative).ok_or_else(|| {
+        let ok: Vec<&str> = MODE_NAMES
+            .into_iter()
+            .filter(|n| labels::parse_mode(n, None).is_some_and(|m| m.is_conservative()))
+            .collect();
+        anyhow!("{p}: key `reference`: {reference:?} must be a conservative mode ({})", or_list(&ok))
+    })?;
+    let mut seen = std::collections::HashSet::new();
+    for m in &modes {
+        if !seen.insert(mode_label(m)) {
+            bail!("{p}: key `modes`: mode {} is listed twice", mode_label(m));
+        }
+    }
+    modes.retain(|m| *m != reference);
+    modes.insert(0, reference);
+    Ok(modes)
+}
+
+/// `a, b or c`.
+fn or_list(names: &[&str]) -> String {
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => names.join(""),
+    }
+}
+
+/// `kernels`: default `scalar`; each once; `simd` only where the CPU has AVX2.
+fn parse_kernels(path: &Path, names: Option<&[String]>) -> Result<Vec<Kernel>> {
+    let p = path.display();
+    let mut kernels = Vec::new();
+    let default = [String::from("scalar")];
+    for (i, k) in names.unwrap_or(&default).iter().enumerate() {
+        let kernel = labels::parse_kernel(k)
+            .ok_or_else(|| anyhow!("{p}: key `kernels[{i}]`: unknown kernel {k:?} (scalar or simd)"))?;
+        if kernels.contains(&kernel) {
+            bail!("{p}: key `kernels`: {k} is listed twice");
+        }
+        if kernel == Kernel::Simd && !tracer::simd::simd_available() {
+            bail!("{p}: key `kernels[{i}]`: the simd kernel needs AVX2, which this CPU does not have");
+        }
+        kernels.push(kernel);
+    }
+    if kernels.is_empty() {
+        bail!("{p}: key `kernels`: give at least one kernel");
+    }
+    Ok(kernels)
+}
+
+/// `simd_isa`: `auto` (the widest this CPU has) or a set the CPU has, only with simd cells.
+fn parse_simd_isa(path: &Path, s: Option<&str>, kernels: &[Kernel]) -> Result<Option<SimdIsa>> {
+    let p = path.display();
+    match s {
+        None | Some("auto") => Ok(tracer::simd::best_isa()),
+        Some(s) => {
+            let isa = SimdIsa::parse(s)
+                .ok_or_else(|| anyhow!("{p}: key `simd_isa`: unknown instruction set {s:?} (auto, avx2 or avx512)"))?;
+            if !kernels.contains(&Kernel::Simd) {
+                bail!("{p}: key `simd_isa`: no cell runs the simd kernel (add \"simd\" to `kernels`)");
+            }
+            if !isa.available() {
+                bail!("{p}: key `simd_isa`: this CPU does not have {s}");
+            }
+            Ok(Some(isa))
+        }
+    }
+}
+
+/// Width, height, repetitions and warm-up of the run (`quick` or not). Both settings are checked
+/// whichever runs, so that a file's `[quick]` section cannot hide a mistake until somebody first
+/// runs it with --quick.
+fn sizes(path: &Path, f: &ExperimentFile, quick: bool) -> Result<(u32, u32, i64, i64)> {
+    let p = path.display();
+    let q = f.quick.unwrap_or(QUICK_DEFAULT);
+    let full = (f.width, f.height, f.repetitions, f.warmup);
+    let quickened = (
+        q.width.unwrap_or(f.width),
+        q.height.unwrap_or(f.height),
+        q.repetitions.unwrap_or(f.repetitions),
+        q.warmup.unwrap_or(f.warmup),
+    );
+    for (prefix, (width, height, repetitions, warmup)) in [("", full), ("quick.", quickened)] {
+        if width == 0 || height == 0 {
+            bail!("{p}: key `{prefix}{}`: the image must be at least 1x1", if width == 0 { "width" } else { "height" });
+        }
+        if width > 16384 || height > 16384 {
+            bail!("{p}: key `{prefix}width`/`{prefix}height`: {width}x{height} is larger than 16384");
+        }
+        if repetitions < 1 {
+            bail!("{p}: key `{prefix}repetitions`: {repetitions} must be at least 1");
+        }
+        if warmup < 0 {
+            bail!("{p}: key `{prefix}warmup`: {warmup} must be 0 or more");
+        }
+    }
+    Ok(if quick { quickened } else { full })
+}

@@ -1,0 +1,449 @@
+//! The paper's conclusions (as listed in the project's copy of the paper's README), each with our
+//! numbers and a verdict. Each claim is one entry of [`CLAIMS`]: its statement, written once, and
+//! the function that judges it; the thresholds that turn numbers into verdicts are the named
+//! constants below. Angle verdicts use the paper's (acos) form on the scalar kernel; the sqrt-free
+//! form and the SIMD kernel are shown beside it.
+
+use super::cost_model::cost_model_md;
+use super::distinct;
+use super::tables::fmt_s;
+use crate::results::SummaryRow;
+use std::fmt::Write as _;
+
+/// Claim 2: "about the same time" is a median ratio within this distance of 1.
+pub const SAME_TIME: f64 = 0.05;
+/// Claim 2: "no visible loss" is a share of differing pixels under this.
+pub const NO_VISIBLE_LOSS: f64 = 0.001;
+/// Claim 4: the paper's mean distance ratio (43.2 to 43.7 %).
+pub const PAPER_DISTANCE_RATIO: f64 = 0.4333;
+/// Claim 4: "near" the paper's ratio is a mean within this many (fraction) points of it.
+pub const DISTANCE_NEAR: f64 = 0.10;
+/// Claim 4: "nearly constant" is a spread (max - min) of at most this.
+pub const DISTANCE_CONSTANT: f64 = 0.05;
+/// Claim 6: "linear" holds when every mesh is within this relative distance of the fit ...
+pub const LINEAR_HOLDS: f64 = 0.15;
+/// ... and holds in part within this one.
+pub const LINEAR_IN_PART: f64 = 0.35;
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Verdict {
+    Holds,
+    HoldsInPart,
+    DoesNotHold,
+    NotEvaluated,
+}
+
+impl Verdict {
+    pub fn text(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::HoldsInPart => "holds in part",
+            Verdict::DoesNotHold => "does not hold",
+            Verdict::NotEvaluated => "not evaluated",
+        }
+    }
+
+    /// Two tests of one claim: both pass, neither, or one.
+    fn of_two(a: bool, b: bool) -> Verdict {
+        match (a, b) {
+            (true, true) => Verdict::Holds,
+            (false, false) => Verdict::DoesNotHold,
+            _ => Verdict::HoldsInPart,
+        }
+    }
+}
+
+pub struct Claim {
+    pub number: u32,
+    pub statement: &'static str,
+    pub verdict: Verdict,
+    pub evidence: String,
+    pub why: String,
+}
+
+/// A claim's verdict on this run's rows, with the numbers behind it.
+pub struct Judged {
+    pub verdict: Verdict,
+    pub evidence: String,
+    pub why: String,
+}
+
+/// One of the paper's claims: its statement, what the evidence is when the run lacks the cells,
+/// and its judge (`None`: the run has no cells for it).
+pub struct ClaimDef {
+    pub number: u32,
+    pub statement: &'static str,
+    pub missing: &'static str,
+    pub judge: fn(&[SummaryRow]) -> Option<Judged>,
+}
+
+pub const CLAIMS: [ClaimDef; 6] = [
+    ClaimDef {
+        number: 1,
+        statement: "angle 30 degrees is faster than no test (ratio 0.63 to 0.75) but loses triangles",
+        missing: "no angle-30 cells in this run",
+        judge: angle_30,
+    },
+    ClaimDef {
+        number: 2,
+        statement: "angle 45 degrees takes about the same time as no test (0.99 to 1.00), with no visible loss",
+        missing: "no angle-45 cells in this run",
+        judge: angle_45,
+    },
+    ClaimDef {
+        number: 3,
+        statement: "angle 60 degrees is slower than no test (1.22 to 1.25): the angle costs more than it saves",
+        missing: "no angle-60 cells in this run",
+        judge: angle_60,
+    },
+    ClaimDef {
+        number: 4,
+        statement: "distance comparison takes 43.2 to 43.7 % of the time without it, nearly constant across meshes",
+        missing: "no distance cells in this run",
+        judge: distance_ratio,
+    },
+    ClaimDef {
+        number: 5,
+        statement: "distance comparison gives the same image as no test",
+        missing: "no distance cells in this run",
+        judge: distance_image,
+    },
+    ClaimDef {
+        number: 6,
+        statement: "(implicit) time without a test grows linearly with the triangle count",
+        missing: "fewer than two meshes",
+        judge: linear,
+    },
+];
+
+/// Every claim judged on `rows`.
+pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
+    CLAIMS
+        .iter()
+        .map(|d| {
+            let j = (d.judge)(rows).unwrap_or(Judged {
+                verdict: Verdict::NotEvaluated,
+                evidence: d.missing.into(),
+                why: String::new(),
+            });
+            Claim { number: d.number, statement: d.statement, verdict: j.verdict, evidence: j.evidence, why: j.why }
+        })
+        .collect()
+}
+
+/// claims.md: every claim with its verdict, evidence and reasons, then the cost model.
+pub fn claims_md(rows: &[SummaryRow]) -> String {
+    let mut s = String::from(
+        "# The paper's claims, checked\n\nEach conclusion of the paper with our numbers from this run and a verdict. \
+         Ratios are median render time with the test over median time without it, on the same mesh, scene and \
+         machine.\n\n",
+    );
+    for c in claims(rows) {
+        let _ = writeln!(s, "## {}. {}\n\n**Verdict: {}.** {}\n", c.number, c.statement, c.verdict.text(), c.evidence);
+        if !c.why.is_empty() {
+            let _ = writeln!(s, "Why: {}\n", c.why);
+        }
+    }
+    s.push_str(&cost_model_md(rows));
+    s
+}
+
+fn list(rs: &[&SummaryRow], f: impl Fn(&SummaryRow) -> String) -> String {
+    rs.iter().map(|r| format!("{} {}", r.mesh, f(r))).collect::<Vec<_>>().join(", ")
+}
+
+fn ratio(r: &SummaryRow) -> String {
+    format!("{:.2}x", r.ratio_vs_ref)
+}
+
+fn ratio_corrupted(r: &SummaryRow) -> String {
+    format!("{:.2}x{}", r.ratio_vs_ref, if r.corrupted { " corrupted" } else { "" })
+}
+
+fn angle_rows<'a>(rows: &'a [SummaryRow], a: f32, form: &str, simd: bool) -> Vec<&'a SummaryRow> {
+    rows.iter()
+        .filter(|r| r.angle_deg == Some(a) && r.angle_form.as_deref() == Some(form))
+        .filter(|r| if simd { r.is_simd() } else { r.is_scalar() })
+        .collect()
+}
+
+/// The other forms and kernels of an angle claim's cells, after its evidence.
+fn angle_note(rows: &[SummaryRow], a: f32) -> String {
+    let c = angle_rows(rows, a, "cosine", false);
+    let mut note = String::new();
+    if !c.is_empty() {
+        note = format!(" Sqrt-free form: {}.", list(&c, ratio_corrupted));
+    }
+    // The same cells with the SIMD kernel (each against `none` with the SIMD kernel).
+    for form in ["acos", "cosine"] {
+        let simd = angle_rows(rows, a, form, true);
+        if !simd.is_empty() {
+            note += &format!(" SIMD kernel, {form} form: {}.", list(&simd, ratio_corrupted));
+        }
+    }
+    note
+}
+
+fn angle_30(rows: &[SummaryRow]) -> Option<Judged> {
+    let a30 = angle_rows(rows, 30.0, "acos", false);
+    if a30.is_empty() {
+        return None;
+    }
+    let faster = a30.iter().all(|r| r.ratio_ci_high < 1.0);
+    let lost = a30.iter().any(|r| r.corrupted);
+    Some(Judged {
+        verdict: Verdict::of_two(faster, lost),
+        evidence: format!(
+            "time ratios {}; differing pixels {}.{}",
+            list(&a30, ratio),
+            list(&a30, |r| format!("{}", r.pixels_differing)),
+            angle_note(rows, 30.0)
+        ),
+        why: if faster {
+            "the pre-test rejects most triangles and costs less than the tests it saves".into()
+        } else {
+            "here the paper's acos-based test costs more per triangle than the full Moller-Trumbore test it tries to \
+             skip, so skipping 70 % of the full tests does not pay for it; the sqrt-free form shows what a cheap \
+             predicate gains"
+                .into()
+        },
+    })
+}
+
+fn angle_45(rows: &[SummaryRow]) -> Option<Judged> {
+    let a45 = angle_rows(rows, 45.0, "acos", false);
+    if a45.is_empty() {
+        return None;
+    }
+    let same = a45.iter().all(|r| (r.ratio_vs_ref - 1.0).abs() <= SAME_TIME);
+    let clean = a45.iter().all(|r| r.pixels_differing_fraction < NO_VISIBLE_LOSS);
+    Some(Judged {
+        verdict: Verdict::of_two(same, clean),
+        evidence: format!(
+            "time ratios {}; differing pixels {}.{}",
+            list(&a45, ratio),
+            list(&a45, |r| format!("{} ({:.3} %)", r.pixels_differing, 100.0 * r.pixels_differing_fraction)),
+            angle_note(rows, 45.0)
+        ),
+        why: format!(
+            "'same time' is read as within {:.0} % of none, 'no visible loss' as under {:.1} % of pixels differing; {}",
+            100.0 * SAME_TIME,
+            100.0 * NO_VISIBLE_LOSS,
+            if same {
+                "the saved full tests balance the predicate's cost"
+            } else {
+                "the predicate's cost and the tests it saves do not balance on this machine"
+            }
+        ),
+    })
+}
+
+fn angle_60(rows: &[SummaryRow]) -> Option<Judged> {
+    let a60 = angle_rows(rows, 60.0, "acos", false);
+    if a60.is_empty() {
+        return None;
+    }
+    let slower = a60.iter().filter(|r| r.ratio_ci_low > 1.0).count();
+    Some(Judged {
+        verdict: if slower == a60.len() {
+            Verdict::Holds
+        } else if slower > 0 {
+            Verdict::HoldsInPart
+        } else {
+            Verdict::DoesNotHold
+        },
+        evidence: format!(
+            "time ratios {}; test ratios {}.{}",
+            list(&a60, ratio),
+            list(&a60, |r| format!("{:.2}", r.tests_ratio_vs_ref)),
+            angle_note(rows, 60.0)
+        ),
+        why: "at 60 degrees the cone passes about half the triangles, so nearly every triangle pays the predicate and \
+              half of them the full test too"
+            .into(),
+    })
+}
+
+fn distance_rows(rows: &[SummaryRow], simd: bool) -> Vec<&SummaryRow> {
+    rows.iter().filter(|r| r.mode_kind == "distance" && if simd { r.is_simd() } else { r.is_scalar() }).collect()
+}
+
+fn distance_ratio(rows: &[SummaryRow]) -> Option<Judged> {
+    let dist = distance_rows(rows, false);
+    if dist.is_empty() {
+        return None;
+    }
+    let dist_simd = distance_rows(rows, true);
+    let simd_note = if dist_simd.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " With the SIMD kernel (distance-simd over none-simd): {}.",
+            list(&dist_simd, |r| format!("{:.1} %", 100.0 * r.ratio_vs_ref))
+        )
+    };
+    let rs: Vec<f64> = dist.iter().map(|r| r.ratio_vs_ref).collect();
+    let (lo, hi) = (rs.iter().copied().fold(f64::INFINITY, f64::min), rs.iter().copied().fold(0.0, f64::max));
+    let mean = rs.iter().sum::<f64>() / rs.len() as f64;
+    let near = (mean - PAPER_DISTANCE_RATIO).abs() <= DISTANCE_NEAR;
+    let constant = hi - lo <= DISTANCE_CONSTANT;
+    Some(Judged {
+        verdict: Verdict::of_two(near, constant),
+        evidence: format!(
+            "scalar kernel (the paper's algorithm) {:.1} to {:.1} % (mean {:.1} %): {}; full tests kept {}.{simd_note}",
+            100.0 * lo,
+            100.0 * hi,
+            100.0 * mean,
+            list(&dist, |r| format!("{:.1} %", 100.0 * r.ratio_vs_ref)),
+            list(&dist, |r| format!("{:.3} %", 100.0 * r.tests_ratio_vs_ref))
+        ),
+        why: format!(
+            "'near' is read as a mean within {:.0} points of {:.1} %, 'constant' as a spread of at most {:.0} points; \
+             the test removes almost every full test, so what remains is the predicate's cost per triangle, which is \
+             the same on every mesh",
+            100.0 * DISTANCE_NEAR,
+            100.0 * PAPER_DISTANCE_RATIO,
+            100.0 * DISTANCE_CONSTANT
+        ),
+    })
+}
+
+fn distance_image(rows: &[SummaryRow]) -> Option<Judged> {
+    let dist = distance_rows(rows, false);
+    if dist.is_empty() {
+        return None;
+    }
+    let all_dist: Vec<&SummaryRow> = dist.into_iter().chain(distance_rows(rows, true)).collect();
+    let bad = all_dist.iter().any(|r| r.pixels_differing > 0 || r.hit_id_mismatches > 0);
+    Some(Judged {
+        verdict: if bad { Verdict::DoesNotHold } else { Verdict::Holds },
+        evidence: format!(
+            "differing pixels {}; primary hit mismatches {}",
+            list(&all_dist, |r| format!("{} ({})", r.pixels_differing, r.kernel)),
+            list(&all_dist, |r| format!("{}", r.hit_id_mismatches))
+        ),
+        why: "the test is conservative: a hit point lies within the longest side of the vertex, so no hit is ever \
+              skipped (tests prove it on 200,000 rays)"
+            .into(),
+    })
+}
+
+/// Claim 6, per experiment on the reference mode: a least-squares fit through the origin,
+/// `time = k x triangles`, and each mesh's relative deviation from it.
+fn linear(rows: &[SummaryRow]) -> Option<Judged> {
+    let none: Vec<&SummaryRow> = rows.iter().filter(|r| r.mode_kind == "none" && r.is_scalar()).collect();
+    let mut parts = Vec::new();
+    let mut worst = 0.0f64;
+    for e in &distinct(none.iter().map(|r| r.experiment.clone())) {
+        let rs: Vec<&&SummaryRow> = none.iter().filter(|r| &r.experiment == e).collect();
+        if rs.len() < 2 {
+            continue;
+        }
+        let k = rs.iter().map(|r| r.time_median_s * r.triangles as f64).sum::<f64>()
+            / rs.iter().map(|r| (r.triangles as f64).powi(2)).sum::<f64>();
+        let dev = rs.iter().map(|r| (r.time_median_s / (k * r.triangles as f64) - 1.0).abs()).fold(0.0, f64::max);
+        worst = worst.max(dev);
+        parts.push(format!(
+            "{e}: {:.3} us per triangle, largest deviation {:.0} % ({})",
+            1e6 * k,
+            100.0 * dev,
+            rs.iter().map(|r| format!("{} {} s", r.triangles, fmt_s(r.time_median_s))).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    if parts.is_empty() {
+        return None;
+    }
+    Some(Judged {
+        verdict: if worst <= LINEAR_HOLDS {
+            Verdict::Holds
+        } else if worst <= LINEAR_IN_PART {
+            Verdict::HoldsInPart
+        } else {
+            Verdict::DoesNotHold
+        },
+        evidence: parts.join("; "),
+        why: format!(
+            "a proportional fit (time = k x triangles) per experiment; 'linear' is read as every mesh within {:.0} % \
+             of the fit. Deviations come from how much of each image the mesh covers, which changes the secondary and \
+             shadow rays",
+            100.0 * LINEAR_HOLDS
+        ),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(mesh: &str, mode_kind: &str, angle: Option<f32>, ratio: f64, ci: (f64, f64), px: u64) -> SummaryRow {
+        SummaryRow {
+            experiment: "t".into(),
+            mesh: mesh.into(),
+            mode: mode_kind.into(),
+            mode_kind: mode_kind.into(),
+            angle_deg: angle,
+            angle_form: angle.map(|_| "acos".into()),
+            kernel: "scalar".into(),
+            reference: "none".into(),
+            ratio_vs_ref: ratio,
+            ratio_ci_low: ci.0,
+            ratio_ci_high: ci.1,
+            pixels_differing: px,
+            pixels_differing_fraction: px as f64 / 100.0,
+            corrupted: px > 0,
+            ..SummaryRow::default()
+        }
+    }
+
+    fn verdict(rows: &[SummaryRow], n: u32) -> Verdict {
+        claims(rows).into_iter().find(|c| c.number == n).unwrap().verdict
+    }
+
+    #[test]
+    fn every_claim_is_not_evaluated_without_its_cells() {
+        let cs = claims(&[]);
+        assert_eq!(cs.len(), CLAIMS.len());
+        assert!(cs.iter().all(|c| c.verdict == Verdict::NotEvaluated));
+        assert_eq!(cs[0].evidence, "no angle-30 cells in this run");
+    }
+
+    #[test]
+    fn angle_claims_read_the_intervals_and_the_pixels() {
+        // Faster (whole interval under 1) and lossy: claim 1 holds.
+        let fast_lossy = [cell("a", "angle", Some(30.0), 0.7, (0.65, 0.75), 12)];
+        assert_eq!(verdict(&fast_lossy, 1), Verdict::Holds);
+        // Interval reaches 1: not faster; lossy: holds in part.
+        let unsure = [cell("a", "angle", Some(30.0), 0.9, (0.8, 1.01), 12)];
+        assert_eq!(verdict(&unsure, 1), Verdict::HoldsInPart);
+        // 45: within 5 % and clean.
+        assert_eq!(verdict(&[cell("a", "angle", Some(45.0), 1.04, (1.0, 1.1), 0)], 2), Verdict::Holds);
+        assert_eq!(verdict(&[cell("a", "angle", Some(45.0), 1.06, (1.0, 1.1), 0)], 2), Verdict::HoldsInPart);
+        // 60: one of two meshes slower beyond its interval.
+        let sixty =
+            [cell("a", "angle", Some(60.0), 1.3, (1.2, 1.4), 0), cell("b", "angle", Some(60.0), 1.1, (0.9, 1.2), 0)];
+        assert_eq!(verdict(&sixty, 3), Verdict::HoldsInPart);
+    }
+
+    #[test]
+    fn distance_claims_use_the_named_thresholds() {
+        let d = |mesh, ratio, px| cell(mesh, "distance", None, ratio, (0.4, 0.5), px);
+        let near = [d("a", 0.43, 0), d("b", 0.47, 0)];
+        assert_eq!(verdict(&near, 4), Verdict::Holds);
+        let spread = [d("a", 0.40, 0), d("b", 0.50, 0)];
+        assert_eq!(verdict(&spread, 4), Verdict::HoldsInPart);
+        assert_eq!(verdict(&near, 5), Verdict::Holds);
+        let lossy = [d("a", 0.43, 1)];
+        assert_eq!(verdict(&lossy, 5), Verdict::DoesNotHold);
+    }
+
+    #[test]
+    fn linear_fit_judges_the_largest_deviation() {
+        let mut a = cell("a", "none", None, 1.0, (1.0, 1.0), 0);
+        let mut b = a.clone();
+        (a.triangles, a.time_median_s) = (1000, 1.0);
+        (b.mesh, b.triangles, b.time_median_s) = ("b".into(), 2000, 2.0);
+        assert_eq!(verdict(&[a.clone(), b.clone()], 6), Verdict::Holds);
+        b.time_median_s = 4.0;
+        assert_eq!(verdict(&[a, b], 6), Verdict::DoesNotHold);
+    }
+}

@@ -1,0 +1,200 @@
+//! Markdown tables and grids of a run's cells: the paper's table layout (modes by meshes, mesh
+//! properties in the header, our time and ratio beside the paper's), render and heatmap grids, and
+//! where the BVH overtakes brute force.
+
+use super::{Group, distinct};
+use crate::results::SummaryRow;
+use crate::results::labels::fmt_angle;
+use std::fmt::Write as _;
+
+fn mode_title(r: &SummaryRow) -> String {
+    let base = mode_title_scalar(r);
+    if r.is_simd() { format!("{base} [simd kernel]") } else { base }
+}
+
+fn mode_title_scalar(r: &SummaryRow) -> String {
+    match (r.mode_kind.as_str(), r.angle_deg, r.angle_form.as_deref()) {
+        ("none", ..) => "without comparison (none)".into(),
+        ("distance", ..) => "distance comparison".into(),
+        ("sphere", ..) => "sphere test (ours)".into(),
+        ("bvh", ..) => "SAH BVH".into(),
+        (_, Some(a), Some("cosine")) => format!("angle {} deg (sqrt-free form)", fmt_angle(a)),
+        (_, Some(a), _) => format!("angle {} deg", fmt_angle(a)),
+        _ => r.mode.clone(),
+    }
+}
+
+pub fn fmt_s(t: f64) -> String {
+    if t >= 100.0 {
+        format!("{t:.1}")
+    } else if t >= 1.0 {
+        format!("{t:.2}")
+    } else {
+        format!("{t:.3}")
+    }
+}
+
+/// `<name>.md` and `<name>_table.csv`: modes by meshes, mesh properties in the header, each cell
+/// with our median time and ratio (95 % CI) and the paper's time and ratio, corruption marked.
+pub fn table_md(g: &Group) -> (String, String) {
+    let meshes = distinct(g.rows.iter().map(|r| r.mesh.clone()));
+    let modes = distinct(g.rows.iter().map(|r| r.mode.clone()));
+    let first = |m: &str| g.rows.iter().find(|r| r.mesh == m);
+    let mut md = String::new();
+    let _ = writeln!(md, "# {}\n", g.name);
+    if !g.description.is_empty() {
+        let _ = writeln!(md, "{}\n", g.description.trim());
+    }
+    if let Some(r) = g.rows.first() {
+        let _ = writeln!(
+            md,
+            "{}x{} pixels, {} threads, median of {} repetitions after {} warm-up. Each cell: **our median time** \
+             (our ratio to `{}`, 95 % bootstrap CI) and, where the paper has the cell, *the paper's time (its ratio)*. \
+             CORRUPTED marks a cell whose image differs from the reference.\n",
+            r.width, r.height, r.threads, r.repetitions, r.warmup, r.reference
+        );
+    }
+    md.push_str("| mode |");
+    for m in &meshes {
+        let r = first(m).expect("mesh has rows");
+        let paper = r.paper_mesh.as_deref().map(|p| format!(" (paper: {p})")).unwrap_or_default();
+        let _ = write!(
+            md,
+            " {}{} <br> {} triangles, longest side {:.4}, {:.5} neighbors |",
+            m, paper, r.triangles, r.longest_side_avg, r.neighbors_avg
+        );
+    }
+    md.push_str("\n|---|");
+    md.push_str(&"---|".repeat(meshes.len()));
+    md.push('\n');
+    let mut csv = String::from("mode");
+    for m in &meshes {
+        let _ = write!(csv, ",{m}_time_median_s,{m}_ratio_vs_ref,{m}_paper_time_s,{m}_paper_ratio,{m}_corrupted");
+    }
+    csv.push('\n');
+    for mode in &modes {
+        let Some(any) = g.rows.iter().find(|r| &r.mode == mode) else { continue };
+        let _ = write!(md, "| {} |", mode_title(any));
+        csv.push_str(mode);
+        for m in &meshes {
+            match g.rows.iter().find(|r| &r.mesh == m && &r.mode == mode) {
+                Some(r) => {
+                    let mut cell = format!("**{} s**", fmt_s(r.time_median_s));
+                    if r.mode != r.reference {
+                        let _ = write!(cell, " ({:.2}x, {:.2}-{:.2})", r.ratio_vs_ref, r.ratio_ci_low, r.ratio_ci_high);
+                    }
+                    if let Some(p) = r.paper_time_s {
+                        let _ = write!(cell, " <br> *paper {} s", fmt_s(p));
+                        if let (Some(pr), true) = (r.paper_ratio, r.mode_kind != "none") {
+                            let _ = write!(cell, " ({pr:.2}x)");
+                        }
+                        cell.push('*');
+                    }
+                    if r.corrupted {
+                        let _ = write!(
+                            cell,
+                            " <br> CORRUPTED: {} px ({:.2} %)",
+                            r.pixels_differing,
+                            100.0 * r.pixels_differing_fraction
+                        );
+                    }
+                    let _ = write!(md, " {cell} |");
+                    let o = |x: Option<f64>| x.map(|v| format!("{v}")).unwrap_or_default();
+                    let _ = write!(
+                        csv,
+                        ",{},{},{},{},{}",
+                        r.time_median_s,
+                        r.ratio_vs_ref,
+                        o(r.paper_time_s),
+                        o(r.paper_ratio),
+                        r.corrupted
+                    );
+                }
+                None => {
+                    md.push_str(" - |");
+                    csv.push_str(",,,,,");
+                }
+            }
+        }
+        md.push('\n');
+        csv.push('\n');
+    }
+    (md, csv)
+}
+
+/// A Markdown grid of modes by meshes; `cell` writes one cell's contents (None: no such cell).
+fn grid(g: &Group, cell: impl Fn(&SummaryRow) -> Option<String>) -> String {
+    let meshes = distinct(g.rows.iter().map(|r| r.mesh.clone()));
+    let modes = distinct(g.rows.iter().map(|r| r.mode.clone()));
+    let mut s = String::from("| mode |");
+    for m in &meshes {
+        let _ = write!(s, " {m} |");
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---|".repeat(meshes.len()));
+    s.push('\n');
+    for mode in &modes {
+        let _ = write!(s, "| {mode} |");
+        for m in &meshes {
+            match g.rows.iter().find(|r| &r.mesh == m && &r.mode == mode).and_then(&cell) {
+                Some(c) => {
+                    let _ = write!(s, " {c} |");
+                }
+                None => s.push_str(" - |"),
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Image grid: each cell the render (and the diff heatmap when corrupted).
+pub fn image_grid(g: &Group) -> String {
+    grid(g, |r| {
+        let mut c = format!("![{} {}]({}{})", r.mesh, r.mode, g.prefix, r.image);
+        if !r.diff_image.is_empty() {
+            let _ = write!(c, " ![diff]({}{})", g.prefix, r.diff_image);
+        }
+        Some(c)
+    })
+}
+
+/// Per-pixel test heatmaps, with the share of the reference's tests that remain.
+pub fn tests_grid(g: &Group) -> String {
+    grid(g, |r| {
+        (!r.tests_image.is_empty())
+            .then(|| format!("![tests]({}{}) {:.1} %", g.prefix, r.tests_image, 100.0 * r.tests_ratio_vs_ref))
+    })
+}
+
+/// Where the BVH overtakes each brute-force mode: the smallest mesh at which it is faster.
+pub fn crossover_md(rows: &[SummaryRow]) -> String {
+    let sizes = {
+        let mut v = distinct(rows.iter().map(|r| r.triangles));
+        v.sort();
+        v
+    };
+    let time = |mode: &str, t: u64| rows.iter().find(|r| r.mode == mode && r.triangles == t).map(|r| r.time_median_s);
+    let mut s = String::new();
+    for brute in distinct(rows.iter().filter(|r| r.mode_kind != "bvh").map(|r| r.mode.clone())) {
+        let first = sizes.iter().find(|&&t| matches!((time("bvh", t), time(&brute, t)), (Some(b), Some(x)) if b < x));
+        match first {
+            Some(t) => {
+                let (b, x) = (time("bvh", *t).unwrap_or(0.0), time(&brute, *t).unwrap_or(0.0));
+                if Some(t) == sizes.first() {
+                    let _ = writeln!(
+                        s,
+                        "- bvh is faster than {brute} at every size of this run, already at {t} triangles ({b:.4} s \
+                         against {x:.4} s): the crossover lies below the smallest mesh."
+                    );
+                } else {
+                    let _ = writeln!(s, "- bvh overtakes {brute} at {t} triangles ({b:.4} s against {x:.4} s).");
+                }
+            }
+            None => {
+                let _ = writeln!(s, "- bvh is not faster than {brute} on any mesh of this run.");
+            }
+        }
+    }
+    s
+}

@@ -1,0 +1,46 @@
+//! Whole files or nothing: every file a command writes goes through a temporary file in the same
+//! folder and a rename, so an interrupted or failed write never leaves a truncated file.
+
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// The suffix of a temporary file: `<name>.tmp<pid>`.
+fn tmp_path(path: &Path) -> std::path::PathBuf {
+    path.with_extension(format!(
+        "{}.tmp{}",
+        path.extension().and_then(|e| e.to_str()).unwrap_or(""),
+        std::process::id()
+    ))
+}
+
+/// Writes a whole file or nothing: a temporary file in the same folder, then a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = tmp_path(path);
+    std::fs::write(&tmp, bytes).with_context(|| format!("{}: cannot write", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
+    Ok(())
+}
+
+/// Creates `dir` if needed and checks that a file can be written into it.
+pub fn check_writable(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
+    let probe = dir.join(".cullbench-write-test");
+    std::fs::write(&probe, b"").with_context(|| format!("{}: the output folder is not writable", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+/// Removes what an atomic write killed between writing and renaming left behind
+/// (`summary.csv.tmp<pid>` and the like; see [`write_atomic`]).
+pub fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let stale = ["summary.csv.tmp", "raw.csv.tmp", "manifest.toml.tmp"].iter().any(|p| {
+            name.strip_prefix(p).is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+        });
+        if stale {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! The one place that names modes and cells: the words of experiment files and of `summary.csv`
+//! (`none`, `angle-30-cosine`, `distance-simd`), parsed and printed here only. A mode's
+//! properties come from the tracer (`CullMode::is_conservative`, `CullMode::is_accelerator`).
+
+use tracer::{AngleForm, CullMode, Kernel};
+
+/// Every mode name an experiment file or the CLI accepts, in the order messages list them.
+pub const MODE_NAMES: [&str; 6] = ["none", "angle", "distance", "sphere", "bvh", "embree"];
+
+/// The mode called `name`; `angle` is `Some` exactly for `angle` (its threshold and form).
+/// `None` for an unknown name or an angle given to another mode (or missing for `angle`).
+pub fn parse_mode(name: &str, angle: Option<(f32, AngleForm)>) -> Option<CullMode> {
+    match (name, angle) {
+        ("angle", Some((angle_deg, form))) => Some(CullMode::Angle { angle_deg, form }),
+        ("none", None) => Some(CullMode::None),
+        ("distance", None) => Some(CullMode::Distance),
+        ("sphere", None) => Some(CullMode::Sphere),
+        ("bvh", None) => Some(CullMode::Bvh),
+        ("embree", None) => Some(CullMode::Embree),
+        _ => None,
+    }
+}
+
+/// `acos` (the paper's) or `cosine`.
+pub fn parse_angle_form(s: &str) -> Option<AngleForm> {
+    [AngleForm::Acos, AngleForm::Cosine].into_iter().find(|f| f.name() == s)
+}
+
+/// `scalar` or `simd`.
+pub fn parse_kernel(s: &str) -> Option<Kernel> {
+    [Kernel::Scalar, Kernel::Simd].into_iter().find(|k| k.name() == s)
+}
+
+/// A cell's label: the mode's, with `-simd` for the SIMD kernel (`distance-simd`).
+pub fn cell_label(m: &CullMode, k: Kernel) -> String {
+    match (k, m) {
+        (Kernel::Simd, m) if !m.is_accelerator() => format!("{}-simd", mode_label(m)),
+        _ => mode_label(m),
+    }
+}
+
+/// A stable label for a mode: `none`, `distance`, `angle-30`, `angle-30-cosine`.
+pub fn mode_label(m: &CullMode) -> String {
+    match m {
+        CullMode::Angle { angle_deg, form } => {
+            let a = fmt_angle(*angle_deg);
+            match form {
+                AngleForm::Acos => format!("angle-{a}"),
+                AngleForm::Cosine => format!("angle-{a}-cosine"),
+            }
+        }
+        other => other.name().to_string(),
+    }
+}
+
+/// An angle as labels print it: `30`, `22.5`.
+pub fn fmt_angle(a: f32) -> String {
+    if a.fract() == 0.0 { format!("{a:.0}") } else { format!("{a}") }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_mode_name_parses_and_labels_round_trip() {
+        for name in MODE_NAMES {
+            let angle = (name == "angle").then_some((30.0, AngleForm::Acos));
+            let m = parse_mode(name, angle).unwrap();
+            assert_eq!(m.name(), name);
+            assert!(parse_mode(name, if angle.is_some() { None } else { Some((1.0, AngleForm::Acos)) }).is_none());
+        }
+        assert_eq!(mode_label(&CullMode::Angle { angle_deg: 22.5, form: AngleForm::Cosine }), "angle-22.5-cosine");
+        assert_eq!(cell_label(&CullMode::Distance, Kernel::Simd), "distance-simd");
+        assert_eq!(cell_label(&CullMode::Bvh, Kernel::Simd), "bvh");
+        assert_eq!(parse_kernel("simd"), Some(Kernel::Simd));
+        assert_eq!(parse_angle_form("cosine"), Some(AngleForm::Cosine));
+        assert_eq!(parse_kernel("gpu"), None);
+    }
+}

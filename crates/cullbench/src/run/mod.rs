@@ -1,0 +1,145 @@
+//! The experiment runner: measurement only. For each mesh of an experiment, every cell timed
+//! interleaved, counted in a separate pass, diffed against its reference and written row by row;
+//! it never writes Markdown (the report layer does, from what this writes).
+//!
+//! 1. [`plan`]: the cells, their references and labels, the meshes left to run;
+//! 2. [`folder`]: the manifest, and with `--resume` the rows already in the folder;
+//! 3. per mesh, [`measure`] (pre-processing, counting pass, warm-up, rotated rounds), then
+//!    [`summarise`] (rows and PNGs) and [`cost_model`];
+//! 4. the group's rows are added to raw.csv and summary.csv, each rewritten whole (temp file and
+//!    rename). An interrupted run loses at most the group in progress; `--resume` skips groups
+//!    already in summary.csv.
+
+pub mod cost_model;
+pub mod folder;
+pub mod measure;
+pub mod plan;
+pub mod progress;
+pub mod provenance;
+pub mod summarise;
+
+use crate::config::experiment::Experiment;
+use crate::config::paper::PaperFigures;
+use crate::config::scene_file::{self, SceneFile};
+use crate::mesh::source;
+use crate::results::atomic::{check_writable, remove_stale_temporaries};
+use crate::results::{RawRow, SummaryRow, write_csv};
+use anyhow::{Context, Result};
+use measure::Group;
+use plan::Plan;
+use progress::Progress;
+use std::path::PathBuf;
+use tracer::Renderer;
+
+pub struct RunOptions {
+    pub out: PathBuf,
+    pub resume: bool,
+    pub quick: bool,
+    /// `(k, n)`, 1-based `k`: run meshes `i` with `i % n == k - 1`.
+    pub shard: Option<(usize, usize)>,
+}
+
+pub struct RunOutcome {
+    pub rows: Vec<SummaryRow>,
+    /// The run's manifest, as written at the end.
+    pub manifest: crate::results::Manifest,
+    /// Conservative cells that differ from the reference.
+    pub conservative_failures: Vec<String>,
+}
+
+/// Where the scene around each mesh comes from, as messages name it.
+fn scene_origin(exp: &Experiment) -> String {
+    exp.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "default scene".into())
+}
+
+/// Every mesh file this run will use is loaded once before any timing, and the scene built around
+/// it, so that a broken file late in the list fails the run now, not after an hour of finished
+/// cells. (Generated meshes were checked with the experiment file.)
+fn preflight(exp: &Experiment, todo: &[usize], scene_desc: Option<&SceneFile>) -> Result<()> {
+    for &mi in todo {
+        let (_, load_spec) = &exp.meshes[mi];
+        if !load_spec.starts_with(source::GENERATED_PREFIX) {
+            let key = || format!("{}: key `meshes[{mi}]`", exp.file.display());
+            let mesh = source::load_mesh(load_spec).with_context(key)?;
+            let (lo, hi) = mesh.bounds();
+            scene_file::build(scene_desc, &scene_origin(exp), lo, hi, exp.width, exp.height)
+                .with_context(|| format!("{}: key `scene`", exp.file.display()))?;
+        }
+    }
+    Ok(())
+}
+
+pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
+    let out = &opts.out;
+    check_writable(out)?;
+    remove_stale_temporaries(out);
+    std::fs::create_dir_all(out.join("images"))?;
+    let (summary_path, raw_path) = (out.join("summary.csv"), out.join("raw.csv"));
+    let renderer = Renderer::new(exp.threads).context("cannot start the thread pool")?;
+    let mut manifest = folder::start_manifest(exp, opts, renderer.threads());
+    let (mut rows, mut raw) = folder::resume(exp, opts, &mut manifest)?;
+
+    let paper = exp.paper.as_deref().map(PaperFigures::load).transpose()?;
+    let scene_desc = exp.scene.as_deref().map(scene_file::read).transpose()?;
+    let plan = Plan::new(exp);
+    let todo = plan.todo(&rows, opts.shard);
+    preflight(exp, &todo, scene_desc.as_ref())?;
+    manifest.write(out)?;
+    if !opts.resume {
+        write_csv::<SummaryRow>(&summary_path, &[])?;
+        write_csv::<RawRow>(&raw_path, &[])?;
+    }
+    let per_mesh = plan.cells.len() as u64 * (1 + exp.warmup + exp.repetitions) as u64;
+    let progress = Progress::new(per_mesh * todo.len() as u64);
+    if cfg!(debug_assertions) {
+        progress.warn("debug build: timings are meaningless; build with --release");
+    }
+
+    for &mi in &todo {
+        let (spec, load_spec) = &exp.meshes[mi];
+        let slug = &plan.slugs[mi];
+        // Drop any partial rows of this group (cannot happen with whole-group writes, but a
+        // hand-edited folder must not produce duplicates).
+        rows.retain(|r| &r.mesh != slug);
+        raw.retain(|r| &r.mesh != slug);
+        let (mesh, props) = source::load_with_properties(load_spec)?;
+        for w in &mesh.warnings {
+            progress.warn(w);
+        }
+        let (lo, hi) = mesh.bounds();
+        let mut scene = scene_file::build(scene_desc.as_ref(), &scene_origin(exp), lo, hi, exp.width, exp.height)?;
+        if let Some(d) = exp.max_depth {
+            scene.max_depth = d;
+        }
+        let g = Group {
+            exp,
+            plan: &plan,
+            renderer: &renderer,
+            mesh: &mesh,
+            scene: &scene,
+            slug,
+            triangles: props.triangles,
+            progress: &progress,
+        };
+        let measured = measure::measure(&g)?;
+        let mut group_rows = summarise::summarise(&g, &measured, &props, spec, paper.as_ref(), out)?;
+        cost_model::add_costs(&g, &mut group_rows);
+        rows.extend(group_rows);
+        raw.extend(measured.raw);
+        write_csv(&raw_path, &raw)?;
+        write_csv(&summary_path, &rows)?;
+        progress.msg(format!("{slug}: done ({} cells)", plan.cells.len()));
+    }
+    progress.finish();
+
+    rows.sort_by_key(|r| plan.order(r));
+    write_csv(&summary_path, &rows)?;
+    manifest.finished = provenance::now_rfc3339();
+    manifest.write(out)?;
+    let conservative_failures = rows
+        .iter()
+        .filter(|r| r.conservative_failure())
+        .map(|r| format!("{} {}: {} pixels differ", r.mesh, r.mode, r.pixels_differing))
+        .collect();
+    Ok(RunOutcome { rows, manifest, conservative_failures })
+}

@@ -1,0 +1,148 @@
+//! One group's summary rows: per cell, timing statistics, counters, the image diff against its
+//! reference, measurement warnings, the paper's figures, and the cell's PNGs (render, difference
+//! heatmap when it differs, per-pixel test heatmap) written into the run folder.
+
+use super::measure::{Group, Measured};
+use crate::analysis::image_diff::{self, ImageDiff};
+use crate::analysis::timing::{mad, median, ratio_ci};
+use crate::config::paper::PaperFigures;
+use crate::mesh::properties::MeshProperties;
+use crate::results::SummaryRow;
+use anyhow::{Context, Result};
+use std::path::Path;
+use tracer::{CullMode, Frame};
+
+/// The cell's PNGs (paths relative to the run folder): render, diff heatmap (empty when
+/// identical), test heatmap (empty without per-pixel counts).
+fn write_images(
+    out: &Path,
+    name: &str,
+    reference: &Frame,
+    f: &Frame,
+    d: &ImageDiff,
+    max_tests: u32,
+) -> Result<(String, String, String)> {
+    let image = format!("images/{name}.png");
+    image_diff::to_image(f)
+        .save(out.join(&image))
+        .with_context(|| format!("{}: cannot write", out.join(&image).display()))?;
+    let diff_image = if d.pixels_differing > 0 {
+        let p = format!("images/{name}__diff.png");
+        image_diff::diff_heatmap(reference, f).save(out.join(&p))?;
+        p
+    } else {
+        String::new()
+    };
+    let tests_image = match image_diff::tests_heatmap(f, max_tests) {
+        Some(img) => {
+            let p = format!("images/{name}__tests.png");
+            img.save(out.join(&p))?;
+            p
+        }
+        None => String::new(),
+    };
+    Ok((image, diff_image, tests_image))
+}
+
+/// What a cell's samples say about how much to trust them.
+pub fn timing_warnings(s: &[f64]) -> Vec<String> {
+    let med = median(s);
+    let mut warnings = Vec::new();
+    if med < 0.010 {
+        warnings.push("samples under 10 ms: timer and scheduling noise dominate; raise width/height".to_string());
+    }
+    if s.len() >= 3 && s[0] > 1.5 * median(&s[1..]) {
+        warnings.push("first sample much slower than the rest: caches or clock ramp-up? add warm-up runs".into());
+    }
+    if med > 0.0 && mad(s) / med > 0.05 {
+        warnings.push(format!("spread {:.0} % (MAD/median) is over 5 %: was the machine busy?", 100.0 * mad(s) / med));
+    }
+    if cfg!(debug_assertions) {
+        warnings.push("debug build".into());
+    }
+    warnings
+}
+
+/// The summary rows of one measured group, in plan order.
+pub fn summarise(
+    g: &Group,
+    m: &Measured,
+    props: &MeshProperties,
+    spec: &str,
+    paper: Option<&PaperFigures>,
+    out: &Path,
+) -> Result<Vec<SummaryRow>> {
+    let (exp, plan, slug) = (g.exp, g.plan, g.slug);
+    let max_tests = m.counted[0].triangle_tests_per_pixel.as_ref().and_then(|t| t.iter().copied().max()).unwrap_or(1);
+    let mut rows = Vec::new();
+    for (k, (mode, kernel)) in plan.cells.iter().enumerate() {
+        let rk = plan.ref_of[k];
+        let (reference, f) = (&m.counted[rk], &m.counted[k]);
+        let ref_counters = reference.counters.unwrap_or_default();
+        let c = f.counters.unwrap_or_default();
+        let d = image_diff::diff(reference, f)?;
+        let label = &plan.labels[k];
+        let name = format!("{slug}__{label}");
+        let (image, diff_image, tests_image) = write_images(out, &name, reference, f, &d, max_tests)?;
+        let s = &m.samples[k];
+        let med = median(s);
+        let (ci_lo, ci_hi) = ratio_ci(&m.samples[rk], s);
+        let warnings = timing_warnings(s);
+        for w in &warnings {
+            g.progress.warn(&format!("{slug} {label}: {w}"));
+        }
+        let (paper_time_s, paper_ratio) = paper.map_or((None, None), |p| p.lookup(props.triangles as u64, mode));
+        let mut row = SummaryRow {
+            experiment: exp.name.clone(),
+            mesh: slug.to_string(),
+            mesh_spec: spec.to_string(),
+            triangles: props.triangles as u64,
+            vertices: props.vertices as u64,
+            longest_side_avg: props.longest_side_avg,
+            neighbors_avg: props.neighbors_avg,
+            mode: label.clone(),
+            mode_kind: mode.name().to_string(),
+            angle_deg: mode.angle_deg(),
+            angle_form: match mode {
+                CullMode::Angle { form, .. } => Some(form.name().to_string()),
+                _ => None,
+            },
+            kernel: kernel.name().to_string(),
+            reference: plan.labels[rk].clone(),
+            conservative: mode.is_conservative(),
+            width: exp.width,
+            height: exp.height,
+            threads: g.renderer.threads(),
+            repetitions: exp.repetitions,
+            warmup: exp.warmup,
+            time_median_s: med,
+            time_min_s: s.iter().copied().fold(f64::INFINITY, f64::min),
+            time_max_s: s.iter().copied().fold(0.0, f64::max),
+            time_mad_s: mad(s),
+            ratio_vs_ref: med / median(&m.samples[rk]),
+            ratio_ci_low: ci_lo,
+            ratio_ci_high: ci_hi,
+            preprocess_s: m.preps[k].1,
+            tests_ratio_vs_ref: c.triangle_tests as f64 / ref_counters.triangle_tests.max(1) as f64,
+            pixels_differing: d.pixels_differing,
+            pixels_differing_fraction: d.pixels_differing_fraction,
+            max_abs_diff: d.max_abs_diff,
+            mean_abs_diff: d.mean_abs_diff,
+            psnr_db: d.psnr_db,
+            ssim: d.ssim,
+            hit_id_mismatches: d.hit_id_mismatches,
+            corrupted: d.pixels_differing > 0,
+            paper_mesh: paper.and_then(|p| p.mesh_name(props.triangles as u64)).map(str::to_string),
+            paper_time_s,
+            paper_ratio,
+            image,
+            diff_image,
+            tests_image,
+            warnings: warnings.join("; "),
+            ..SummaryRow::default()
+        };
+        row.set_counters(&c);
+        rows.push(row);
+    }
+    Ok(rows)
+}

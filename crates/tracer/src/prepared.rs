@@ -1,0 +1,249 @@
+//! A mesh prepared for one culling mode, brute-force kernel and full triangle test, and the one
+//! place those three choices become code: [`PreparedMesh::with_accel`] matches the [`TriangleTest`],
+//! the [`CullMode`] and the [`Kernel`] once and hands a concrete [`MeshAccel`], monomorphised for
+//! the mode's predicate and the test, to an [`AccelVisitor`] (the renderer is one; tests are
+//! others). Nothing is dispatched per ray or per triangle.
+//!
+//! Cold code otherwise: preparing a mesh allocates its per-triangle data once (the paper's
+//! "pre-processing", timed on its own by the caller) and returns `Result` for choices this build or
+//! CPU cannot run.
+
+use crate::brute::{BruteForce, MeshAccel};
+use crate::bvh::Bvh;
+use crate::bvh::traverse::BvhWith;
+use crate::cull::{
+    AngleAcos, AngleCosine, AngleForm, CullMode, DistanceCull, NoCull, SphereCull, bounding_spheres_soa, reach_sq,
+};
+use crate::mesh::Mesh;
+use crate::simd::{SimdBrute, SimdIsa, SimdPredicate};
+use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA, Watertight};
+
+/// Which brute-force kernel runs: one triangle at a time (the paper's algorithm) or 16 (AVX-512)
+/// or 8 (AVX2) per step ([`crate::simd`]; the instruction set is `PreparedMesh::simd_isa`). Both
+/// give the same closest hits, decisions and counters. The BVH has one kernel and ignores this.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Kernel {
+    #[default]
+    Scalar,
+    Simd,
+}
+
+impl Kernel {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Scalar => "scalar",
+            Kernel::Simd => "simd",
+        }
+    }
+}
+
+/// A mesh with the per-triangle data its culling mode needs, computed once (the paper's
+/// "pre-processing", timed on its own by the caller).
+#[derive(Clone, Debug)]
+pub struct PreparedMesh {
+    pub mode: CullMode,
+    pub kernel: Kernel,
+    pub tris: TriangleSoA,
+    /// Squared reach per triangle (mode `distance` only; empty otherwise).
+    pub reach_sq: Vec<f32>,
+    /// Bounding-sphere centres (one array per coordinate) and radii (mode `sphere` only).
+    pub sphere_c: [Vec<f32>; 3],
+    pub sphere_r: Vec<f32>,
+    /// The hierarchy (mode `bvh` only).
+    pub bvh: Option<Bvh>,
+    /// The Embree scene (mode `embree` only).
+    #[cfg(feature = "embree")]
+    pub embree: Option<std::sync::Arc<crate::embree::EmbreeMesh>>,
+    /// The full ray/triangle test of the brute-force kernels and the BVH (Embree has its own).
+    pub test: TriangleTest,
+    /// The instruction set of the SIMD kernel (kernel `simd` only): the widest this CPU has
+    /// unless [`PreparedMesh::set_simd_isa`] chose another.
+    pub simd_isa: Option<SimdIsa>,
+}
+
+/// Which full ray/triangle test a render uses (see [`crate::triangle`]); chosen once per render.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum TriangleTest {
+    /// Möller–Trumbore, the paper's test (not watertight).
+    #[default]
+    MollerTrumbore,
+    /// Woop, Benthin and Wald 2013.
+    Watertight,
+}
+
+impl TriangleTest {
+    pub fn name(self) -> &'static str {
+        match self {
+            TriangleTest::MollerTrumbore => MollerTrumbore::NAME,
+            TriangleTest::Watertight => Watertight::NAME,
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<TriangleTest> {
+        match s {
+            "mt" | "moller-trumbore" => Some(TriangleTest::MollerTrumbore),
+            "watertight" => Some(TriangleTest::Watertight),
+            _ => None,
+        }
+    }
+}
+
+impl PreparedMesh {
+    pub fn new(mesh: &Mesh, mode: CullMode) -> PreparedMesh {
+        let tris = if mode.is_accelerator() {
+            TriangleSoA::default()
+        } else {
+            TriangleSoA::new(&mesh.positions, &mesh.indices)
+        };
+        let reach_sq = match mode {
+            CullMode::Distance => reach_sq(&mesh.positions, &mesh.indices),
+            _ => Vec::new(),
+        };
+        let (sphere_c, sphere_r) = match mode {
+            CullMode::Sphere => bounding_spheres_soa(&mesh.positions, &mesh.indices),
+            _ => ([Vec::new(), Vec::new(), Vec::new()], Vec::new()),
+        };
+        let bvh = (mode == CullMode::Bvh).then(|| Bvh::build(&mesh.positions, &mesh.indices));
+        PreparedMesh {
+            mode,
+            kernel: Kernel::Scalar,
+            tris,
+            reach_sq,
+            sphere_c,
+            sphere_r,
+            bvh,
+            #[cfg(feature = "embree")]
+            embree: None,
+            test: TriangleTest::MollerTrumbore,
+            simd_isa: None,
+        }
+    }
+
+    /// As [`PreparedMesh::new`] with a chosen kernel; the SIMD kernel needs AVX2.
+    pub fn with_kernel(mesh: &Mesh, mode: CullMode, kernel: Kernel) -> Result<PreparedMesh, String> {
+        Self::with_options(mesh, mode, kernel, TriangleTest::MollerTrumbore)
+    }
+
+    /// As [`PreparedMesh::with_kernel`] with a chosen full triangle test.
+    pub fn with_options(
+        mesh: &Mesh,
+        mode: CullMode,
+        kernel: Kernel,
+        test: TriangleTest,
+    ) -> Result<PreparedMesh, String> {
+        if kernel == Kernel::Simd && !crate::simd::simd_available() {
+            return Err("the simd kernel needs AVX2, which this CPU does not have".into());
+        }
+        if mode == CullMode::Embree && !cfg!(feature = "embree") {
+            return Err("mode embree needs a build with the `embree` cargo feature (and libembree-dev)".into());
+        }
+        let mut p = PreparedMesh::new(mesh, mode);
+        p.kernel = kernel;
+        p.test = test;
+        if kernel == Kernel::Simd {
+            p.simd_isa = crate::simd::best_isa();
+        }
+        #[cfg(feature = "embree")]
+        if mode == CullMode::Embree {
+            // The watertight test asks Embree for its robust mode.
+            let robust = test == TriangleTest::Watertight;
+            p.embree = Some(std::sync::Arc::new(crate::embree::EmbreeMesh::build_with(
+                &mesh.positions,
+                &mesh.indices,
+                robust,
+            )?));
+        }
+        Ok(p)
+    }
+
+    /// Runs the SIMD kernel with instruction set `isa` instead of the widest one; an error when
+    /// this CPU lacks it or the kernel is not `simd`.
+    pub fn set_simd_isa(&mut self, isa: SimdIsa) -> Result<(), String> {
+        if self.kernel != Kernel::Simd {
+            return Err(format!("a SIMD instruction set ({}) needs the simd kernel", isa.name()));
+        }
+        if !isa.available() {
+            return Err(format!("this CPU does not have {}", isa.name()));
+        }
+        self.simd_isa = Some(isa);
+        Ok(())
+    }
+
+    /// Calls `v.visit` with this mesh's kernel for its test, mode and kernel: the one place a
+    /// `CullMode` becomes a concrete, monomorphised [`MeshAccel`] (once per render or query batch,
+    /// never per ray). `mesh` must be the mesh this was prepared from.
+    pub fn with_accel<V: AccelVisitor>(&self, mesh: &Mesh, v: V) -> V::Output {
+        match self.test {
+            TriangleTest::MollerTrumbore => self.with_accel_for::<MollerTrumbore, V>(mesh, v),
+            TriangleTest::Watertight => self.with_accel_for::<Watertight, V>(mesh, v),
+        }
+    }
+
+    /// The mode's kernel with full test `T`: the accelerators have one kernel; a brute-force
+    /// mode's predicate goes to [`PreparedMesh::brute_visit`], which picks the kernel.
+    fn with_accel_for<T: TriTest, V: AccelVisitor>(&self, mesh: &Mesh, v: V) -> V::Output {
+        let test = T::default();
+        match self.mode {
+            CullMode::None => self.brute_visit(NoCull, test, v),
+            CullMode::Angle { angle_deg, form: AngleForm::Acos } => self.brute_visit(AngleAcos { angle_deg }, test, v),
+            CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
+                self.brute_visit(AngleCosine::new(angle_deg), test, v)
+            }
+            CullMode::Distance => self.brute_visit(DistanceCull { reach_sq: &self.reach_sq }, test, v),
+            CullMode::Sphere => {
+                let [cx, cy, cz] = &self.sphere_c;
+                self.brute_visit(SphereCull { cx, cy, cz, r: &self.sphere_r }, test, v)
+            }
+            CullMode::Bvh => match &self.bvh {
+                Some(bvh) => v.visit(&BvhWith { bvh, test }),
+                None => v.visit(&BvhWith { bvh: &Bvh::build(&mesh.positions, &mesh.indices), test }),
+            },
+            #[cfg(feature = "embree")]
+            CullMode::Embree => match &self.embree {
+                Some(e) => v.visit(e.as_ref()),
+                None => panic!("mode embree: prepare the mesh with PreparedMesh::with_kernel"),
+            },
+            #[cfg(not(feature = "embree"))]
+            CullMode::Embree => {
+                panic!("mode embree: this build has no `embree` feature (PreparedMesh::with_kernel reports it)")
+            }
+        }
+    }
+
+    /// A brute-force mode's kernel: the scalar one or the SIMD one on this mesh's instruction set.
+    fn brute_visit<P: SimdPredicate, T: TriTest, V: AccelVisitor>(&self, pred: P, test: T, v: V) -> V::Output {
+        let tris = &self.tris;
+        match self.kernel {
+            Kernel::Scalar => v.visit(&BruteForce { tris, pred, test }),
+            Kernel::Simd => {
+                let isa = self.simd_isa.expect("PreparedMesh::with_options sets the SIMD instruction set");
+                simd_visit(tris, pred, test, isa, v)
+            }
+        }
+    }
+}
+
+/// The SIMD kernel for predicate `P` and test `T` on instruction set `isa`, matched once.
+fn simd_visit<P: SimdPredicate, T: TriTest, V: AccelVisitor>(
+    tris: &TriangleSoA,
+    pred: P,
+    test: T,
+    isa: SimdIsa,
+    v: V,
+) -> V::Output {
+    assert!(isa.available(), "PreparedMesh checks the instruction set when it is chosen");
+    #[cfg(target_arch = "x86_64")]
+    match isa {
+        SimdIsa::Avx2 => v.visit(&SimdBrute::new(tris, pred, test, crate::simd::Avx2).expect("checked above")),
+        SimdIsa::Avx512 => v.visit(&SimdBrute::new(tris, pred, test, crate::simd::Avx512).expect("checked above")),
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    unreachable!("no SIMD instruction set on this architecture")
+}
+
+/// What [`PreparedMesh::with_accel`] calls with the concrete kernel (a generic closure, which
+/// Rust closures cannot be).
+pub trait AccelVisitor {
+    type Output;
+    fn visit<A: MeshAccel>(self, accel: &A) -> Self::Output;
+}

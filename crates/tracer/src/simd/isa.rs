@@ -1,0 +1,136 @@
+//! [`Isa`]: an instruction set as a type, and the kernel's entry points compiled for it. The only
+//! `#[target_feature]` functions of the kernel are here; everything they call is
+//! `#[inline(always)]`, so the whole scan compiles with the instruction set.
+//!
+//! Hot-kernel rules for this file: no allocation, `dyn`, `Result`, logging or locking; an entry
+//! point runs only on a CPU that has its instruction set ([`super::SimdBrute::new`] checks it).
+
+use super::lanes::Lanes;
+use super::predicate::SimdPredicate;
+use super::{SimdBrute, SimdIsa};
+use crate::brute::TriHit;
+use crate::counters::Stats;
+use crate::ray::Ray;
+use crate::triangle::TriTest;
+// Used by the entry points, which exist on x86_64 only.
+#[cfg(target_arch = "x86_64")]
+use super::scan::{intersect, intersect_many, occluded};
+#[cfg(target_arch = "x86_64")]
+use crate::triangle::TriangleSoA;
+
+/// An instruction set as a type: its [`Lanes`] and the kernel's entry points compiled for it.
+///
+/// # Safety
+/// The entry points require the instruction set ([`SimdIsa::available`] for [`Isa::ISA`]).
+pub unsafe trait Isa: Lanes + Default + Send + Sync + 'static {
+    const ISA: SimdIsa;
+    /// # Safety
+    /// The CPU must have the instruction set.
+    unsafe fn intersect<P: SimdPredicate, T: TriTest, S: Stats>(
+        k: &SimdBrute<'_, P, T, Self>,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        stats: &mut S,
+    ) -> Option<TriHit>;
+    /// # Safety
+    /// As [`Isa::intersect`].
+    unsafe fn occluded<P: SimdPredicate, T: TriTest, S: Stats>(
+        k: &SimdBrute<'_, P, T, Self>,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        stats: &mut S,
+    ) -> bool;
+    /// # Safety
+    /// As [`Isa::intersect`].
+    unsafe fn intersect_many<P: SimdPredicate, T: TriTest>(
+        k: &SimdBrute<'_, P, T, Self>,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: &[f32],
+        out: &mut [Option<TriHit>],
+    );
+}
+
+/// AVX2: 8 lanes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Avx2;
+
+/// AVX-512 (AVX512F): 16 lanes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Avx512;
+
+/// Implements [`Isa`] for `$t` with entry points compiled for `$feature`.
+macro_rules! isa_entry_points {
+    ($t:ty, $isa:expr, $feature:literal) => {
+        unsafe impl Isa for $t {
+            const ISA: SimdIsa = $isa;
+            unsafe fn intersect<P: SimdPredicate, T: TriTest, S: Stats>(
+                k: &SimdBrute<'_, P, T, Self>,
+                ray: &Ray,
+                t_min: f32,
+                t_max: f32,
+                stats: &mut S,
+            ) -> Option<TriHit> {
+                #[target_feature(enable = $feature)]
+                unsafe fn entry<P: SimdPredicate, T: TriTest, S: Stats>(
+                    pred: &P,
+                    tr: &TriangleSoA,
+                    ray: &Ray,
+                    t_min: f32,
+                    t_max: f32,
+                    stats: &mut S,
+                ) -> Option<TriHit> {
+                    unsafe { intersect::<$t, P, T, S>(pred, tr, ray, t_min, t_max, stats) }
+                }
+                unsafe { entry::<P, T, S>(&k.pred, k.tris, ray, t_min, t_max, stats) }
+            }
+            unsafe fn occluded<P: SimdPredicate, T: TriTest, S: Stats>(
+                k: &SimdBrute<'_, P, T, Self>,
+                ray: &Ray,
+                t_min: f32,
+                t_max: f32,
+                stats: &mut S,
+            ) -> bool {
+                #[target_feature(enable = $feature)]
+                unsafe fn entry<P: SimdPredicate, T: TriTest, S: Stats>(
+                    pred: &P,
+                    tr: &TriangleSoA,
+                    ray: &Ray,
+                    t_min: f32,
+                    t_max: f32,
+                    stats: &mut S,
+                ) -> bool {
+                    unsafe { occluded::<$t, P, T, S>(pred, tr, ray, t_min, t_max, stats) }
+                }
+                unsafe { entry::<P, T, S>(&k.pred, k.tris, ray, t_min, t_max, stats) }
+            }
+            unsafe fn intersect_many<P: SimdPredicate, T: TriTest>(
+                k: &SimdBrute<'_, P, T, Self>,
+                rays: &[Ray],
+                t_min: f32,
+                t_max: &[f32],
+                out: &mut [Option<TriHit>],
+            ) {
+                #[target_feature(enable = $feature)]
+                unsafe fn entry<P: SimdPredicate, T: TriTest>(
+                    pred: &P,
+                    tr: &TriangleSoA,
+                    rays: &[Ray],
+                    t_min: f32,
+                    t_max: &[f32],
+                    out: &mut [Option<TriHit>],
+                ) {
+                    unsafe { intersect_many::<$t, P, T>(pred, tr, rays, t_min, t_max, out) }
+                }
+                unsafe { entry::<P, T>(&k.pred, k.tris, rays, t_min, t_max, out) }
+            }
+        }
+    };
+}
+
+#[cfg(target_arch = "x86_64")]
+isa_entry_points!(Avx2, SimdIsa::Avx2, "avx2");
+#[cfg(target_arch = "x86_64")]
+isa_entry_points!(Avx512, SimdIsa::Avx512, "avx512f");

@@ -1,0 +1,193 @@
+//! The loops of the SIMD kernel: one ray over the triangles ([`intersect`], [`occluded`]) and a
+//! block of rays over chunks of [`CHUNK`] triangles ([`intersect_many`]), generic over the lanes,
+//! the predicate, the full test and the statistics sink.
+//!
+//! Hot-kernel rules for this file: `#[inline(always)]`, no allocation, no `dyn`, `Result`, logging
+//! or locking. Passing lanes are taken in triangle order with the scalar kernel's strict
+//! `t < t_best`, and the counters count the scalar kernel's events (an any-hit scan counts up to
+//! its first hit, as the scalar one stops there).
+
+use super::CHUNK;
+use super::lanes::{Lanes, V3, load3, splat3, valid_bits};
+use super::predicate::SimdPredicate;
+use super::tritest::{full_test, watertight_ray};
+use crate::brute::TriHit;
+use crate::counters::{NoStats, Stats};
+use crate::ray::Ray;
+use crate::triangle::{TriTest, TriangleSoA, WatertightRay};
+
+/// One step of [`scan`]: triangles `i..i+W`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn scan_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL: bool>(
+    pred: &P,
+    tr: &TriangleSoA,
+    rd: &P::RayData,
+    (ov, dv, wr): (&V3<L>, &V3<L>, &WatertightRay),
+    i: usize,
+    t_min: f32,
+    t_best: &mut f32,
+    best: &mut Option<TriHit>,
+    stats: &mut S,
+) {
+    let valid = if TAIL { valid_bits::<L>(tr.len(), i) } else { L::FULL };
+    let v0 = unsafe { load3::<L, TAIL>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
+    let pass = unsafe { pred.bits::<L, TAIL>(rd, ov, dv, &v0, tr, i) } & valid;
+    if pass != 0 {
+        stats.triangle_tests_add(pass.count_ones() as u64);
+        let (u, v, t, hit) = unsafe { full_test::<L, T, TAIL>(wr, ov, dv, tr, i, pass, &v0, t_min, *t_best) };
+        let mut m = hit & pass;
+        if m != 0 {
+            let (mut ua, mut va, mut ta) = ([0f32; 16], [0f32; 16], [0f32; 16]);
+            unsafe {
+                L::store(ua.as_mut_ptr(), u);
+                L::store(va.as_mut_ptr(), v);
+                L::store(ta.as_mut_ptr(), t);
+            }
+            // In triangle order with the scalar kernel's strict `<`.
+            while m != 0 {
+                let l = m.trailing_zeros() as usize;
+                m &= m - 1;
+                if ta[l] < *t_best {
+                    stats.triangle_hit();
+                    *t_best = ta[l];
+                    *best = Some((ta[l], ua[l], va[l], (i + l) as u32));
+                }
+            }
+        }
+    }
+}
+
+/// One ray over triangles `i0..i1` (`i0` a multiple of `W`, `i1 <= n`), carrying its closest
+/// hit so far: full steps with unchecked loads, then at most one padded step at the end.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
+    pred: &P,
+    tr: &TriangleSoA,
+    ray: &Ray,
+    i0: usize,
+    i1: usize,
+    t_min: f32,
+    t_best: &mut f32,
+    best: &mut Option<TriHit>,
+    stats: &mut S,
+) {
+    let (o, d) = (ray.origin, ray.dir);
+    let rd = pred.ray_data(ray);
+    let (ov, dv) = unsafe { (splat3::<L>(o), splat3::<L>(d)) };
+    let wr = watertight_ray::<T>(o, d);
+    let full_end = i0 + (i1 - i0) / L::W * L::W;
+    let mut i = i0;
+    while i < full_end {
+        unsafe { scan_step::<L, P, T, S, false>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_best, best, stats) };
+        i += L::W;
+    }
+    if i < i1 {
+        unsafe { scan_step::<L, P, T, S, true>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_best, best, stats) };
+    }
+}
+
+#[inline(always)]
+pub(super) unsafe fn intersect<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
+    pred: &P,
+    tr: &TriangleSoA,
+    ray: &Ray,
+    t_min: f32,
+    t_max: f32,
+    stats: &mut S,
+) -> Option<TriHit> {
+    let (mut t_best, mut best) = (t_max, None);
+    unsafe { scan::<L, P, T, S>(pred, tr, ray, 0, tr.len(), t_min, &mut t_best, &mut best, stats) };
+    if P::CULLS {
+        stats.cull_tests(tr.len() as u64);
+    }
+    best
+}
+
+/// Rays × triangles in chunks of [`CHUNK`] triangles: every ray runs over one chunk before the
+/// next chunk is touched.
+#[inline(always)]
+pub(super) unsafe fn intersect_many<L: Lanes, P: SimdPredicate, T: TriTest>(
+    pred: &P,
+    tr: &TriangleSoA,
+    rays: &[Ray],
+    t_min: f32,
+    t_max: &[f32],
+    out: &mut [Option<TriHit>],
+) {
+    out.fill(None);
+    let n = tr.len();
+    let mut c0 = 0;
+    while c0 < n {
+        let c1 = (c0 + CHUNK).min(n);
+        for ((ray, &tm), best) in rays.iter().zip(t_max).zip(out.iter_mut()) {
+            let mut t_best = best.map_or(tm, |h| h.0);
+            unsafe { scan::<L, P, T, NoStats>(pred, tr, ray, c0, c1, t_min, &mut t_best, best, &mut NoStats) };
+        }
+        c0 = c1;
+    }
+}
+
+/// One step of [`occluded`]: whether a triangle of `i..i+W` blocks the ray, counting as the
+/// scalar kernel does (it stops at the first hit).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn occluded_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL: bool>(
+    pred: &P,
+    tr: &TriangleSoA,
+    rd: &P::RayData,
+    (ov, dv, wr): (&V3<L>, &V3<L>, &WatertightRay),
+    i: usize,
+    t_min: f32,
+    t_max: f32,
+    stats: &mut S,
+) -> bool {
+    let valid = if TAIL { valid_bits::<L>(tr.len(), i) } else { L::FULL };
+    let v0 = unsafe { load3::<L, TAIL>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
+    let pass = unsafe { pred.bits::<L, TAIL>(rd, ov, dv, &v0, tr, i) } & valid;
+    let mut hit = 0;
+    if pass != 0 {
+        hit = unsafe { full_test::<L, T, TAIL>(wr, ov, dv, tr, i, pass, &v0, t_min, t_max) }.3 & pass;
+    }
+    if hit != 0 {
+        let first = hit.trailing_zeros();
+        let upto = (2u32 << first) - 1;
+        if P::CULLS {
+            stats.cull_tests(upto.count_ones() as u64);
+        }
+        stats.triangle_tests_add((pass & upto).count_ones() as u64);
+        stats.triangle_hit();
+        return true;
+    }
+    if P::CULLS {
+        stats.cull_tests(valid.count_ones() as u64);
+    }
+    stats.triangle_tests_add(pass.count_ones() as u64);
+    false
+}
+
+#[inline(always)]
+pub(super) unsafe fn occluded<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
+    pred: &P,
+    tr: &TriangleSoA,
+    ray: &Ray,
+    t_min: f32,
+    t_max: f32,
+    stats: &mut S,
+) -> bool {
+    let n = tr.len();
+    let (o, d) = (ray.origin, ray.dir);
+    let rd = pred.ray_data(ray);
+    let (ov, dv) = unsafe { (splat3::<L>(o), splat3::<L>(d)) };
+    let wr = watertight_ray::<T>(o, d);
+    let full_end = n / L::W * L::W;
+    let mut i = 0;
+    while i < full_end {
+        if unsafe { occluded_step::<L, P, T, S, false>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_max, stats) } {
+            return true;
+        }
+        i += L::W;
+    }
+    i < n && unsafe { occluded_step::<L, P, T, S, true>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_max, stats) }
+}
