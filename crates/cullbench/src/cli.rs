@@ -70,8 +70,11 @@ pub struct RunArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Keep the finished cells in the output folder and run only the missing ones.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "overwrite")]
     pub resume: bool,
+    /// Write into an output folder that holds another run (its files are overwritten).
+    #[arg(long)]
+    pub overwrite: bool,
     /// Smaller images and fewer repetitions (the file's [quick] section, or 64x48, 2 repetitions, no warm-up).
     #[arg(long)]
     pub quick: bool,
@@ -95,8 +98,11 @@ pub struct ReproduceArgs {
     #[arg(long)]
     pub quick: bool,
     /// Keep finished cells from an interrupted reproduce.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "overwrite")]
     pub resume: bool,
+    /// Write into output folders that hold another run (their files are overwritten).
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 #[derive(clap::Args, Debug)]

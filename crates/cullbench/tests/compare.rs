@@ -21,26 +21,6 @@ fn compare(a: &Path, b: &Path, extra: &[&str]) -> (Option<i32>, String) {
     (o.status.code(), String::from_utf8_lossy(&o.stdout).to_string())
 }
 
-/// Rewrites one cell's column in a summary.csv.
-fn edit(dir: &Path, mode: &str, column: &str, value: &str) {
-    let p = dir.join("summary.csv");
-    let mut r = csv::Reader::from_path(&p).unwrap();
-    let headers = r.headers().unwrap().clone();
-    let col = headers.iter().position(|h| h == column).unwrap();
-    let mode_col = headers.iter().position(|h| h == "mode").unwrap();
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&headers).unwrap();
-    for rec in r.records() {
-        let rec = rec.unwrap();
-        let mut v: Vec<String> = rec.iter().map(str::to_string).collect();
-        if v[mode_col] == mode {
-            v[col] = value.to_string();
-        }
-        w.write_record(&v).unwrap();
-    }
-    std::fs::write(&p, w.into_inner().unwrap()).unwrap();
-}
-
 #[test]
 fn compare_reports_each_kind_of_change() {
     let d = tmpdir("kinds");
@@ -56,7 +36,7 @@ fn compare_reports_each_kind_of_change() {
     assert!(out.contains("4 cells compared, 0 with a difference"), "{out}");
 
     // A changed counter is reported with both values.
-    edit(&b, "distance", "triangle_tests", "12345");
+    edit_summary(&b, "distance", "triangle_tests", "12345");
     let (code, out) = compare(&a, &b, &["--time-tolerance", "10"]);
     assert_eq!(code, Some(1));
     assert!(out.contains("COUNTERS CHANGED") && out.contains("triangle_tests") && out.contains("-> 12345"), "{out}");
@@ -64,9 +44,9 @@ fn compare_reports_each_kind_of_change() {
     // A regressed ratio beyond noise.
     let b2 = d.join("b2");
     assert!(smoke(&b2, None).status.success());
-    edit(&b2, "distance", "ratio_vs_ref", "5.0");
-    edit(&b2, "distance", "ratio_ci_low", "4.9");
-    edit(&b2, "distance", "ratio_ci_high", "5.1");
+    edit_summary(&b2, "distance", "ratio_vs_ref", "5.0");
+    edit_summary(&b2, "distance", "ratio_ci_low", "4.9");
+    edit_summary(&b2, "distance", "ratio_ci_high", "5.1");
     let (code, out) = compare(&a, &b2, &[]);
     assert_eq!(code, Some(1));
     assert!(out.contains("RATIO REGRESSED"), "{out}");

@@ -94,6 +94,12 @@ pub fn judge(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, tol: f64) -> Co
     }
     let changed = changed_counters(ra, rb);
     let is_ref = ra.is_reference();
+    if !is_ref && !(ra.ratio_vs_ref.is_finite() && rb.ratio_vs_ref.is_finite()) {
+        row.verdict = "RATIO NOT A NUMBER".into();
+        row.counters_changed = changed.join("; ");
+        row.image_pixels_differing = img;
+        return row;
+    }
     // A ratio regressed: slower relative to its reference beyond the tolerance, and the two
     // intervals do not overlap (beyond noise).
     let regressed = !is_ref && rb.ratio_vs_ref > ra.ratio_vs_ref * (1.0 + tol) && rb.ratio_ci_low > ra.ratio_ci_high;
@@ -218,6 +224,10 @@ mod tests {
         assert_eq!(judge(&base, &noisy, Some(0), 0.1).verdict, "ok");
         // --no-timing.
         assert_eq!(judge(&base, &slow, Some(0), f64::INFINITY).verdict, "ok");
+        // A NaN ratio is a difference, never "ok".
+        let nan = row("x", "m", "distance", f64::NAN, (f64::NAN, f64::NAN));
+        assert_eq!(judge(&base, &nan, Some(0), 0.1).verdict, "RATIO NOT A NUMBER");
+        assert!(judge(&base, &nan, Some(0), 0.1).is_difference());
         // Faster beyond noise.
         let fast = row("x", "m", "distance", 0.4, (0.38, 0.42));
         assert_eq!(judge(&base, &fast, Some(0), 0.1).verdict, "ok (faster)");

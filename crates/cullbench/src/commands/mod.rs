@@ -21,9 +21,12 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Meshgen(a) => meshgen::run(&a),
         Command::Run(a) => {
             let tol = if a.no_timing { f64::INFINITY } else { 0.10 };
-            run::run(&a.file, a.out, a.resume, a.quick, a.shard.as_deref(), a.baseline.as_deref().map(|b| (b, tol)))
+            let folder = run::Folder { out: a.out, resume: a.resume, overwrite: a.overwrite };
+            run::run(&a.file, folder, a.quick, a.shard.as_deref(), a.baseline.as_deref().map(|b| (b, tol)))
         }
-        Command::Reproduce(a) => run::reproduce(a.out, a.quick, a.resume),
+        Command::Reproduce(a) => {
+            run::reproduce(run::Folder { out: a.out, resume: a.resume, overwrite: a.overwrite }, a.quick)
+        }
         Command::Merge(a) => merge::run(&a.dirs, &a.out),
         Command::Report(a) => report::run(&a.dir),
         Command::Compare(a) => {

@@ -3,6 +3,8 @@
 use crate::cli::{AngleFormArg, ModeArg, RenderArgs};
 use crate::config::scene_file;
 use crate::mesh::source;
+use crate::results::atomic::save_png;
+use crate::results::limits::{MAX_IMAGE_SIDE, MAX_THREADS, MIN_ANGLE_DEG};
 use crate::results::rows::named_counters;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
@@ -61,19 +63,40 @@ pub fn mode_from_args(mode: ModeArg, angle_deg: f32, form: AngleFormArg) -> Resu
         ModeArg::Bvh => CullMode::Bvh,
         ModeArg::Embree => CullMode::Embree,
         ModeArg::Angle => {
-            if !(angle_deg > 0.0 && angle_deg <= 180.0) {
-                bail!("--angle-deg {angle_deg}: the angle must be in (0, 180] degrees");
+            if !(angle_deg as f64 >= MIN_ANGLE_DEG && angle_deg <= 180.0) {
+                bail!("--angle-deg {angle_deg}: the angle must be in [{MIN_ANGLE_DEG}, 180] degrees");
             }
             CullMode::Angle { angle_deg, form: AngleForm::from(form) }
         }
     })
 }
 
-pub fn run(a: &RenderArgs) -> Result<ExitCode> {
-    let mode = mode_from_args(a.mode, a.angle_deg, a.angle_form)?;
+/// What can be checked before loading or rendering anything.
+fn check_args(a: &RenderArgs) -> Result<()> {
     if a.width == 0 || a.height == 0 {
         bail!("--width {} --height {}: the image must be at least 1x1", a.width, a.height);
     }
+    if a.width > MAX_IMAGE_SIDE || a.height > MAX_IMAGE_SIDE {
+        bail!("--width {} --height {}: larger than {MAX_IMAGE_SIDE} pixels per side", a.width, a.height);
+    }
+    if a.threads > MAX_THREADS {
+        bail!("--threads {}: at most {MAX_THREADS} (0 = every core)", a.threads);
+    }
+    let png = a.out.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !png {
+        bail!("--out {}: the image is written as PNG; give a file name ending in .png", a.out.display());
+    }
+    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!("--out {}: the folder {} does not exist", a.out.display(), dir.display());
+    }
+    Ok(())
+}
+
+pub fn run(a: &RenderArgs) -> Result<ExitCode> {
+    let mode = mode_from_args(a.mode, a.angle_deg, a.angle_form)?;
+    check_args(a)?;
     let mesh = source::load_mesh(&a.mesh)?;
     for w in &mesh.warnings {
         eprintln!("cullbench: warning: {w}");
@@ -111,7 +134,7 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
     };
 
     let img = image::RgbImage::from_raw(frame.width, frame.height, frame.rgb).context("image buffer size")?;
-    img.save(&a.out).with_context(|| format!("{}: cannot write the image", a.out.display()))?;
+    save_png(&a.out, &img)?;
 
     let report = RenderReport {
         mesh: mesh.name.clone(),

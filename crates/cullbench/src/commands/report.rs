@@ -4,16 +4,22 @@
 use super::run::REPRODUCE_TITLE;
 use crate::config::experiment::Experiment;
 use crate::report::{self, Group};
-use crate::results::folders::run_folders;
-use crate::results::{Manifest, SummaryRow, read_csv};
-use anyhow::Result;
+use crate::results::folders::{read_summary, run_folders};
+use crate::results::{Manifest, SummaryRow};
+use anyhow::{Result, bail};
 use std::path::Path;
 use std::process::ExitCode;
 
 /// A run folder's manifest, rows and experiment description (empty if the file moved).
 fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
     let m = Manifest::read(s)?;
-    let rows: Vec<SummaryRow> = read_csv(&s.join("summary.csv"))?;
+    let rows = read_summary(s)?;
+    if rows.is_empty() {
+        bail!(
+            "{}: summary.csv holds no cells (the run stopped before its first mesh finished): nothing to report",
+            s.display()
+        );
+    }
     let description =
         Experiment::load(Path::new(&m.experiment_file), m.quick).map(|e| e.description).unwrap_or_default();
     Ok((m, rows, description))

@@ -2,7 +2,7 @@
 
 use crate::config::experiment::Experiment;
 use crate::report::{self, Group};
-use crate::results::folders::PAPER_EXPERIMENTS;
+use crate::results::folders::{PAPER_EXPERIMENTS, load_cells};
 use crate::results::{Manifest, SummaryRow, write_csv};
 use crate::run::{self, RunOptions, RunOutcome};
 use anyhow::{Context, Result, bail};
@@ -40,20 +40,31 @@ fn report_outcome(name: &str, out: &Path, o: &RunOutcome) -> ExitCode {
     }
 }
 
+/// Where a run writes: `--out`, `--resume`, `--overwrite`.
+pub struct Folder {
+    pub out: Option<PathBuf>,
+    pub resume: bool,
+    pub overwrite: bool,
+}
+
 /// `cullbench run`; with `baseline` (a folder and a time tolerance), the finished run is then
-/// compared with it (exit 1 if either the run or the comparison found a difference).
+/// compared with it (exit 1 if either the run or the comparison found a difference). The
+/// baseline is checked before the sweep, so a wrong path fails now, not after it.
 pub fn run(
     file: &Path,
-    out: Option<PathBuf>,
-    resume: bool,
+    folder: Folder,
     quick: bool,
     shard: Option<&str>,
     baseline: Option<(&Path, f64)>,
 ) -> Result<ExitCode> {
     let exp = Experiment::load(file, quick)?;
     let shard = shard.map(parse_shard).transpose()?;
-    let out = out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
-    let o = run_and_report(&exp, &RunOptions { out: out.clone(), resume, quick, shard })?;
+    if let Some((base, _)) = baseline {
+        load_cells(base).with_context(|| format!("--baseline {}", base.display()))?;
+    }
+    let out = folder.out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
+    let opts = RunOptions { out: out.clone(), resume: folder.resume, overwrite: folder.overwrite, quick, shard };
+    let o = run_and_report(&exp, &opts)?;
     let code = report_outcome(&exp.name, &out, &o);
     match baseline {
         None => Ok(code),
@@ -81,15 +92,16 @@ pub const REPRODUCE_TITLE: &str = "cullbench: the paper's Tables 1 and 2 reprodu
 
 /// `cullbench reproduce`: the paper's experiments, each into its sub-folder, and one report over
 /// all of them.
-pub fn reproduce(out: Option<PathBuf>, quick: bool, resume: bool) -> Result<ExitCode> {
-    let out = out.unwrap_or_else(|| PathBuf::from("results/latest"));
+pub fn reproduce(folder: Folder, quick: bool) -> Result<ExitCode> {
+    let (resume, overwrite) = (folder.resume, folder.overwrite);
+    let out = folder.out.unwrap_or_else(|| PathBuf::from("results/latest"));
     let dir = experiments_dir()?;
     let mut code = ExitCode::SUCCESS;
     let mut exps = Vec::new();
     for f in PAPER_EXPERIMENTS {
         let exp = Experiment::load(&dir.join(f), quick)?;
         let sub = out.join(&exp.name);
-        let o = run_and_report(&exp, &RunOptions { out: sub.clone(), resume, quick, shard: None })?;
+        let o = run_and_report(&exp, &RunOptions { out: sub.clone(), resume, overwrite, quick, shard: None })?;
         if report_outcome(&exp.name, &sub, &o) != ExitCode::SUCCESS {
             code = ExitCode::from(1);
         }

@@ -3,8 +3,10 @@
 //! file and the key.
 
 use crate::mesh::source;
+use crate::results::input::{MAX_CONFIG_BYTES, read_input};
 use crate::results::labels::{self, MODE_NAMES, mode_label};
-use anyhow::{Context, Result, anyhow, bail};
+use crate::results::limits::{MAX_IMAGE_SIDE, MAX_REPETITIONS, MAX_THREADS, MAX_WARMUP, MIN_ANGLE_DEG};
+use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use tracer::TriangleTest;
@@ -94,6 +96,11 @@ pub struct QuickSpec {
 pub const QUICK_DEFAULT: QuickSpec =
     QuickSpec { width: Some(64), height: Some(48), repetitions: Some(2), warmup: Some(0) };
 
+/// Names an experiment may not have: its tables are `<name>.md` and `<name>_table.csv` beside these
+/// files, and in a reproduce folder `<name>/` is a folder beside these (compared ignoring case, for
+/// case-insensitive file systems).
+pub const RESERVED_NAMES: [&str; 8] = ["REPORT", "claims", "summary", "raw", "manifest", "images", "plots", "README"];
+
 /// A validated experiment with paths resolved.
 #[derive(Debug, Clone)]
 pub struct Experiment {
@@ -123,7 +130,7 @@ pub struct Experiment {
 
 impl Experiment {
     pub fn load(path: &Path, quick: bool) -> Result<Experiment> {
-        let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read experiment file", path.display()))?;
+        let bytes = read_input(path, "experiment file", MAX_CONFIG_BYTES)?;
         Self::parse(path, &bytes, quick)
     }
 
@@ -176,6 +183,16 @@ impl Experiment {
         };
         if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
             bail!("{p}: key `name`: {name:?} must be letters, digits, - or _");
+        }
+        if RESERVED_NAMES.iter().any(|r| r.eq_ignore_ascii_case(&name)) {
+            bail!(
+                "{p}: key `name`: {name:?} is the name of a file or folder every run writes ({}); choose another \
+                 (a file named so needs `name = \"...\"`)",
+                RESERVED_NAMES.join(", ")
+            );
+        }
+        if f.threads > MAX_THREADS {
+            bail!("{p}: key `threads`: {} is over the limit of {MAX_THREADS} (0 = every core)", f.threads);
         }
         Ok(Experiment {
             name,
@@ -255,6 +272,9 @@ fn parse_modes(path: &Path, specs: &[ModeSpec], reference: &str) -> Result<Vec<C
         for &a in angles {
             if !(a > 0.0 && a <= 180.0) {
                 bail!("{p}: key `{key}.angle_deg`: {a} is outside (0, 180] degrees");
+            }
+            if a < MIN_ANGLE_DEG {
+                bail!("{p}: key `{key}.angle_deg`: {a} is below {MIN_ANGLE_DEG} degrees, the smallest threshold");
             }
             modes.extend(labels::parse_mode("angle", Some((a as f32, form))));
         }
@@ -343,14 +363,14 @@ fn sizes(path: &Path, f: &ExperimentFile, quick: bool) -> Result<(u32, u32, i64,
         if width == 0 || height == 0 {
             bail!("{p}: key `{prefix}{}`: the image must be at least 1x1", if width == 0 { "width" } else { "height" });
         }
-        if width > 16384 || height > 16384 {
-            bail!("{p}: key `{prefix}width`/`{prefix}height`: {width}x{height} is larger than 16384");
+        if width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
+            bail!("{p}: key `{prefix}width`/`{prefix}height`: {width}x{height} is larger than {MAX_IMAGE_SIDE}");
         }
-        if repetitions < 1 {
-            bail!("{p}: key `{prefix}repetitions`: {repetitions} must be at least 1");
+        if !(1..=MAX_REPETITIONS).contains(&repetitions) {
+            bail!("{p}: key `{prefix}repetitions`: {repetitions} must be in [1, {MAX_REPETITIONS}]");
         }
-        if warmup < 0 {
-            bail!("{p}: key `{prefix}warmup`: {warmup} must be 0 or more");
+        if !(0..=MAX_WARMUP).contains(&warmup) {
+            bail!("{p}: key `{prefix}warmup`: {warmup} must be in [0, {MAX_WARMUP}]");
         }
     }
     Ok(if quick { quickened } else { full })

@@ -1,6 +1,8 @@
 //! The paper's figures (results/paper/*.csv), matched to our cells by triangle count, mode and angle.
 
-use anyhow::{Context, Result};
+use crate::results::input::{MAX_TABLE_BYTES, read_input};
+use crate::results::rows::MAX_TIME_S;
+use anyhow::{Context, Result, bail};
 use std::collections::HashMap;
 use std::path::Path;
 use tracer::CullMode;
@@ -24,7 +26,8 @@ impl PaperFigures {
     /// Reads a CSV with at least the columns `mesh, triangles, mode, time_s` (and `angle_deg` for
     /// angle rows).
     pub fn load(path: &Path) -> Result<PaperFigures> {
-        let mut r = csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let bytes = read_input(path, "paper figures", MAX_TABLE_BYTES)?;
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
         let mut rows = Vec::new();
         for (i, rec) in r.deserialize::<HashMap<String, String>>().enumerate() {
             let rec = rec.with_context(|| format!("{}: row {}: malformed", path.display(), i + 2))?;
@@ -37,13 +40,20 @@ impl PaperFigures {
                     .parse::<f64>()
                     .with_context(|| format!("{}: row {}: `{k}` is not a number", path.display(), i + 2))
             };
-            rows.push(PaperRow {
+            let row = PaperRow {
                 mesh: get("mesh")?,
                 triangles: num("triangles")? as u64,
                 mode: get("mode")?,
                 angle_deg: rec.get("angle_deg").and_then(|s| s.trim().parse().ok()),
                 time_s: num("time_s")?,
-            });
+            };
+            if !(row.time_s.is_finite() && row.time_s > 0.0 && row.time_s <= MAX_TIME_S) {
+                bail!("{}: row {}: `time_s` = {} is not a time in (0, {MAX_TIME_S}] s", path.display(), i + 2, row.time_s);
+            }
+            if row.angle_deg.is_some_and(|a| !(a > 0.0 && a <= 180.0)) {
+                bail!("{}: row {}: `angle_deg` is outside (0, 180]", path.display(), i + 2);
+            }
+            rows.push(row);
         }
         Ok(PaperFigures { rows })
     }

@@ -47,6 +47,7 @@
 //! intensity = 0.75
 //! ```
 
+use crate::results::input::{MAX_CONFIG_BYTES, read_text};
 use anyhow::{Context, Result, bail};
 use glam::Vec3;
 use serde::Deserialize;
@@ -173,13 +174,17 @@ fn one() -> f32 {
 /// Reads and parses a scene file; errors name the file (and, for syntax and type errors, the line
 /// and column that TOML reports).
 pub fn read(path: &Path) -> Result<SceneFile> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene file", path.display()))?;
+    parse(path, &read_text(path, "scene file", MAX_CONFIG_BYTES)?)
+}
+
+/// Parses scene-file text; `path` names it in messages (the fuzz target's entry point).
+pub fn parse(path: &Path, text: &str) -> Result<SceneFile> {
     let f: SceneFile =
-        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: invalid scene file: {e}", path.display()))?;
+        toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: invalid scene file: {e}", path.display()))?;
     // TOML has `nan` and `inf` literals; no scene number may be either. The file is parsed a
     // second time, untyped, to find them by key path (a scene file is a few hundred bytes, and
     // parsing from the text is what gives the typed pass its line-and-column messages).
-    let value: toml::Value = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let value: toml::Value = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if let Some(key) = non_finite(&value, String::new()) {
         bail!("{}: key `{key}`: the value is not a finite number", path.display());
     }
@@ -230,6 +235,10 @@ pub fn build(file: Option<&SceneFile>, origin: &str, min: Vec3, max: Vec3, width
         scene.max_depth = d;
     }
     if let Some(e) = f.epsilon {
+        // Checked as written, before it is scaled to the mesh's frame.
+        if !(e > 0.0) {
+            bail!("{origin}: key `epsilon`: {e} must be positive");
+        }
         scene.epsilon = e * len;
     }
     if let Some(m) = &f.mesh_material {

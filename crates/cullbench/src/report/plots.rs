@@ -53,13 +53,15 @@ macro_rules! both {
         register_font();
         let (w, h): (u32, u32) = $size;
         let svg = $dir.join(format!("{}.svg", $stem));
+        let mut text = String::new();
         {
-            let area = SVGBackend::new(&svg, (w, h)).into_drawing_area();
+            let area = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
             let $root = &area;
             let r: Result<()> = (|| $body)();
             r?;
             area.present().map_err(err)?;
         }
+        crate::results::atomic::write_atomic(&svg, text.as_bytes())?;
         let mut buf = vec![0u8; (w * h * 3) as usize];
         {
             let area = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
@@ -69,10 +71,8 @@ macro_rules! both {
             area.present().map_err(err)?;
         }
         let png = $dir.join(format!("{}.png", $stem));
-        image::RgbImage::from_raw(w, h, buf)
-            .ok_or_else(|| anyhow!("plot buffer"))?
-            .save(&png)
-            .map_err(|e| anyhow!("{}: {e}", png.display()))?;
+        let img = image::RgbImage::from_raw(w, h, buf).ok_or_else(|| anyhow!("plot buffer"))?;
+        crate::results::atomic::save_png(&png, &img)?;
         Ok::<(), anyhow::Error>(())
     }};
 }

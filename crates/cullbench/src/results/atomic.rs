@@ -13,12 +13,25 @@ fn tmp_path(path: &Path) -> std::path::PathBuf {
     ))
 }
 
-/// Writes a whole file or nothing: a temporary file in the same folder, then a rename.
+/// Writes a whole file or nothing: a temporary file in the same folder, then a rename. A failed
+/// write (a full disk, say) removes its temporary file and leaves `path` as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = tmp_path(path);
-    std::fs::write(&tmp, bytes).with_context(|| format!("{}: cannot write", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
-    Ok(())
+    let written = std::fs::write(&tmp, bytes)
+        .with_context(|| format!("{}: cannot write", path.display()))
+        .and_then(|()| std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display())));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}
+
+/// Encodes an image as PNG in memory and writes it with [`write_atomic`].
+pub fn save_png(path: &Path, img: &image::RgbImage) -> Result<()> {
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .with_context(|| format!("{}: cannot encode the PNG", path.display()))?;
+    write_atomic(path, &bytes)
 }
 
 /// Creates `dir` if needed and checks that a file can be written into it.
@@ -31,14 +44,22 @@ pub fn check_writable(dir: &Path) -> Result<()> {
 }
 
 /// Removes what an atomic write killed between writing and renaming left behind
-/// (`summary.csv.tmp<pid>` and the like; see [`write_atomic`]).
+/// (`summary.csv.tmp<pid>`, `images/x.png.tmp<pid>` and the like; see [`write_atomic`]), in `dir`
+/// and its `images/` and `plots/`.
 pub fn remove_stale_temporaries(dir: &Path) {
+    for sub in ["images", "plots"] {
+        remove_stale_in(&dir.join(sub));
+    }
+    remove_stale_in(dir);
+}
+
+fn remove_stale_in(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        let stale = ["summary.csv.tmp", "raw.csv.tmp", "manifest.toml.tmp"].iter().any(|p| {
-            name.strip_prefix(p).is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
-        });
+        let stale = name
+            .rsplit_once(".tmp")
+            .is_some_and(|(stem, pid)| !stem.is_empty() && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()));
         if stale {
             let _ = std::fs::remove_file(e.path());
         }

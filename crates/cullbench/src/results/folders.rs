@@ -1,7 +1,9 @@
 //! Run folders on disk: CSV I/O, what counts as a run folder, and the cells a folder holds.
 
 use super::atomic::write_atomic;
-use super::rows::SummaryRow;
+use super::input::{MAX_TABLE_BYTES, read_input};
+use super::manifest::Manifest;
+use super::rows::{RawRow, SummaryRow};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -10,9 +12,55 @@ use std::path::{Path, PathBuf};
 /// sub-folders of a reproduce folder).
 pub const PAPER_EXPERIMENTS: [&str; 2] = ["table1.toml", "table2.toml"];
 
+/// Reads a CSV of rows (a regular file of at most [`MAX_TABLE_BYTES`]).
 pub fn read_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>> {
-    let mut r = csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let bytes = read_input(path, "table", MAX_TABLE_BYTES)?;
+    let mut r = csv::Reader::from_reader(bytes.as_slice());
     r.deserialize().collect::<Result<Vec<T>, _>>().with_context(|| format!("{}: malformed CSV", path.display()))
+}
+
+/// A run folder's `summary.csv`, every row checked ([`SummaryRow::check`]).
+pub fn read_summary(dir: &Path) -> Result<Vec<SummaryRow>> {
+    let path = dir.join("summary.csv");
+    let rows: Vec<SummaryRow> = read_csv(&path)?;
+    for (i, r) in rows.iter().enumerate() {
+        r.check().map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 2))?;
+    }
+    Ok(rows)
+}
+
+/// A run folder's `raw.csv` (absent: none), every row checked.
+pub fn read_raw(dir: &Path) -> Result<Vec<RawRow>> {
+    let path = dir.join("raw.csv");
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let rows: Vec<RawRow> = read_csv(&path)?;
+    for (i, r) in rows.iter().enumerate() {
+        r.check().map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 2))?;
+    }
+    Ok(rows)
+}
+
+/// [`read_summary`] of a run folder that must hold cells of a finished run: refused with a
+/// message when its summary has no cells, or its manifest no finish time (an interrupted run).
+pub fn read_finished(dir: &Path) -> Result<Vec<SummaryRow>> {
+    let m = Manifest::read(dir)?;
+    let rows = read_summary(dir)?;
+    if rows.is_empty() {
+        bail!(
+            "{}: summary.csv holds no cells (the run stopped before its first mesh finished); run it again, or \
+             finish it with `cullbench run --resume`",
+            dir.display()
+        );
+    }
+    if m.finished.is_empty() {
+        bail!(
+            "{}: the run did not finish (its manifest has no finish time); finish it with `cullbench run --resume`",
+            dir.display()
+        );
+    }
+    Ok(rows)
 }
 
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
@@ -50,11 +98,12 @@ pub fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(subs)
 }
 
-/// Every cell of a run or reproduce folder, with the run folder its image paths are relative to.
+/// Every cell of a run or reproduce folder of finished runs ([`read_finished`]), with the run
+/// folder its image paths are relative to.
 pub fn load_cells(dir: &Path) -> Result<Vec<(SummaryRow, PathBuf)>> {
     let mut out = Vec::new();
     for s in run_folders(dir)? {
-        out.extend(read_csv::<SummaryRow>(&s.join("summary.csv"))?.into_iter().map(|r| (r, s.clone())));
+        out.extend(read_finished(&s)?.into_iter().map(|r| (r, s.clone())));
     }
     Ok(out)
 }

@@ -47,7 +47,7 @@ impl Manifest {
     /// Reads `dir/manifest.toml`.
     pub fn read(dir: &Path) -> Result<Manifest> {
         let p = dir.join(FILE);
-        let text = std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
+        let text = super::input::read_text(&p, "manifest", super::input::MAX_TABLE_BYTES)?;
         toml::from_str(&text).with_context(|| format!("{}: malformed manifest", p.display()))
     }
 

@@ -5,7 +5,9 @@
 
 pub mod atomic;
 pub mod folders;
+pub mod input;
 pub mod labels;
+pub mod limits;
 pub mod manifest;
 pub mod rows;
 

@@ -160,6 +160,121 @@ impl SummaryRow {
     }
 }
 
+/// The largest time in seconds a row may hold (about four months): anything larger is a corrupt
+/// or hand-edited file, and would only break the plots' axes.
+pub const MAX_TIME_S: f64 = 1e7;
+/// Ratios outside `[1 / MAX_RATIO, MAX_RATIO]` are corrupt for the same reason.
+pub const MAX_RATIO: f64 = 1e9;
+
+/// A path a run folder names (an image) that stays inside the folder: relative, only plain
+/// components, under `images/`, a `.png`.
+pub fn is_safe_image_path(p: &str) -> bool {
+    let path = std::path::Path::new(p);
+    let mut parts = path.components();
+    matches!(parts.next(), Some(std::path::Component::Normal(first)) if first == "images")
+        && path.components().all(|c| matches!(c, std::path::Component::Normal(_)))
+        && path.components().count() == 2
+        && p.ends_with(".png")
+        && !p.contains('\\')
+}
+
+fn check_time(name: &str, t: f64) -> Result<(), String> {
+    if t.is_finite() && (0.0..=MAX_TIME_S).contains(&t) {
+        Ok(())
+    } else {
+        Err(format!("`{name}` = {t} is not a time in [0, {MAX_TIME_S}] s"))
+    }
+}
+
+fn check_ratio(name: &str, r: f64) -> Result<(), String> {
+    if r.is_finite() && r >= 1.0 / MAX_RATIO && r <= MAX_RATIO {
+        Ok(())
+    } else {
+        Err(format!("`{name}` = {r} is not a ratio in [1e-9, 1e9]"))
+    }
+}
+
+fn check_angle(a: Option<f32>) -> Result<(), String> {
+    match a {
+        Some(a) if !(a > 0.0 && a <= 180.0) => Err(format!("`angle_deg` = {a} is outside (0, 180]")),
+        _ => Ok(()),
+    }
+}
+
+fn check_size(width: u32, height: u32) -> Result<(), String> {
+    let side = 1..=super::limits::MAX_IMAGE_SIDE;
+    if side.contains(&width) && side.contains(&height) {
+        Ok(())
+    } else {
+        Err(format!("{width}x{height} is not an image size (1 to {} per side)", super::limits::MAX_IMAGE_SIDE))
+    }
+}
+
+impl SummaryRow {
+    /// Whether the row's values can be trusted to be what a run writes: times, ratios and angles
+    /// in range, image paths inside the run folder. `Err` says which column is wrong.
+    pub fn check(&self) -> Result<(), String> {
+        check_size(self.width, self.height)?;
+        check_angle(self.angle_deg)?;
+        for (name, t) in [
+            ("time_median_s", self.time_median_s),
+            ("time_min_s", self.time_min_s),
+            ("time_max_s", self.time_max_s),
+            ("time_mad_s", self.time_mad_s),
+            ("preprocess_s", self.preprocess_s),
+        ] {
+            check_time(name, t)?;
+        }
+        for (name, t) in [("paper_time_s", self.paper_time_s)] {
+            t.map_or(Ok(()), |t| check_time(name, t))?;
+        }
+        for (name, r) in [
+            ("ratio_vs_ref", self.ratio_vs_ref),
+            ("ratio_ci_low", self.ratio_ci_low),
+            ("ratio_ci_high", self.ratio_ci_high),
+        ] {
+            check_ratio(name, r)?;
+        }
+        for (name, r) in [("paper_ratio", self.paper_ratio), ("predicted_ratio", self.predicted_ratio)] {
+            r.map_or(Ok(()), |r| check_ratio(name, r))?;
+        }
+        for (name, c) in [
+            ("cost_pred_ns", self.cost_pred_ns),
+            ("cost_full_ns", self.cost_full_ns),
+            ("cost_full_after_pass_ns", self.cost_full_after_pass_ns),
+        ] {
+            // Nanoseconds per test: 0 for a mode without a predicate.
+            c.map_or(Ok(()), |c| check_time(name, c))?;
+        }
+        if !(self.tests_ratio_vs_ref.is_finite() && self.tests_ratio_vs_ref >= 0.0) {
+            return Err(format!("`tests_ratio_vs_ref` = {} is not a ratio", self.tests_ratio_vs_ref));
+        }
+        if !(0.0..=1.0).contains(&self.pixels_differing_fraction) {
+            return Err(format!("`pixels_differing_fraction` = {} is not in [0, 1]", self.pixels_differing_fraction));
+        }
+        if self.mesh.is_empty() || self.mode.is_empty() {
+            return Err("`mesh` and `mode` must not be empty".into());
+        }
+        for (name, p) in [("image", &self.image), ("diff_image", &self.diff_image), ("tests_image", &self.tests_image)]
+        {
+            let required = name == "image";
+            if (required || !p.is_empty()) && !is_safe_image_path(p) {
+                return Err(format!("`{name}` = {p:?} is not a PNG under images/ inside the run folder"));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl RawRow {
+    /// As [`SummaryRow::check`].
+    pub fn check(&self) -> Result<(), String> {
+        check_size(self.width, self.height)?;
+        check_angle(self.angle_deg)?;
+        check_time("time_s", self.time_s)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,5 +299,44 @@ mod tests {
         let named = named_counters(&c);
         assert_eq!(named.iter().map(|x| x.0).collect::<Vec<_>>(), COUNTER_NAMES);
         assert_eq!(named.iter().map(|x| x.1).sum::<u64>(), 45);
+    }
+
+    fn good_row() -> SummaryRow {
+        SummaryRow {
+            mesh: "m".into(),
+            mode: "none".into(),
+            width: 8,
+            height: 6,
+            time_median_s: 0.5,
+            ratio_vs_ref: 1.0,
+            ratio_ci_low: 1.0,
+            ratio_ci_high: 1.0,
+            image: "images/m__none.png".into(),
+            ..SummaryRow::default()
+        }
+    }
+
+    #[test]
+    fn rows_out_of_range_or_pointing_outside_the_folder_are_refused() {
+        assert_eq!(good_row().check(), Ok(()));
+        let bad: [fn(&mut SummaryRow); 9] = [
+            |r| r.time_median_s = f64::INFINITY,
+            |r| r.time_max_s = 1e308,
+            |r| r.ratio_vs_ref = 5e-324,
+            |r| r.ratio_ci_high = f64::NAN,
+            |r| r.angle_deg = Some(f32::INFINITY),
+            |r| r.image = "../../etc/passwd.png".into(),
+            |r| r.image = "/tmp/x.png".into(),
+            |r| r.diff_image = "images/../../x.png".into(),
+            |r| r.width = 0,
+        ];
+        for (i, f) in bad.iter().enumerate() {
+            let mut r = good_row();
+            f(&mut r);
+            assert!(r.check().is_err(), "case {i} passed: {r:?}");
+        }
+        assert!(is_safe_image_path("images/a__b.png"));
+        assert!(!is_safe_image_path("images/sub/a.png"));
+        assert!(!is_safe_image_path("images/a.txt"));
     }
 }

@@ -3,7 +3,8 @@
 use super::RunOptions;
 use super::provenance;
 use crate::config::experiment::Experiment;
-use crate::results::{Manifest, RawRow, SummaryRow, read_csv};
+use crate::results::folders::{read_raw, read_summary};
+use crate::results::{Manifest, RawRow, SummaryRow};
 use anyhow::{Context, Result, bail};
 use tracer::Kernel;
 
@@ -27,13 +28,36 @@ pub fn start_manifest(exp: &Experiment, opts: &RunOptions, threads: usize) -> Ma
     manifest
 }
 
-/// The rows a run keeps: with `--resume` and a summary in the folder, the folder's (after
-/// checking that it holds a run of the same file, settings, shard and instruction set; `manifest`
-/// takes over its start time); else none.
+/// Whether a run may write into its `--out`: a missing or empty folder, or with `--overwrite`
+/// anything, or with `--resume` a folder that holds a run (whose manifest [`resume`] then checks).
+/// Anything else would overwrite another run's (or a user's) files without a word.
+pub fn check_out(opts: &RunOptions) -> Result<()> {
+    let out = &opts.out;
+    let Ok(mut entries) = std::fs::read_dir(out) else { return Ok(()) };
+    let has_run = out.join(crate::results::manifest::FILE).is_file();
+    if entries.next().is_none() || opts.overwrite || (opts.resume && has_run) {
+        return Ok(());
+    }
+    if has_run {
+        bail!(
+            "{}: holds the files of another run; use --resume to finish it, --overwrite to replace it, or another \
+             --out",
+            out.display()
+        );
+    }
+    bail!(
+        "{}: is not empty and holds no run (no manifest.toml); use another --out, or --overwrite to write into it",
+        out.display()
+    );
+}
+
+/// The rows a run keeps: with `--resume` and a run in the folder, the folder's (after checking
+/// that it holds a run of the same file, settings, shard and instruction set; `manifest` takes
+/// over its start time); else none.
 pub fn resume(exp: &Experiment, opts: &RunOptions, manifest: &mut Manifest) -> Result<(Vec<SummaryRow>, Vec<RawRow>)> {
     let out = &opts.out;
-    let (summary_path, raw_path) = (out.join("summary.csv"), out.join("raw.csv"));
-    if !(opts.resume && summary_path.exists()) {
+    let has_manifest = out.join(crate::results::manifest::FILE).is_file();
+    if !opts.resume || !(has_manifest || out.join("summary.csv").exists()) {
         return Ok((Vec::new(), Vec::new()));
     }
     let old = Manifest::read(out).context("cannot resume: no readable manifest")?;
@@ -53,5 +77,6 @@ pub fn resume(exp: &Experiment, opts: &RunOptions, manifest: &mut Manifest) -> R
         );
     }
     manifest.started = old.started;
-    Ok((read_csv(&summary_path)?, if raw_path.exists() { read_csv(&raw_path)? } else { Vec::new() }))
+    let rows = if out.join("summary.csv").exists() { read_summary(out)? } else { Vec::new() };
+    Ok((rows, read_raw(out)?))
 }

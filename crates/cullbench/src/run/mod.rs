@@ -34,6 +34,8 @@ use tracer::Renderer;
 pub struct RunOptions {
     pub out: PathBuf,
     pub resume: bool,
+    /// Write into an `out` that holds other files (another run's): they are overwritten.
+    pub overwrite: bool,
     pub quick: bool,
     /// `(k, n)`, 1-based `k`: run meshes `i` with `i % n == k - 1`.
     pub shard: Option<(usize, usize)>,
@@ -71,6 +73,7 @@ fn preflight(exp: &Experiment, todo: &[usize], scene_desc: Option<&SceneFile>) -
 
 pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let out = &opts.out;
+    folder::check_out(opts)?;
     check_writable(out)?;
     remove_stale_temporaries(out);
     std::fs::create_dir_all(out.join("images"))?;

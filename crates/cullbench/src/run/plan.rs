@@ -28,6 +28,23 @@ pub fn mesh_slug(spec: &str) -> String {
     base.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
 }
 
+/// Unique names: a name already taken gets the first free `-2`, `-3`, ... (`x.obj`, `x-2.obj`
+/// and `sub/x.obj` become `x`, `x-2`, `x-3`); a mesh's own name wins over a suffix made for an
+/// earlier mesh, so no two meshes share a name and no cell is lost.
+pub fn unique_slugs(base: &[String]) -> Vec<String> {
+    let mut slugs: Vec<String> = Vec::new();
+    for (i, s) in base.iter().enumerate() {
+        let mut name = s.clone();
+        let mut k = 2;
+        while slugs.contains(&name) || (name != *s && base[i + 1..].contains(&name)) {
+            name = format!("{s}-{k}");
+            k += 1;
+        }
+        slugs.push(name);
+    }
+    slugs
+}
+
 impl Plan {
     pub fn new(exp: &Experiment) -> Plan {
         let mut cells: Vec<(CullMode, Kernel)> = Vec::new();
@@ -44,14 +61,7 @@ impl Plan {
             .map(|&(_, k)| cells.iter().position(|&(m, k2)| m == exp.modes[0] && k2 == k).unwrap_or(0))
             .collect();
         let labels = cells.iter().map(|(m, k)| cell_label(m, *k)).collect();
-        let mut slugs: Vec<String> = Vec::new();
-        for (spec, _) in &exp.meshes {
-            let mut s = mesh_slug(spec);
-            if slugs.contains(&s) {
-                s = format!("{s}-{}", slugs.len());
-            }
-            slugs.push(s);
-        }
+        let slugs = unique_slugs(&exp.meshes.iter().map(|(spec, _)| mesh_slug(spec)).collect::<Vec<_>>());
         Plan { cells, ref_of, labels, slugs }
     }
 
@@ -69,5 +79,20 @@ impl Plan {
             self.slugs.iter().position(|s| *s == r.mesh).unwrap_or(usize::MAX),
             self.labels.iter().position(|l| *l == r.mode).unwrap_or(usize::MAX),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colliding_mesh_names_all_stay_distinct() {
+        let v = |xs: &[&str]| xs.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert_eq!(unique_slugs(&v(&["x", "x-2", "x"])), v(&["x", "x-2", "x-3"]));
+        assert_eq!(unique_slugs(&v(&["x", "x", "x-2"])), v(&["x", "x-3", "x-2"]));
+        assert_eq!(unique_slugs(&v(&["a", "a", "a"])), v(&["a", "a-2", "a-3"]));
+        assert_eq!(mesh_slug("sub/x.obj"), "x");
+        assert_eq!(mesh_slug("generated:sphere:600"), "sphere-600");
     }
 }

@@ -8,7 +8,8 @@ use crate::analysis::timing::{mad, median, ratio_ci};
 use crate::config::paper::PaperFigures;
 use crate::mesh::properties::MeshProperties;
 use crate::results::SummaryRow;
-use anyhow::{Context, Result};
+use crate::results::atomic::save_png;
+use anyhow::Result;
 use std::path::Path;
 use tracer::{CullMode, Frame};
 
@@ -23,12 +24,10 @@ fn write_images(
     max_tests: u32,
 ) -> Result<(String, String, String)> {
     let image = format!("images/{name}.png");
-    image_diff::to_image(f)
-        .save(out.join(&image))
-        .with_context(|| format!("{}: cannot write", out.join(&image).display()))?;
+    save_png(&out.join(&image), &image_diff::to_image(f))?;
     let diff_image = if d.pixels_differing > 0 {
         let p = format!("images/{name}__diff.png");
-        image_diff::diff_heatmap(reference, f).save(out.join(&p))?;
+        save_png(&out.join(&p), &image_diff::diff_heatmap(reference, f))?;
         p
     } else {
         String::new()
@@ -36,7 +35,7 @@ fn write_images(
     let tests_image = match image_diff::tests_heatmap(f, max_tests) {
         Some(img) => {
             let p = format!("images/{name}__tests.png");
-            img.save(out.join(&p))?;
+            save_png(&out.join(&p), &img)?;
             p
         }
         None => String::new(),

@@ -37,3 +37,23 @@ pub fn expect_exit_2(args: &[&str], words: &[&str]) -> String {
     assert!(!String::from_utf8_lossy(&o.stdout).contains('{'), "{args:?}: JSON on stdout despite the error");
     err
 }
+
+/// Rewrites one cell's column in a summary.csv.
+pub fn edit_summary(dir: &Path, mode: &str, column: &str, value: &str) {
+    let p = dir.join("summary.csv");
+    let mut r = csv::Reader::from_path(&p).unwrap();
+    let headers = r.headers().unwrap().clone();
+    let col = headers.iter().position(|h| h == column).unwrap();
+    let mode_col = headers.iter().position(|h| h == "mode").unwrap();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&headers).unwrap();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let mut v: Vec<String> = rec.iter().map(str::to_string).collect();
+        if v[mode_col] == mode {
+            v[col] = value.to_string();
+        }
+        w.write_record(&v).unwrap();
+    }
+    std::fs::write(&p, w.into_inner().unwrap()).unwrap();
+}

@@ -1,0 +1,17 @@
+//! The limits cullbench enforces on what it is asked to do, each with its reason. Every command
+//! and file format checks against these before any work starts (README, "Limits").
+
+/// Largest image side in pixels: 16384 x 16384 x 3 bytes is 768 MiB per image, and a run keeps
+/// one image per cell of a mesh in memory.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+/// Most worker threads: beyond this the OS refuses threads in ways that differ from try to try;
+/// no machine this harness targets has more cores.
+pub const MAX_THREADS: usize = 1024;
+/// Most repetitions (timed rounds) per cell: 10,000 rounds of the smallest cell already take
+/// hours, and the count is stored as a 32-bit number.
+pub const MAX_REPETITIONS: i64 = 10_000;
+/// Most warm-up renders per cell.
+pub const MAX_WARMUP: i64 = 1_000;
+/// Smallest angle threshold in degrees: below this the f32 threshold's cosine is 1 and labels
+/// would read `angle-0`.
+pub const MIN_ANGLE_DEG: f64 = 1e-3;
