@@ -44,14 +44,15 @@ pub enum Command {
 pub struct CompareArgs {
     pub baseline: PathBuf,
     pub new: PathBuf,
-    /// Relative growth of a cell's time ratio that counts as a regression (if beyond noise).
+    /// The smallest relative change of a cell's time ratio that counts (a regression also needs a
+    /// significant t-test on the raw samples, see `cullbench compare --help` / README).
     #[arg(long, default_value_t = 0.10)]
     pub time_tolerance: f64,
     /// Judge counters and images only; show ratios without judging them (for CI on shared
     /// machines, where wall time is noise).
     #[arg(long)]
     pub no_timing: bool,
-    /// md or csv.
+    /// md, csv or json.
     #[arg(long, default_value = "md")]
     pub format: String,
 }

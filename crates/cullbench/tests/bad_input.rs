@@ -37,7 +37,9 @@ const EXPERIMENTS: &[(&str, &[&str])] = &[
     ("generated_unknown.toml", &["meshes[0]", "generated:cube:10", "unknown generated mesh"]),
     ("height_negative.toml", &["line 3, column 10", "expected u32"]),
     ("kernel_unknown.toml", &["kernels[0]", "unknown kernel \"gpu\""]),
+    ("max_depth_huge.toml", &["key `max_depth`", "10000 is over the limit of 64"]),
     ("mesh_bad_obj.toml", &["index_past_end.obj:4:", "a face uses vertex 4"]),
+    ("mesh_folder.toml", &["meshes[0]", "is a folder, not a mesh file"]),
     ("mesh_missing.toml", &["meshes[0]", "no/such/mesh.obj does not exist"]),
     ("mode_twice.toml", &["mode none is listed twice"]),
     ("name_reserved.toml", &["key `name`", "\"REPORT\" is the name of a file or folder every run writes"]),
@@ -68,6 +70,8 @@ const EXPERIMENTS: &[(&str, &[&str])] = &[
 
 const SCENES: &[(&str, &[&str])] = &[
     ("camera_degenerate.toml", &["look_from equals look_at"]),
+    ("camera_far_apart.toml", &["too far apart for single precision"]),
+    ("camera_up_parallel.toml", &["camera up is parallel to the view direction"]),
     ("camera_up_zero.toml", &["camera.up must not be zero"]),
     ("center_two_numbers.toml", &["line 2, column 10", "expected an array of length 3"]),
     ("epsilon_negative.toml", &["key `epsilon`", "-1 must be positive"]),
@@ -125,13 +129,57 @@ fn bad_scene_files_exit_2_naming_file_and_key() {
     }
 }
 
+/// The OBJ corpus: (file, whether it loads, words stderr must hold). A file that loads exits 0
+/// and each word is in a warning; one that does not exits 2 with `cullbench: error: <path>` and
+/// the words.
+const OBJ: &[(&str, bool, &[&str])] = &[
+    ("binary_garbage.obj", false, &[":1: is not UTF-8 text"]),
+    ("byte_order_mark.obj", true, &[]),
+    ("corner_four_fields.obj", false, &[":4: face corner `1/1/1/1` has more than three fields"]),
+    ("dangling_normals.obj", true, &["2 face lines use a normal index the file does not have (first on line 6"]),
+    ("empty_file.obj", false, &["the file is empty"]),
+    ("face_not_index.obj", false, &[":4: face corner `x`"]),
+    ("forward_across_group.obj", false, &[":5: a face uses vertex 6, which the file defines only after the `g`"]),
+    ("huge_coordinates.obj", false, &[":2: `v` coordinate `1e30` is beyond ±1e12"]),
+    ("index_past_end.obj", false, &[":4: a face uses vertex 4, but the file has 3 vertices"]),
+    ("index_zero.obj", false, &[":4: face corner `0`: vertex index 0 is invalid"]),
+    ("inf_coordinate.obj", false, &[":4: `v` coordinate `inf` is not a finite"]),
+    ("nan_coordinate.obj", false, &[":4: `v` coordinate `nan` is not a finite"]),
+    ("negative_before_first.obj", false, &[":4: face corner `-4`: vertex index -4 points before the first"]),
+    ("no_faces.obj", false, &["the mesh has no faces"]),
+    ("non_convex.obj", true, &["1 non-convex face (first on line 8) split as a fan"]),
+    ("non_planar.obj", true, &["1 face of four or more corners is not flat"]),
+    ("normal_index_past_end.obj", true, &["1 face line uses a normal index the file does not have"]),
+    ("not_obj.ply.obj", false, &["no `v` or `f` lines at all: this is not an OBJ mesh"]),
+    ("odd_but_valid.obj", true, &[]),
+    ("only_two_vertex_face.obj", false, &["faces with fewer than three vertices skipped: 1"]),
+    ("overflow_coordinate.obj", false, &[":4: `v` coordinate `1e39` is not a finite single-precision number"]),
+    ("polyline.obj", true, &["1 `l` element ignored"]),
+    ("small_scale.obj", true, &["bounding radius 7.0710676e-14 is below 1e-11"]),
+    ("tiny_scale.obj", false, &["bounding radius 7.0710674e-18 is below 1e-14"]),
+    ("truncated_normal.obj", false, &[":4: `vn` needs 3 components, found 2"]),
+    ("truncated_vertex.obj", false, &[":5: `v` needs 3 coordinates, found 2"]),
+    ("unknown_keywords.obj", true, &["300 lines with the unsupported keyword `xxxx", "and 7 more warnings"]),
+    ("usemtl_without_name.obj", true, &["1 `usemtl` line without a material name ignored (first on line 2)"]),
+    ("valid_vt_u_tab_usemtl.obj", true, &[]),
+    ("vertex_colours_mixed.obj", false, &[":2: vertex colours on some `v` lines only"]),
+    ("vertex_seven_values.obj", false, &[":3: `v` has 7 values"]),
+    ("vt_empty.obj", false, &[":4: `vt` needs a value"]),
+    ("vt_not_number.obj", false, &[":4: `vt` value `abc` is not a number"]),
+    ("w_nan.obj", false, &[":2: `v` weight w `nan` is not a finite number"]),
+    ("w_tiny.obj", false, &[":2: `v` coordinate 1 / w (w = 1e-30) is beyond ±1e12"]),
+    ("w_zero.obj", false, &[":2: `v` has w = 0"]),
+    ("warnings.obj", true, &["2 zero-area triangles dropped", "no-such-file.mtl not found"]),
+];
+
 #[test]
 fn bad_obj_files_exit_2_in_stats_render_and_run() {
+    let names: Vec<String> = OBJ.iter().map(|e| e.0.to_string()).collect();
+    assert_eq!(files(&obj_corpus()), names, "an OBJ corpus file without an expectation (or one listed but missing)");
     let out = tmpdir("obj");
-    for file in files(&obj_corpus()) {
-        let p = obj_corpus().join(&file);
+    for &(file, loads, words) in OBJ {
+        let p = obj_corpus().join(file);
         let ps = p.to_str().unwrap();
-        let loads = file == "warnings.obj" || file == "odd_but_valid.obj";
         let stats = bin().args(["stats", ps]).output().unwrap();
         let png = out.join("x.png");
         let render =
@@ -141,17 +189,42 @@ fn bad_obj_files_exit_2_in_stats_render_and_run() {
             assert!(!err.contains("panicked"), "{what} {file}: {err}");
             if loads {
                 assert_eq!(o.status.code(), Some(0), "{what} {file}: {err}");
+                assert_eq!(words.is_empty(), !err.contains("cullbench: warning: "), "{what} {file}: {err}");
             } else {
                 assert_eq!(o.status.code(), Some(2), "{what} {file}: {err}");
                 assert!(err.contains(&format!("cullbench: error: {ps}")), "{what} {file}: {err}");
+            }
+            for w in words {
+                assert!(err.contains(w), "{what} {file}: stderr should say {w:?}:\n{err}");
             }
         }
         if file == "warnings.obj" {
             let err = String::from_utf8_lossy(&stats.stderr);
             assert_eq!(err.matches("cullbench: warning: ").count(), 7, "{err}");
-            assert!(err.contains("2 zero-area triangles dropped"), "{err}");
         }
         let _ = std::fs::remove_file(&png);
+    }
+}
+
+/// A mesh path that is no regular file, or names nothing: exit 2 at once with what it is, and an
+/// OS error stated once.
+#[test]
+fn non_regular_mesh_paths_exit_2_saying_what_they_are() {
+    let d = tmpdir("non-regular");
+    let fifo = d.join("pipe.obj");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let fifo = fifo.to_str().unwrap();
+    let folder = d.to_str().unwrap();
+    for (path, says) in [
+        (fifo, "mesh file is not a regular file (a FIFO, socket or device)"),
+        ("/dev/zero", "mesh file is not a regular file (a FIFO, socket or device)"),
+        (folder, "mesh file is a folder, not a file"),
+        ("/no/such.obj", "cannot read mesh file: No such file or directory (os error 2)"),
+    ] {
+        for args in [vec!["stats", path], vec!["render", "--mesh", path, "--width", "8", "--height", "6"]] {
+            let err = expect_exit_2(&args, &[says]);
+            assert_eq!(err.trim_end(), format!("cullbench: error: {path}: {says}"), "{args:?}");
+        }
     }
 }
 

@@ -21,6 +21,66 @@ fn compare(a: &Path, b: &Path, extra: &[&str]) -> (Option<i32>, String) {
     (o.status.code(), String::from_utf8_lossy(&o.stdout).to_string())
 }
 
+/// Multiplies one cell's raw samples by `factor` (a constant-factor slowdown of that cell).
+fn scale_raw(dir: &Path, mode: &str, factor: f64) {
+    let p = dir.join("raw.csv");
+    let mut r = csv::Reader::from_path(&p).unwrap();
+    let h = r.headers().unwrap().clone();
+    let (mc, tc) = (h.iter().position(|c| c == "mode").unwrap(), h.iter().position(|c| c == "time_s").unwrap());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&h).unwrap();
+    for rec in r.records() {
+        let mut v: Vec<String> = rec.unwrap().iter().map(str::to_string).collect();
+        if v[mc] == mode {
+            v[tc] = (v[tc].parse::<f64>().unwrap() * factor).to_string();
+        }
+        w.write_record(&v).unwrap();
+    }
+    std::fs::write(&p, w.into_inner().unwrap()).unwrap();
+}
+
+#[test]
+fn raw_samples_decide_timing_verdicts_and_classes() {
+    let d = tmpdir("raw");
+    let exp = d.join("five.toml");
+    let mesh = repo().join("meshes/dolphin.obj");
+    std::fs::write(
+        &exp,
+        format!(
+            "meshes = [\"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}, \
+             {{ mode = \"angle\", angle_deg = [30] }}]\nwidth = 48\nheight = 36\nrepetitions = 5\nwarmup = 1\n",
+            mesh.display()
+        ),
+    )
+    .unwrap();
+    let a = d.join("a");
+    let o = bin().arg("run").arg(&exp).arg("--out").arg(&a).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // An A/A copy: nothing changed, exit 0.
+    let same = d.join("same");
+    assert!(bin().arg("merge").arg(&a).arg("--out").arg(&same).status().unwrap().success());
+    let (code, out) = compare(&a, &same, &[]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("Noise floor (A/A control): baseline +-"), "{out}");
+    // One cell's raw samples 1.5x slower: a constant-factor regression of that cell only.
+    let slow = d.join("slow");
+    assert!(bin().arg("merge").arg(&a).arg("--out").arg(&slow).status().unwrap().success());
+    scale_raw(&slow, "distance", 1.5);
+    let (code, out) = compare(&a, &slow, &["--format", "json"]);
+    assert_eq!(code, Some(1), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let cells = v["cells"].as_array().unwrap();
+    let distance = cells.iter().find(|c| c["mode"] == "distance").unwrap();
+    assert_eq!(distance["verdict"], "RATIO REGRESSED", "{out}");
+    assert_eq!(distance["class"], "constant-factor");
+    assert!((distance["ratio_change_pct"].as_f64().unwrap() - 50.0).abs() < 0.5, "{out}");
+    let angle = cells.iter().find(|c| c["mode"] == "angle-30").unwrap();
+    assert_eq!(angle["class"], "noise", "{out}");
+    // --no-timing does not judge it.
+    let (code, _) = compare(&a, &slow, &["--no-timing"]);
+    assert_eq!(code, Some(0));
+}
+
 #[test]
 fn compare_reports_each_kind_of_change() {
     let d = tmpdir("kinds");
@@ -41,15 +101,8 @@ fn compare_reports_each_kind_of_change() {
     assert_eq!(code, Some(1));
     assert!(out.contains("COUNTERS CHANGED") && out.contains("triangle_tests") && out.contains("-> 12345"), "{out}");
 
-    // A regressed ratio beyond noise.
-    let b2 = d.join("b2");
-    assert!(smoke(&b2, None).status.success());
-    edit_summary(&b2, "distance", "ratio_vs_ref", "5.0");
-    edit_summary(&b2, "distance", "ratio_ci_low", "4.9");
-    edit_summary(&b2, "distance", "ratio_ci_high", "5.1");
-    let (code, out) = compare(&a, &b2, &[]);
-    assert_eq!(code, Some(1));
-    assert!(out.contains("RATIO REGRESSED"), "{out}");
+    // Two rounds are too few for a timing verdict: said, not judged.
+    assert!(out.contains("too few samples"), "{out}");
 
     // A changed image.
     let b3 = d.join("b3");

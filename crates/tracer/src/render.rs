@@ -2,8 +2,9 @@
 //!
 //! One file holds the whole shading path: closest hit, ambient + diffuse + Phong specular per lamp
 //! with a hard shadow ray, mirror reflection, refraction with total internal reflection, recursion
-//! up to `scene.max_depth`. Every ray kind goes through the same scene queries, and so through the
-//! same mesh kernel.
+//! up to `scene.max_depth` (at most [`MAX_DEPTH`]), and at most [`MAX_SECONDARY_RAYS`]
+//! reflection and refraction rays per primary ray. Every ray kind goes through the same scene
+//! queries, and so through the same mesh kernel.
 //!
 //! The frame is rendered in parallel over rows with rayon; each pixel depends only on its own rays,
 //! and counters are summed per row in row order, so images and counters are identical for any
@@ -17,10 +18,18 @@ use crate::counters::{Counters, NoStats, Stats};
 use crate::mesh::Mesh;
 use crate::prepared::{AccelVisitor, PreparedMesh};
 use crate::ray::{Hit, NO_HIT_ID, ObjectId, Ray, RayKind};
-use crate::scene::Scene;
+use crate::scene::{MAX_DEPTH, Scene};
 use crate::shapes::{intersect_plane, intersect_sphere};
 use glam::Vec3;
 use rayon::prelude::*;
+
+/// The most reflection and refraction rays one primary ray may spawn, all depths together; once
+/// they are spent, a surface adds no further reflected or refracted light. The full tree at depth
+/// `d` has `2^(d+1) - 2` such rays (each hit spawns a reflection and a refraction ray), 62 at the
+/// default depth 5 and 2,046 at depth 10, so the budget never binds at depth 10 or less (the
+/// committed experiments use 0 and 5) and the images there are unchanged; it bounds the work of
+/// a deep glass scene (depth 64: 2^65 rays unbounded) to 2,048 rays and their shadow rays.
+pub const MAX_SECONDARY_RAYS: u32 = 2048;
 
 /// A rendered image with its primary-ray ID buffer and, from a counting render, the counters and a
 /// per-pixel count of full triangle tests.
@@ -135,6 +144,14 @@ fn with_mesh_hit(objects: Option<Hit>, mesh: Option<TriHit>) -> Option<Hit> {
     }
 }
 
+/// Takes one ray from the budget; false when it is spent.
+#[inline]
+fn spend(budget: &mut u32) -> bool {
+    let ok = *budget > 0;
+    *budget = budget.saturating_sub(1);
+    ok
+}
+
 #[inline]
 fn reflect(d: Vec3, n: Vec3) -> Vec3 {
     d - 2.0 * d.dot(n) * n
@@ -190,15 +207,17 @@ impl<A: MeshAccel> Tracer<'_, A> {
     /// A primary ray's colour and ID from its closest hit.
     fn shade_primary<S: Stats>(&self, ray: &Ray, hit: Option<Hit>, stats: &mut S) -> (Vec3, u32) {
         match hit {
-            Some(hit) => (self.shade(ray, &hit, 0, stats), hit.object.to_id()),
+            Some(hit) => (self.shade(ray, &hit, 0, &mut { MAX_SECONDARY_RAYS }, stats), hit.object.to_id()),
             None => (self.scene.background, NO_HIT_ID),
         }
     }
 
-    fn trace<S: Stats>(&self, ray: &Ray, depth: u32, kind: RayKind, stats: &mut S) -> Vec3 {
+    /// A secondary ray's colour; `budget` is what is left of [`MAX_SECONDARY_RAYS`] (this ray is
+    /// paid for already).
+    fn trace<S: Stats>(&self, ray: &Ray, depth: u32, kind: RayKind, budget: &mut u32, stats: &mut S) -> Vec3 {
         stats.ray(kind);
         match self.intersect(ray, f32::INFINITY, stats) {
-            Some(hit) => self.shade(ray, &hit, depth, stats),
+            Some(hit) => self.shade(ray, &hit, depth, budget, stats),
             None => self.scene.background,
         }
     }
@@ -279,7 +298,7 @@ impl<A: MeshAccel> Tracer<'_, A> {
         }
     }
 
-    fn shade<S: Stats>(&self, ray: &Ray, hit: &Hit, depth: u32, stats: &mut S) -> Vec3 {
+    fn shade<S: Stats>(&self, ray: &Ray, hit: &Hit, depth: u32, budget: &mut u32, stats: &mut S) -> Vec3 {
         let scene = self.scene;
         let p = ray.at(hit.t);
         let (ng, ns, mi) = self.surface(hit, p);
@@ -319,26 +338,31 @@ impl<A: MeshAccel> Tracer<'_, A> {
 
         let (kr, kt) = (mat.reflectivity, mat.transparency);
         let mut color = local * (1.0 - kr - kt).max(0.0);
-        if depth < scene.max_depth {
-            if kr > 0.0 {
+        // `MAX_DEPTH` here too, so that a scene that skipped `Scene::validate` cannot overflow the
+        // stack.
+        if depth < scene.max_depth.min(MAX_DEPTH) {
+            if kr > 0.0 && spend(budget) {
                 let mut dir = reflect(ray.dir, ns);
                 if dir.dot(ng) <= 0.0 {
                     dir = reflect(ray.dir, ng);
                 }
-                color += kr * self.trace(&Ray::new(p_out, dir.normalize()), depth + 1, RayKind::Reflection, stats);
+                let r = Ray::new(p_out, dir.normalize());
+                color += kr * self.trace(&r, depth + 1, RayKind::Reflection, budget, stats);
             }
-            if kt > 0.0 {
+            if kt > 0.0 && spend(budget) {
                 let eta = if front { 1.0 / mat.ior } else { mat.ior };
                 let cos_i = (-ray.dir.dot(ns)).min(1.0);
                 let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
                 if k < 0.0 {
                     // Total internal reflection: the transmitted share is reflected.
                     let dir = reflect(ray.dir, ns);
-                    color += kt * self.trace(&Ray::new(p_out, dir.normalize()), depth + 1, RayKind::Reflection, stats);
+                    let r = Ray::new(p_out, dir.normalize());
+                    color += kt * self.trace(&r, depth + 1, RayKind::Reflection, budget, stats);
                 } else {
                     let dir = eta * ray.dir + (eta * cos_i - k.sqrt()) * ns;
                     let p_in = p - eps * ng;
-                    color += kt * self.trace(&Ray::new(p_in, dir.normalize()), depth + 1, RayKind::Refraction, stats);
+                    let r = Ray::new(p_in, dir.normalize());
+                    color += kt * self.trace(&r, depth + 1, RayKind::Refraction, budget, stats);
                 }
             }
         }

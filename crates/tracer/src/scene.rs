@@ -64,6 +64,20 @@ impl MeshFrame {
     }
 }
 
+/// The deepest reflection and refraction recursion a scene may ask for. Each level is a few
+/// stack frames of the shading path (trace, shade, the mesh query): measured from the addresses
+/// of a local at depths 1 and 33 inside a mirror sphere, 640 bytes per level with brute force and
+/// 944 with the BVH (release; debug alike), so 64 levels take about 60 KiB of a worker thread's
+/// 2 MiB stack (`max_depth = 10000` overflowed it). The per-primary ray budget of the renderer
+/// ([`crate::render::MAX_SECONDARY_RAYS`]) bounds the work of a branching tree that deep. The
+/// default is 5; the committed experiments use 0 and 5.
+pub const MAX_DEPTH: u32 = 64;
+
+/// The camera's up vector must make at least this sine with the view direction (about 0.06°):
+/// closer to parallel, the image's right vector (their cross product, normalised) is mostly
+/// rounding error, and exactly parallel it is NaN and every pixel gets one colour.
+pub const MIN_CAMERA_UP_SINE: f32 = 1e-3;
+
 /// Vertical field of view of the default scene.
 pub const DEFAULT_VFOV_DEG: f32 = 40.0;
 
@@ -175,6 +189,14 @@ impl Scene {
         if (self.camera.look_at - self.camera.look_from).length_squared() == 0.0 {
             return Err("camera look_from equals look_at".into());
         }
+        // Finite points can still be so far apart that the view direction overflows f32 when it
+        // is normalised (every ray would be NaN: a one-colour image).
+        if !(self.camera.look_at - self.camera.look_from).length_squared().is_finite() {
+            return Err("camera look_from and look_at are too far apart for single precision".into());
+        }
+        if self.max_depth > MAX_DEPTH {
+            return Err(format!("max_depth {} is over the limit of {MAX_DEPTH}", self.max_depth));
+        }
         if self.mesh_material >= nm {
             return Err(format!("mesh material {} does not exist ({} materials)", self.mesh_material, nm));
         }
@@ -220,6 +242,14 @@ impl Scene {
         let cam = &self.camera;
         if !(cam.look_from.is_finite() && cam.look_at.is_finite() && cam.up.is_finite()) {
             return Err("camera look_from, look_at and up must be finite".into());
+        }
+        if cam.up == Vec3::ZERO {
+            return Err("camera up must not be zero".into());
+        }
+        // Divided by the largest component first, so that no length under- or overflows.
+        let unit = |v: Vec3| (v / v.abs().max_element()).normalize_or_zero();
+        if !(unit(cam.look_at - cam.look_from).cross(unit(cam.up)).length() >= MIN_CAMERA_UP_SINE) {
+            return Err("camera up is parallel to the view direction; give an up vector across it".into());
         }
         if self.spheres.iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
             || self.planes.iter().any(|p| !p.point.is_finite() || !p.normal.is_finite())

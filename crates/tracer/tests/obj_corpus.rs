@@ -17,6 +17,7 @@ const FAILS: &[(&str, Option<usize>, &str)] = &[
     ("corner_four_fields.obj", Some(4), "more than three fields"),
     ("empty_file.obj", None, "the file is empty"),
     ("face_not_index.obj", Some(4), "`x` is not a whole number"),
+    ("forward_across_group.obj", Some(5), "a face uses vertex 6, which the file defines only after the `g` on line 6"),
     ("huge_coordinates.obj", Some(2), "beyond ±1e12"),
     ("index_past_end.obj", Some(4), "a face uses vertex 4, but the file has 3 vertices"),
     ("index_zero.obj", Some(4), "vertex index 0 is invalid"),
@@ -24,26 +25,116 @@ const FAILS: &[(&str, Option<usize>, &str)] = &[
     ("nan_coordinate.obj", Some(4), "`nan` is not a finite"),
     ("negative_before_first.obj", Some(4), "index -4 points before the first vertex"),
     ("no_faces.obj", None, "no faces"),
-    ("normal_index_past_end.obj", Some(5), "a face uses normal 2, but the file has 1 normals"),
     ("not_obj.ply.obj", None, "not an OBJ mesh"),
     ("only_two_vertex_face.obj", None, "faces with fewer than three vertices skipped: 1"),
     ("overflow_coordinate.obj", Some(4), "`1e39` is not a finite single-precision number"),
+    ("tiny_scale.obj", None, "bounding radius 7.0710674e-18 is below 1e-14"),
     ("truncated_normal.obj", Some(4), "`vn` needs 3 components, found 2"),
     ("truncated_vertex.obj", Some(5), "`v` needs 3 coordinates, found 2"),
     ("vertex_colours_mixed.obj", Some(2), "vertex colours on some `v` lines only"),
     ("vertex_seven_values.obj", Some(3), "`v` has 7 values"),
+    ("vt_empty.obj", Some(4), "`vt` needs a value"),
+    ("vt_not_number.obj", Some(4), "`vt` value `abc` is not a number"),
+    ("w_nan.obj", Some(2), "`v` weight w `nan` is not a finite number"),
+    ("w_tiny.obj", Some(2), "`v` coordinate 1 / w (w = 1e-30) is beyond ±1e12"),
+    ("w_zero.obj", Some(2), "`v` has w = 0"),
 ];
 
-const LOADS: &[&str] = &["odd_but_valid.obj", "warnings.obj"];
+/// (file, triangles, words of each expected warning). No words: no warning at all.
+const LOADS: &[(&str, usize, &[&str])] = &[
+    ("byte_order_mark.obj", 1, &[]),
+    (
+        "dangling_normals.obj",
+        2,
+        &["2 face lines use a normal index the file does not have (first on line 6: normal 5, and the file has 0"],
+    ),
+    ("non_convex.obj", 4, &["1 non-convex face (first on line 8) split as a fan"]),
+    ("non_planar.obj", 2, &["1 face of four or more corners is not flat", "first on line 6"]),
+    (
+        "normal_index_past_end.obj",
+        1,
+        &["1 face line uses a normal index the file does not have (first on line 5: normal 2, and the file has 1"],
+    ),
+    ("odd_but_valid.obj", 2, &[]),
+    ("polyline.obj", 1, &["1 `l` element ignored", "1 vertex that no face uses"]),
+    ("small_scale.obj", 1, &["bounding radius 7.0710676e-14 is below 1e-11"]),
+    (
+        "unknown_keywords.obj",
+        1,
+        &[
+            "300 lines with the unsupported keyword `xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx…` ignored (first on line 7)",
+            "1 line with the unsupported keyword `junk00` ignored (first on line 307)",
+        ],
+    ),
+    (
+        "usemtl_without_name.obj",
+        1,
+        &[
+            "1 `usemtl` line without a material name ignored (first on line 2)",
+            "1 `mtllib` line without a file name ignored (first on line 3)",
+        ],
+    ),
+    ("valid_vt_u_tab_usemtl.obj", 1, &[]),
+    ("warnings.obj", 3, &["no-such-file.mtl not found"]),
+];
 
 #[test]
 fn every_corpus_file_is_listed() {
-    let mut listed: Vec<&str> = FAILS.iter().map(|f| f.0).chain(LOADS.iter().copied()).collect();
+    let mut listed: Vec<&str> = FAILS.iter().map(|f| f.0).chain(LOADS.iter().map(|f| f.0)).collect();
     listed.sort();
     let mut found: Vec<String> =
         std::fs::read_dir(corpus()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     found.sort();
     assert_eq!(found, listed, "a corpus file without an expectation (or a listed file missing)");
+}
+
+#[test]
+fn files_that_load_warn_as_listed() {
+    for &(file, triangles, warnings) in LOADS {
+        let m = Mesh::load_obj(corpus().join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(m.triangle_count(), triangles, "{file}");
+        let all = m.warnings.join("\n");
+        if warnings.is_empty() {
+            assert!(m.warnings.is_empty(), "{file}: {all}");
+        }
+        for words in warnings {
+            assert!(all.contains(words), "{file}: missing warning {words:?} in:\n{all}");
+        }
+        assert!(m.warnings.iter().all(|w| w.starts_with(&format!("{}: ", corpus().join(file).display()))), "{all}");
+        assert!(m.warnings.len() <= tracer::mesh::MAX_WARNINGS, "{file}: {all}");
+    }
+}
+
+#[test]
+fn many_unknown_keywords_give_one_warning_each_and_at_most_twenty() {
+    let m = Mesh::load_obj(corpus().join("unknown_keywords.obj")).unwrap();
+    // 26 keywords: 19 kept, then one line for the other 7.
+    assert_eq!(m.warnings.len(), 20, "{:?}", m.warnings);
+    assert!(m.warnings[19].ends_with("and 7 more warnings"), "{:?}", m.warnings);
+    assert!(m.warnings.iter().all(|w| w.chars().count() < 200), "{:?}", m.warnings);
+}
+
+#[test]
+fn dangling_normals_load_the_geometry_and_shade_flat() {
+    for file in ["dangling_normals.obj", "normal_index_past_end.obj"] {
+        let m = Mesh::load_obj(corpus().join(file)).unwrap();
+        assert!(m.normals.is_none(), "{file}: a dropped normal leaves the mesh flat-shaded");
+    }
+}
+
+#[test]
+fn a_byte_order_mark_and_blanks_other_than_spaces_read_as_without() {
+    let plain = Mesh::load_obj(corpus().join("byte_order_mark.obj")).unwrap();
+    let tabs = Mesh::load_obj(corpus().join("valid_vt_u_tab_usemtl.obj")).unwrap();
+    assert_eq!(plain.positions, tabs.positions);
+    assert_eq!(plain.indices, tabs.indices);
+}
+
+#[test]
+fn a_polyline_is_not_a_surface() {
+    // tobj alone turns `l 1 2 4 3` into two triangles.
+    let m = Mesh::load_obj(corpus().join("polyline.obj")).unwrap();
+    assert_eq!(m.indices, vec![[0, 1, 2]]);
 }
 
 #[test]
@@ -95,9 +186,9 @@ fn unusual_but_valid_obj_loads_without_warnings() {
 }
 
 #[test]
-fn a_directory_is_a_clear_io_error() {
+fn a_directory_is_refused_as_a_folder() {
     let e = Mesh::load_obj(corpus()).unwrap_err().to_string();
-    assert!(e.contains("cannot read mesh file") && e.contains("corpus/obj"), "{e}");
+    assert!(e.contains("mesh file is a folder, not a file") && e.contains("corpus/obj"), "{e}");
 }
 
 /// A 10-million-line file (a 1,828 x 1,828 vertex grid and its triangles) loads within memory:

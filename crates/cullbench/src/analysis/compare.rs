@@ -1,14 +1,26 @@
 //! Two runs cell by cell. Counters must be equal (they are deterministic, so any change is
 //! reported exactly); images are diffed pixel by pixel; the speedup of each mode over its
-//! reference is compared as a ratio (so runs on other days or machines compare), a change counting
-//! as a regression only when it is beyond the tolerance and the two runs' 95 % intervals do not
-//! overlap. A baseline cell missing from the new run is a difference; cells only in the new run
-//! are listed.
+//! reference is compared as a ratio (so drift between runs cancels), decided from the raw paired
+//! samples in raw.csv, so anyone can recompute it: each round's log-ratio, Welch's t-test between
+//! the two runs ([`super::significance`]), the p-values of one experiment's cells adjusted
+//! together (Benjamini-Hochberg, false discovery rate [`ALPHA`]), and a minimum effect (the time
+//! tolerance). Each cell is classed by its work: *algorithmic* (counters changed),
+//! *constant-factor* (same counters, a significant time change beyond the tolerance), *noise*
+//! (neither). An image change is always a failure, even when faster. Times are judged only
+//! between runs of one machine fingerprint. A baseline cell missing from the new run is a
+//! difference; cells only in the new run are listed.
 
-use crate::results::folders::load_cells;
+use super::significance::{MIN_SAMPLES, benjamini_hochberg, log_ratios, welch};
+use crate::results::folders::{load_cells, read_raw, run_folders};
+use crate::results::manifest::{Fingerprint, NoiseFloor};
 use crate::results::rows::{COUNTER_NAMES, SummaryRow, named_counters};
+use crate::results::{Manifest, RawRow};
 use anyhow::Result;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+
+/// The false discovery rate of the timing verdicts of one experiment's table.
+pub const ALPHA: f64 = 0.05;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CompareRow {
@@ -20,7 +32,27 @@ pub struct CompareRow {
     pub image_pixels_differing: Option<u64>,
     pub ratio_baseline: Option<f64>,
     pub ratio_new: Option<f64>,
+    /// The change of the cell's ratio: of the geometric mean of its per-round ratios where both
+    /// runs have raw samples, else of the medians.
     pub ratio_change_pct: Option<f64>,
+    /// `algorithmic`, `constant-factor` or `noise` (empty for unmatched cells).
+    pub class: String,
+    /// The Benjamini-Hochberg adjusted p-value of the time change (empty: not tested).
+    pub p_adjusted: Option<f64>,
+    /// Per-round samples of the cell in the baseline and the new run.
+    pub samples_baseline: usize,
+    pub samples_new: usize,
+}
+
+/// The timing evidence of one matched cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Timing {
+    /// Relative change of the geometric-mean ratio (0.5: 50 % slower relative to the reference).
+    pub effect: f64,
+    /// Adjusted p-value; `None` with too few samples.
+    pub p_adjusted: Option<f64>,
+    pub samples_baseline: usize,
+    pub samples_new: usize,
 }
 
 impl CompareRow {
@@ -35,6 +67,10 @@ impl CompareRow {
             ratio_baseline: None,
             ratio_new: None,
             ratio_change_pct: None,
+            class: String::new(),
+            p_adjusted: None,
+            samples_baseline: 0,
+            samples_new: 0,
         }
     }
 
@@ -80,8 +116,9 @@ pub fn changed_counters(a: &SummaryRow, b: &SummaryRow) -> Vec<String> {
 }
 
 /// The verdict on one matched pair of cells; `img` is the number of pixels their images differ
-/// in (`None`: unreadable). `tol = f64::INFINITY` judges counters and images only.
-pub fn judge(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, tol: f64) -> CompareRow {
+/// in (`None`: unreadable); `timing` the evidence from raw samples (`None`: times not judged, for
+/// `--no-timing` or runs of two machines; see `why_not`).
+pub fn judge(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, timing: Option<Timing>, tol: f64) -> CompareRow {
     let mut row = CompareRow::new(ra, String::new());
     row.ratio_baseline = Some(ra.ratio_vs_ref);
     row.ratio_new = Some(rb.ratio_vs_ref);
@@ -94,16 +131,29 @@ pub fn judge(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, tol: f64) -> Co
     }
     let changed = changed_counters(ra, rb);
     let is_ref = ra.is_reference();
-    if !is_ref && !(ra.ratio_vs_ref.is_finite() && rb.ratio_vs_ref.is_finite()) {
+    row.counters_changed = changed.join("; ");
+    row.image_pixels_differing = img;
+    let finite = ra.ratio_vs_ref.is_finite() && rb.ratio_vs_ref.is_finite();
+    if !is_ref && !finite {
         row.verdict = "RATIO NOT A NUMBER".into();
-        row.counters_changed = changed.join("; ");
-        row.image_pixels_differing = img;
         return row;
     }
-    // A ratio regressed: slower relative to its reference beyond the tolerance, and the two
-    // intervals do not overlap (beyond noise).
-    let regressed = !is_ref && rb.ratio_vs_ref > ra.ratio_vs_ref * (1.0 + tol) && rb.ratio_ci_low > ra.ratio_ci_high;
-    let improved = !is_ref && rb.ratio_vs_ref < ra.ratio_vs_ref * (1.0 - tol) && rb.ratio_ci_high < ra.ratio_ci_low;
+    let median_change = rb.ratio_vs_ref / ra.ratio_vs_ref - 1.0;
+    row.ratio_change_pct = (!is_ref).then(|| 100.0 * timing.map_or(median_change, |t| t.effect));
+    if let Some(t) = timing {
+        (row.p_adjusted, row.samples_baseline, row.samples_new) = (t.p_adjusted, t.samples_baseline, t.samples_new);
+    }
+    let significant = |t: &Timing| t.p_adjusted.is_some_and(|p| p <= ALPHA);
+    let regressed = !is_ref && timing.is_some_and(|t| significant(&t) && t.effect > tol);
+    let improved = !is_ref && timing.is_some_and(|t| significant(&t) && t.effect < -tol);
+    row.class = if !changed.is_empty() {
+        "algorithmic"
+    } else if regressed || improved {
+        "constant-factor"
+    } else {
+        "noise"
+    }
+    .into();
     let mut verdict = Vec::new();
     if !changed.is_empty() {
         verdict.push("COUNTERS CHANGED");
@@ -117,36 +167,119 @@ pub fn judge(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, tol: f64) -> Co
         verdict.push("RATIO REGRESSED");
     }
     if verdict.is_empty() {
-        verdict.push(if improved { "ok (faster)" } else { "ok" });
+        let few = !is_ref && timing.is_some_and(|t| t.p_adjusted.is_none());
+        verdict.push(if improved {
+            "ok (faster)"
+        } else if few {
+            "ok (timing inconclusive: too few samples)"
+        } else {
+            "ok"
+        });
     }
     row.verdict = verdict.join(", ");
-    row.counters_changed = changed.join("; ");
-    row.image_pixels_differing = img;
-    row.ratio_change_pct = (!is_ref).then(|| 100.0 * (rb.ratio_vs_ref / ra.ratio_vs_ref - 1.0));
     row
 }
 
-/// Compares two lists of cells; `image_diff` counts the pixels two image files differ in.
-/// Returns the rows and whether anything is a difference.
+/// Per run folder, its raw samples by (mesh, mode): (round, seconds).
+type RawIndex = HashMap<PathBuf, HashMap<(String, String), Vec<(u32, f64)>>>;
+
+fn index_raw(cells: &[Cell]) -> Result<RawIndex> {
+    let mut out: RawIndex = HashMap::new();
+    for (_, dir) in cells {
+        if out.contains_key(dir) {
+            continue;
+        }
+        let mut m: HashMap<(String, String), Vec<(u32, f64)>> = HashMap::new();
+        for r in read_raw(dir)? {
+            let RawRow { mesh, mode, repetition, time_s, .. } = r;
+            m.entry((mesh, mode)).or_default().push((repetition, time_s));
+        }
+        out.insert(dir.clone(), m);
+    }
+    Ok(out)
+}
+
+/// The log-ratios of a cell's rounds from a raw index.
+fn cell_log_ratios(raw: &RawIndex, r: &SummaryRow, dir: &Path) -> Vec<f64> {
+    let Some(m) = raw.get(dir) else { return Vec::new() };
+    let get = |mode: &str| m.get(&(r.mesh.clone(), mode.to_string())).cloned().unwrap_or_default();
+    log_ratios(&get(&r.reference), &get(&r.mode))
+}
+
+/// The timing evidence of every matched, non-reference pair (`pairs[i]` = (baseline cell, new
+/// cell)), adjusted per experiment.
+fn timings(pairs: &[(&Cell, &Cell)], raw_a: &RawIndex, raw_b: &RawIndex) -> Vec<Option<Timing>> {
+    let tests: Vec<Option<(f64, f64, usize, usize)>> = pairs
+        .iter()
+        .map(|((ra, da), (rb, db))| {
+            if ra.is_reference() {
+                return None;
+            }
+            let (a, b) = (cell_log_ratios(raw_a, ra, da), cell_log_ratios(raw_b, rb, db));
+            let w = welch(&a, &b);
+            Some((w.map_or(f64::NAN, |w| w.p), w.map_or(f64::NAN, |w| w.diff.exp() - 1.0), a.len(), b.len()))
+        })
+        .collect();
+    let mut adjusted: Vec<Option<f64>> = vec![None; pairs.len()];
+    let experiments: Vec<&str> = {
+        let mut e: Vec<&str> = pairs.iter().map(|p| p.0.0.experiment.as_str()).collect();
+        e.sort();
+        e.dedup();
+        e
+    };
+    for e in experiments {
+        let idx: Vec<usize> = (0..pairs.len())
+            .filter(|&i| pairs[i].0.0.experiment == e && tests[i].is_some_and(|t| t.0.is_finite()))
+            .collect();
+        let p: Vec<f64> = idx.iter().map(|&i| tests[i].map_or(1.0, |t| t.0)).collect();
+        for (k, q) in idx.iter().zip(benjamini_hochberg(&p)) {
+            adjusted[*k] = Some(q);
+        }
+    }
+    tests
+        .iter()
+        .zip(adjusted)
+        .map(|(t, p)| {
+            t.map(|(_, effect, na, nb)| Timing {
+                effect: if effect.is_finite() { effect } else { 0.0 },
+                p_adjusted: p.filter(|_| na >= MIN_SAMPLES && nb >= MIN_SAMPLES),
+                samples_baseline: na,
+                samples_new: nb,
+            })
+        })
+        .collect()
+}
+
+/// Compares two lists of cells; `raw` holds both sides' raw samples when times are to be
+/// judged; `image_diff` counts the pixels two image files differ in. Returns the rows and whether
+/// anything is a difference.
 pub fn compare_cells(
     a: &[Cell],
     b: &[Cell],
     tol: f64,
+    raw: Option<(&RawIndex, &RawIndex)>,
     image_diff: impl Fn(&Path, &Path) -> Option<u64>,
 ) -> (Vec<CompareRow>, bool) {
     let rows_of = |v: &[Cell]| v.iter().map(|(r, _)| r.clone()).collect::<Vec<_>>();
     let key = cell_key(&rows_of(a), &rows_of(b));
+    let pairs: Vec<(&Cell, &Cell)> =
+        a.iter().filter_map(|ca| b.iter().find(|cb| key(&cb.0) == key(&ca.0)).map(|cb| (ca, cb))).collect();
+    let times = match raw {
+        Some((ra, rb)) if tol.is_finite() => timings(&pairs, ra, rb),
+        _ => vec![None; pairs.len()],
+    };
     let mut rows = Vec::new();
-    for (ra, da) in a {
-        match b.iter().find(|(rb, _)| key(rb) == key(ra)) {
+    for ca in a {
+        match pairs.iter().position(|p| std::ptr::eq(p.0, ca)) {
             None => {
-                let mut r = CompareRow::new(ra, "MISSING in new".into());
-                r.ratio_baseline = Some(ra.ratio_vs_ref);
+                let mut r = CompareRow::new(&ca.0, "MISSING in new".into());
+                r.ratio_baseline = Some(ca.0.ratio_vs_ref);
                 rows.push(r);
             }
-            Some((rb, db)) => {
+            Some(i) => {
+                let ((ra, da), (rb, db)) = pairs[i];
                 let img = image_diff(&da.join(&ra.image), &db.join(&rb.image));
-                rows.push(judge(ra, rb, img, tol));
+                rows.push(judge(ra, rb, img, times[i], tol));
             }
         }
     }
@@ -167,10 +300,55 @@ pub fn png_pixels_differing(a: &Path, b: &Path) -> Option<u64> {
     (x.dimensions() == y.dimensions()).then(|| x.pixels().zip(y.pixels()).filter(|(p, q)| p != q).count() as u64)
 }
 
+/// What `compare` found, with what its timing verdicts rest on.
+pub struct CompareReport {
+    pub rows: Vec<CompareRow>,
+    /// Any difference (exit 1).
+    pub bad: bool,
+    /// Why times were not judged (`None`: they were).
+    pub timing_not_judged: Option<String>,
+    /// Each side's noise floor (the A/A control), where it has one.
+    pub noise_floors: (Option<NoiseFloor>, Option<NoiseFloor>),
+    /// Each side's machine fingerprint id.
+    pub fingerprints: (String, String),
+}
+
+/// The fingerprint of a folder's runs, if they all share one, and its noise floor (the widest).
+fn folder_facts(dir: &Path) -> Result<(Option<Fingerprint>, Option<NoiseFloor>)> {
+    let manifests: Vec<Manifest> = run_folders(dir)?.iter().map(|d| Manifest::read(d)).collect::<Result<_>>()?;
+    let fp = manifests.first().map(|m| m.fingerprint.clone()).filter(|f| manifests.iter().all(|m| m.fingerprint == *f));
+    let floor = manifests.iter().filter_map(|m| m.noise_floor).reduce(|a, b| NoiseFloor {
+        low: a.low.min(b.low),
+        high: a.high.max(b.high),
+        stable: a.stable && b.stable,
+    });
+    Ok((fp, floor))
+}
+
 /// Compares two run (or reproduce) folders.
-pub fn compare_dirs(base: &Path, new: &Path, tol: f64) -> Result<(Vec<CompareRow>, bool)> {
+pub fn compare_dirs_report(base: &Path, new: &Path, tol: f64) -> Result<CompareReport> {
     let (a, b) = (load_cells(base)?, load_cells(new)?);
-    Ok(compare_cells(&a, &b, tol, png_pixels_differing))
+    let ((fa, na), (fb, nb)) = (folder_facts(base)?, folder_facts(new)?);
+    let id = |f: &Option<Fingerprint>| f.as_ref().map(Fingerprint::id).unwrap_or_default();
+    let timing_not_judged = if !tol.is_finite() {
+        Some("--no-timing".to_string())
+    } else if id(&fa).is_empty() || id(&fb).is_empty() {
+        Some("a run has no machine fingerprint (made before fingerprints existed)".to_string())
+    } else if fa != fb {
+        Some(format!("the runs come from two machines or builds (fingerprints {} and {})", id(&fa), id(&fb)))
+    } else {
+        None
+    };
+    let (raw_a, raw_b) = (index_raw(&a)?, index_raw(&b)?);
+    let raw = timing_not_judged.is_none().then_some((&raw_a, &raw_b));
+    let (rows, bad) = compare_cells(&a, &b, tol, raw, png_pixels_differing);
+    Ok(CompareReport { rows, bad, timing_not_judged, noise_floors: (na, nb), fingerprints: (id(&fa), id(&fb)) })
+}
+
+/// [`compare_dirs_report`]'s rows and verdict.
+pub fn compare_dirs(base: &Path, new: &Path, tol: f64) -> Result<(Vec<CompareRow>, bool)> {
+    let r = compare_dirs_report(base, new, tol)?;
+    Ok((r.rows, r.bad))
 }
 
 #[cfg(test)]
@@ -202,35 +380,53 @@ mod tests {
     fn cells_match_by_mesh_and_mode_when_single_experiments_differ_in_name() {
         let a = [row("x", "m", "none", 1.0, (1.0, 1.0)), row("x", "m", "distance", 0.5, (0.45, 0.55))];
         let b = [row("x-variant", "m", "none", 1.0, (1.0, 1.0)), row("x-variant", "m", "distance", 0.5, (0.4, 0.6))];
-        let (rows, bad) = compare_cells(&cells(&a), &cells(&b), 0.1, |_, _| Some(0));
+        let (rows, bad) = compare_cells(&cells(&a), &cells(&b), 0.1, None, |_, _| Some(0));
         assert!(!bad, "{rows:?}");
         assert!(rows.iter().all(|r| r.verdict == "ok"));
         // Two experiments on one side: names must match, so nothing does.
         let b2 = [b[0].clone(), row("y", "m", "distance", 0.5, (0.4, 0.6))];
-        let (rows, bad) = compare_cells(&cells(&a), &cells(&b2), 0.1, |_, _| Some(0));
+        let (rows, bad) = compare_cells(&cells(&a), &cells(&b2), 0.1, None, |_, _| Some(0));
         assert!(bad);
         assert_eq!(rows.iter().filter(|r| r.verdict == "MISSING in new").count(), 2);
         assert_eq!(rows.iter().filter(|r| r.verdict.starts_with("new cell")).count(), 2);
     }
 
+    fn timing(effect: f64, p: Option<f64>) -> Option<Timing> {
+        Some(Timing { effect, p_adjusted: p, samples_baseline: 5, samples_new: 5 })
+    }
+
     #[test]
-    fn a_ratio_regresses_only_beyond_tolerance_and_noise() {
+    fn a_ratio_regresses_only_when_significant_and_beyond_tolerance() {
         let base = row("x", "m", "distance", 0.5, (0.48, 0.52));
-        // 20 % slower with disjoint intervals: regressed.
-        let slow = row("x", "m", "distance", 0.6, (0.58, 0.62));
-        assert_eq!(judge(&base, &slow, Some(0), 0.1).verdict, "RATIO REGRESSED");
-        // 20 % slower but the intervals overlap: noise.
-        let noisy = row("x", "m", "distance", 0.6, (0.5, 0.7));
-        assert_eq!(judge(&base, &noisy, Some(0), 0.1).verdict, "ok");
-        // --no-timing.
-        assert_eq!(judge(&base, &slow, Some(0), f64::INFINITY).verdict, "ok");
+        let slow = row("x", "m", "distance", 0.75, (0.7, 0.8));
+        let j = judge(&base, &slow, Some(0), timing(0.5, Some(0.001)), 0.1);
+        assert_eq!((j.verdict.as_str(), j.class.as_str()), ("RATIO REGRESSED", "constant-factor"));
+        // 50 % slower but not significant: noise.
+        let j = judge(&base, &slow, Some(0), timing(0.5, Some(0.2)), 0.1);
+        assert_eq!((j.verdict.as_str(), j.class.as_str()), ("ok", "noise"));
+        // Significant but under the tolerance: noise.
+        assert_eq!(judge(&base, &slow, Some(0), timing(0.05, Some(0.001)), 0.1).class, "noise");
+        // Too few samples: says so, not a failure.
+        assert!(judge(&base, &slow, Some(0), timing(0.5, None), 0.1).verdict.contains("too few samples"));
+        // Times not judged (--no-timing, another machine).
+        assert_eq!(judge(&base, &slow, Some(0), None, 0.1).verdict, "ok");
+        // Faster beyond noise.
+        let j = judge(&base, &slow, Some(0), timing(-0.3, Some(0.001)), 0.1);
+        assert_eq!((j.verdict.as_str(), j.class.as_str()), ("ok (faster)", "constant-factor"));
         // A NaN ratio is a difference, never "ok".
         let nan = row("x", "m", "distance", f64::NAN, (f64::NAN, f64::NAN));
-        assert_eq!(judge(&base, &nan, Some(0), 0.1).verdict, "RATIO NOT A NUMBER");
-        assert!(judge(&base, &nan, Some(0), 0.1).is_difference());
-        // Faster beyond noise.
-        let fast = row("x", "m", "distance", 0.4, (0.38, 0.42));
-        assert_eq!(judge(&base, &fast, Some(0), 0.1).verdict, "ok (faster)");
+        assert_eq!(judge(&base, &nan, Some(0), None, 0.1).verdict, "RATIO NOT A NUMBER");
+        assert!(judge(&base, &nan, Some(0), None, 0.1).is_difference());
+    }
+
+    #[test]
+    fn an_image_change_fails_even_when_faster_and_changed_counters_are_algorithmic() {
+        let base = row("x", "m", "distance", 0.5, (0.48, 0.52));
+        let mut fast = row("x", "m", "distance", 0.3, (0.28, 0.32));
+        let j = judge(&base, &fast, Some(7), timing(-0.4, Some(0.001)), 0.1);
+        assert!(j.is_difference() && j.verdict.contains("IMAGE CHANGED"), "{j:?}");
+        fast.cull_tests = 99;
+        assert_eq!(judge(&base, &fast, Some(0), timing(-0.4, Some(0.001)), 0.1).class, "algorithmic");
     }
 
     #[test]
@@ -238,12 +434,12 @@ mod tests {
         let base = row("x", "m", "distance", 0.5, (0.48, 0.52));
         let mut other = base.clone();
         other.triangle_tests = 7;
-        let j = judge(&base, &other, Some(3), f64::INFINITY);
+        let j = judge(&base, &other, Some(3), None, f64::INFINITY);
         assert_eq!(j.verdict, "COUNTERS CHANGED, IMAGE CHANGED");
         assert_eq!(j.counters_changed, "triangle_tests 0 -> 7");
-        assert_eq!(judge(&base, &base, None, 0.1).verdict, "IMAGE UNREADABLE");
+        assert_eq!(judge(&base, &base, None, None, 0.1).verdict, "IMAGE UNREADABLE");
         let mut bigger = base.clone();
         bigger.width = 16;
-        assert!(judge(&base, &bigger, Some(0), 0.1).verdict.starts_with("NOT COMPARABLE"));
+        assert!(judge(&base, &bigger, Some(0), None, 0.1).verdict.starts_with("NOT COMPARABLE"));
     }
 }

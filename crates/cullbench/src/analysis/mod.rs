@@ -3,4 +3,5 @@
 
 pub mod compare;
 pub mod image_diff;
+pub mod significance;
 pub mod timing;

@@ -1,6 +1,8 @@
 //! Timing statistics: median, MAD, and a seeded bootstrap interval for the ratio of two medians
 //! from paired samples.
 
+use crate::results::RawRow;
+use crate::results::manifest::NoiseFloor;
 use tracer::rng::SplitMix64;
 
 pub fn median(xs: &[f64]) -> f64 {
@@ -40,6 +42,43 @@ pub fn ratio_ci(reference: &[f64], cell: &[f64]) -> (f64, f64) {
     }
     ratios.sort_by(f64::total_cmp);
     (ratios[(0.025 * 2000.0) as usize], ratios[(0.975 * 2000.0) as usize - 1])
+}
+
+/// The run's noise floor from its raw samples: per mesh, the 95 % interval of the control cell
+/// (`<reference>-control`, the reference timed again in every round) against its reference,
+/// paired by round; over all meshes the lowest low and the highest high, stable when every
+/// mesh's interval includes 1. `None` for runs without control cells.
+pub fn noise_floor(raw: &[RawRow]) -> Option<NoiseFloor> {
+    let mut out: Option<NoiseFloor> = None;
+    let groups: Vec<(&str, &str)> = {
+        let mut g: Vec<(&str, &str)> =
+            raw.iter().filter_map(|r| Some((r.mesh.as_str(), r.mode.strip_suffix("-control")?))).collect();
+        g.sort();
+        g.dedup();
+        g
+    };
+    for (mesh, reference) in groups {
+        let series = |mode: &str| {
+            let mut v: Vec<(u32, f64)> =
+                raw.iter().filter(|r| r.mesh == mesh && r.mode == mode).map(|r| (r.repetition, r.time_s)).collect();
+            v.sort_by_key(|a| a.0);
+            v
+        };
+        let (c, r) = (series(&format!("{reference}-control")), series(reference));
+        let paired: Vec<(f64, f64)> =
+            c.iter().filter_map(|&(k, t)| r.iter().find(|x| x.0 == k).map(|x| (x.1, t))).collect();
+        if paired.is_empty() {
+            continue;
+        }
+        let (a, b): (Vec<f64>, Vec<f64>) = paired.into_iter().unzip();
+        let (lo, hi) = ratio_ci(&a, &b);
+        let stable = lo <= 1.0 && hi >= 1.0;
+        out = Some(match out {
+            None => NoiseFloor { low: lo, high: hi, stable },
+            Some(n) => NoiseFloor { low: n.low.min(lo), high: n.high.max(hi), stable: n.stable && stable },
+        });
+    }
+    out
 }
 
 #[cfg(test)]

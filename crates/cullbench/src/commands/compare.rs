@@ -3,8 +3,8 @@
 //! Exit code: 0 nothing regressed; 1 a counter or an image changed, a ratio regressed, or a
 //! baseline cell is missing from the new run; 2 error.
 
-use crate::analysis::compare::compare_dirs;
-use crate::report::compare::markdown;
+use crate::analysis::compare::compare_dirs_report;
+use crate::report::compare::{json, markdown};
 use anyhow::{Result, bail};
 use std::path::Path;
 use std::process::ExitCode;
@@ -14,17 +14,20 @@ pub fn run(base: &Path, new: &Path, tol: f64, format: &str) -> Result<ExitCode> 
     if !(tol >= 0.0) {
         bail!("--time-tolerance {tol}: must be 0 or more");
     }
-    let (rows, bad) = compare_dirs(base, new, tol)?;
+    if !["md", "csv", "json"].contains(&format) {
+        bail!("--format {format}: md, csv or json");
+    }
+    let r = compare_dirs_report(base, new, tol)?;
     match format {
-        "md" => print!("{}", markdown(&rows, base, new, tol)),
-        "csv" => {
+        "md" => print!("{}", markdown(&r, base, new, tol)),
+        "json" => println!("{}", serde_json::to_string_pretty(&json(&r, base, new, tol))?),
+        _ => {
             let mut w = csv::Writer::from_writer(std::io::stdout());
-            for r in &rows {
-                w.serialize(r)?;
+            for row in &r.rows {
+                w.serialize(row)?;
             }
             w.flush()?;
         }
-        other => bail!("--format {other}: md or csv"),
     }
-    Ok(if bad { ExitCode::from(1) } else { ExitCode::SUCCESS })
+    Ok(if r.bad { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }

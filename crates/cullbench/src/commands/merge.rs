@@ -94,6 +94,7 @@ fn merge_into(dirs: &[PathBuf], tmp: &Path) -> Result<(usize, bool)> {
         .collect::<Vec<_>>()
         .join(", ");
     m.finished = manifests.iter().map(|m| m.finished.clone()).max().unwrap_or_default();
+    m.noise_floor = crate::analysis::timing::noise_floor(&raw);
     m.write(tmp)?;
     let name = m.experiment.clone();
     let g = Group { name: &name, description: "", rows: &rows, prefix: String::new() };

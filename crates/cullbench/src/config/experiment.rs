@@ -55,6 +55,15 @@ pub struct ExperimentFile {
     pub repetitions: i64,
     #[serde(default = "d_warmup")]
     pub warmup: i64,
+    /// Repetitions sized from the measured variance: rounds are added (after `repetitions`, the
+    /// minimum) until every cell's 95 % ratio interval is within +-`precision` of its ratio
+    /// (0.03: +-3 %), `max_repetitions` are done, or `time_budget_s` is spent. Ignored with --quick.
+    pub precision: Option<f64>,
+    /// With `precision`: the most rounds (default 50).
+    pub max_repetitions: Option<i64>,
+    /// With `precision`: the wall time the added rounds may take, seconds, shared evenly by the
+    /// meshes (default: no limit but `max_repetitions`).
+    pub time_budget_s: Option<f64>,
     /// Worker threads, 0 = every core.
     #[serde(default)]
     pub threads: usize,
@@ -96,10 +105,39 @@ pub struct QuickSpec {
 pub const QUICK_DEFAULT: QuickSpec =
     QuickSpec { width: Some(64), height: Some(48), repetitions: Some(2), warmup: Some(0) };
 
-/// Names an experiment may not have: its tables are `<name>.md` and `<name>_table.csv` beside these
-/// files, and in a reproduce folder `<name>/` is a folder beside these (compared ignoring case, for
-/// case-insensitive file systems).
-pub const RESERVED_NAMES: [&str; 8] = ["REPORT", "claims", "summary", "raw", "manifest", "images", "plots", "README"];
+/// Rounds sized from the measured variance (see `ExperimentFile::precision`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Precision {
+    /// Relative half-width of every cell's 95 % ratio interval to reach.
+    pub target: f64,
+    pub max_repetitions: u32,
+    pub time_budget_s: Option<f64>,
+}
+
+/// `precision`, `max_repetitions`, `time_budget_s`: checked whichever runs; `None` with --quick
+/// (it keeps its fixed small count).
+fn parse_precision(path: &Path, f: &ExperimentFile, repetitions: i64, quick: bool) -> Result<Option<Precision>> {
+    let p = path.display();
+    let Some(target) = f.precision else {
+        if f.max_repetitions.is_some() || f.time_budget_s.is_some() {
+            bail!("{p}: key `max_repetitions`/`time_budget_s`: only with `precision`");
+        }
+        return Ok(None);
+    };
+    if !(target > 0.0 && target < 1.0) {
+        bail!("{p}: key `precision`: {target} must be in (0, 1) (0.03 is +-3 %)");
+    }
+    let max = f.max_repetitions.unwrap_or(50);
+    if !(repetitions.max(3)..=MAX_REPETITIONS).contains(&max) {
+        bail!("{p}: key `max_repetitions`: {max} must be in [{}, {MAX_REPETITIONS}]", repetitions.max(3));
+    }
+    if let Some(b) = f.time_budget_s
+        && !(b > 0.0 && b.is_finite())
+    {
+        bail!("{p}: key `time_budget_s`: {b} must be a positive number of seconds");
+    }
+    Ok((!quick).then_some(Precision { target, max_repetitions: max as u32, time_budget_s: f.time_budget_s }))
+}
 
 /// A validated experiment with paths resolved.
 #[derive(Debug, Clone)]
@@ -124,6 +162,8 @@ pub struct Experiment {
     pub scene: Option<PathBuf>,
     pub repetitions: u32,
     pub warmup: u32,
+    /// `precision`, `max_repetitions` and `time_budget_s` (None: a fixed count, `repetitions`).
+    pub precision: Option<Precision>,
     pub threads: usize,
     pub paper: Option<PathBuf>,
 }
@@ -165,6 +205,12 @@ impl Experiment {
         };
         let simd_isa = parse_simd_isa(path, f.simd_isa.as_deref(), &kernels)?;
         let (width, height, repetitions, warmup) = sizes(path, &f, quick)?;
+        let precision = parse_precision(path, &f, repetitions, quick)?;
+        if let Some(d) = f.max_depth
+            && d > tracer::scene::MAX_DEPTH
+        {
+            bail!("{p}: key `max_depth`: {d} is over the limit of {}", tracer::scene::MAX_DEPTH);
+        }
         let scene = f.scene.as_deref().map(resolve);
         if let Some(s) = &scene
             && !s.is_file()
@@ -181,16 +227,7 @@ impl Experiment {
             Some(n) => n,
             None => path.file_stem().and_then(|s| s.to_str()).unwrap_or("experiment").to_string(),
         };
-        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
-            bail!("{p}: key `name`: {name:?} must be letters, digits, - or _");
-        }
-        if RESERVED_NAMES.iter().any(|r| r.eq_ignore_ascii_case(&name)) {
-            bail!(
-                "{p}: key `name`: {name:?} is the name of a file or folder every run writes ({}); choose another \
-                 (a file named so needs `name = \"...\"`)",
-                RESERVED_NAMES.join(", ")
-            );
-        }
+        labels::check_experiment_name(&name).map_err(|e| anyhow!("{p}: key `name`: {e}"))?;
         if f.threads > MAX_THREADS {
             bail!("{p}: key `threads`: {} is over the limit of {MAX_THREADS} (0 = every core)", f.threads);
         }
@@ -210,6 +247,7 @@ impl Experiment {
             scene,
             repetitions: repetitions as u32,
             warmup: warmup as u32,
+            precision,
             threads: f.threads,
             paper,
         })
@@ -229,6 +267,12 @@ fn parse_meshes(path: &Path, specs: &[String], resolve: &dyn Fn(&str) -> PathBuf
             meshes.push((m.clone(), m.clone()));
         } else {
             let r = resolve(m);
+            if r.is_dir() {
+                bail!("{p}: key `meshes[{i}]`: {} is a folder, not a mesh file", r.display());
+            }
+            if r.exists() && !r.is_file() {
+                bail!("{p}: key `meshes[{i}]`: {} is not a regular file (a FIFO, socket or device)", r.display());
+            }
             if !r.is_file() {
                 bail!(
                     "{p}: key `meshes[{i}]`: mesh file {} does not exist (paths are relative to the experiment \

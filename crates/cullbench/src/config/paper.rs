@@ -48,7 +48,12 @@ impl PaperFigures {
                 time_s: num("time_s")?,
             };
             if !(row.time_s.is_finite() && row.time_s > 0.0 && row.time_s <= MAX_TIME_S) {
-                bail!("{}: row {}: `time_s` = {} is not a time in (0, {MAX_TIME_S}] s", path.display(), i + 2, row.time_s);
+                bail!(
+                    "{}: row {}: `time_s` = {} is not a time in (0, {MAX_TIME_S}] s",
+                    path.display(),
+                    i + 2,
+                    row.time_s
+                );
             }
             if row.angle_deg.is_some_and(|a| !(a > 0.0 && a <= 180.0)) {
                 bail!("{}: row {}: `angle_deg` is outside (0, 180]", path.display(), i + 2);

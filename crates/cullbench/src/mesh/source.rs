@@ -55,7 +55,7 @@ pub fn load_with_properties(spec: &str) -> Result<(Mesh, MeshProperties)> {
         return Ok((mesh, stats));
     }
     let path = std::path::Path::new(spec);
-    let bytes = std::fs::read(path).map_err(|source| tracer::MeshError::Io { path: path.to_path_buf(), source })?;
+    let bytes = tracer::mesh::read_mesh_file(path, "mesh file", tracer::mesh::MAX_MESH_BYTES)?;
     let (mesh, scan) = Mesh::load_obj_bytes(path, &bytes)?;
     let stats = mesh_properties(&mesh, Some(&scan));
     Ok((mesh, stats))

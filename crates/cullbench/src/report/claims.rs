@@ -3,10 +3,18 @@
 //! the function that judges it; the thresholds that turn numbers into verdicts are the named
 //! constants below. Angle verdicts use the paper's (acos) form on the scalar kernel; the sqrt-free
 //! form and the SIMD kernel are shown beside it.
+//!
+//! Timing verdicts are decided from each cell's 95 % interval, not its median, three ways: a test
+//! passes when the whole interval is on its side of the threshold, fails when the whole interval
+//! is on the other side, and is undecided when the interval straddles it. A claim with an
+//! undecided test, too few samples, or a run whose A/A control failed is *inconclusive* and says
+//! why; so a busy machine widens intervals into "inconclusive" instead of flipping "holds" into
+//! "does not hold". Image verdicts are exact.
 
 use super::cost_model::cost_model_md;
 use super::distinct;
 use super::tables::fmt_s;
+use crate::analysis::significance::MIN_SAMPLES;
 use crate::results::SummaryRow;
 use std::fmt::Write as _;
 
@@ -30,7 +38,44 @@ pub enum Verdict {
     Holds,
     HoldsInPart,
     DoesNotHold,
+    /// The intervals do not decide it (or too few samples, or an unstable machine).
+    Inconclusive,
     NotEvaluated,
+}
+
+/// A test on intervals: passed, failed, or undecided (the interval straddles the threshold).
+type Tri = Option<bool>;
+
+/// All of several three-way tests: false if any fails, true if all pass, else undecided.
+fn all3(v: impl IntoIterator<Item = Tri>) -> Tri {
+    let v: Vec<Tri> = v.into_iter().collect();
+    if v.contains(&Some(false)) {
+        Some(false)
+    } else if v.iter().all(|x| *x == Some(true)) {
+        Some(true)
+    } else {
+        None
+    }
+}
+
+/// `x < limit` for an interval `[lo, hi]`.
+fn below(lo: f64, hi: f64, limit: f64) -> Tri {
+    if hi < limit {
+        Some(true)
+    } else if lo >= limit {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// What the verdicts of a run depend on besides its rows.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Conditions {
+    /// A `--quick` run: verdicts say they are unsure.
+    pub quick: bool,
+    /// The A/A control's interval excludes 1: timing verdicts are inconclusive.
+    pub unstable: bool,
 }
 
 impl Verdict {
@@ -39,16 +84,18 @@ impl Verdict {
             Verdict::Holds => "holds",
             Verdict::HoldsInPart => "holds in part",
             Verdict::DoesNotHold => "does not hold",
+            Verdict::Inconclusive => "inconclusive",
             Verdict::NotEvaluated => "not evaluated",
         }
     }
 
-    /// Two tests of one claim: both pass, neither, or one.
-    fn of_two(a: bool, b: bool) -> Verdict {
+    /// Two tests of one claim: both pass, neither, or one; undecided if either is.
+    fn of_two(a: Tri, b: Tri) -> Verdict {
         match (a, b) {
-            (true, true) => Verdict::Holds,
-            (false, false) => Verdict::DoesNotHold,
-            _ => Verdict::HoldsInPart,
+            (Some(true), Some(true)) => Verdict::Holds,
+            (Some(false), Some(false)) => Verdict::DoesNotHold,
+            (Some(_), Some(_)) => Verdict::HoldsInPart,
+            _ => Verdict::Inconclusive,
         }
     }
 }
@@ -75,6 +122,9 @@ pub struct ClaimDef {
     pub statement: &'static str,
     pub missing: &'static str,
     pub judge: fn(&[SummaryRow]) -> Option<Judged>,
+    /// Whether the verdict rests on timings (an unstable machine or too few samples make it
+    /// inconclusive); claim 5 rests on images only.
+    pub timed: bool,
 }
 
 pub const CLAIMS: [ClaimDef; 6] = [
@@ -83,65 +133,92 @@ pub const CLAIMS: [ClaimDef; 6] = [
         statement: "angle 30 degrees is faster than no test (ratio 0.63 to 0.75) but loses triangles",
         missing: "no angle-30 cells in this run",
         judge: angle_30,
+        timed: true,
     },
     ClaimDef {
         number: 2,
         statement: "angle 45 degrees takes about the same time as no test (0.99 to 1.00), with no visible loss",
         missing: "no angle-45 cells in this run",
         judge: angle_45,
+        timed: true,
     },
     ClaimDef {
         number: 3,
         statement: "angle 60 degrees is slower than no test (1.22 to 1.25): the angle costs more than it saves",
         missing: "no angle-60 cells in this run",
         judge: angle_60,
+        timed: true,
     },
     ClaimDef {
         number: 4,
         statement: "distance comparison takes 43.2 to 43.7 % of the time without it, nearly constant across meshes",
         missing: "no distance cells in this run",
         judge: distance_ratio,
+        timed: true,
     },
     ClaimDef {
         number: 5,
         statement: "distance comparison gives the same image as no test",
         missing: "no distance cells in this run",
         judge: distance_image,
+        timed: false,
     },
     ClaimDef {
         number: 6,
         statement: "(implicit) time without a test grows linearly with the triangle count",
         missing: "fewer than two meshes",
         judge: linear,
+        timed: true,
     },
 ];
 
 /// Every claim judged on `rows`.
-pub fn claims(rows: &[SummaryRow]) -> Vec<Claim> {
+pub fn claims(rows: &[SummaryRow], c: &Conditions) -> Vec<Claim> {
+    let fewest = rows.iter().map(|r| r.repetitions).min().unwrap_or(0);
     CLAIMS
         .iter()
         .map(|d| {
-            let j = (d.judge)(rows).unwrap_or(Judged {
+            let mut j = (d.judge)(rows).unwrap_or(Judged {
                 verdict: Verdict::NotEvaluated,
                 evidence: d.missing.into(),
                 why: String::new(),
             });
+            if d.timed && j.verdict != Verdict::NotEvaluated {
+                let reason = if (fewest as usize) < MIN_SAMPLES {
+                    Some(format!("too few samples ({fewest} repetitions; {MIN_SAMPLES} at least) to decide"))
+                } else if c.unstable {
+                    Some("the machine was unstable: the A/A control's interval excludes 1".to_string())
+                } else {
+                    None
+                };
+                if let Some(reason) = reason {
+                    j.verdict = Verdict::Inconclusive;
+                    j.why = format!("{reason}. {}", j.why);
+                }
+                if c.quick {
+                    j.evidence += " (unsure: a --quick run)";
+                }
+            }
             Claim { number: d.number, statement: d.statement, verdict: j.verdict, evidence: j.evidence, why: j.why }
         })
         .collect()
 }
 
+/// The reason a verdict is inconclusive when its intervals straddle a threshold.
+const STRADDLES: &str = "inconclusive: some 95 % interval straddles the threshold";
+
 /// claims.md: every claim with its verdict, evidence and reasons, then the cost model.
-pub fn claims_md(rows: &[SummaryRow]) -> String {
+pub fn claims_md(rows: &[SummaryRow], c: &Conditions) -> String {
     let mut s = String::from(
         "# The paper's claims, checked\n\nEach conclusion of the paper with our numbers from this run and a verdict. \
          Ratios are median render time with the test over median time without it, on the same mesh, scene and \
          machine.\n\n",
     );
-    for c in claims(rows) {
-        let _ = writeln!(s, "## {}. {}\n\n**Verdict: {}.** {}\n", c.number, c.statement, c.verdict.text(), c.evidence);
-        if !c.why.is_empty() {
-            let _ = writeln!(s, "Why: {}\n", c.why);
+    for cl in claims(rows, c) {
+        let _ =
+            writeln!(s, "## {}. {}\n\n**Verdict: {}.** {}\n", cl.number, cl.statement, cl.verdict.text(), cl.evidence);
+        if !cl.why.is_empty() {
+            let _ = writeln!(s, "Why: {}\n", cl.why);
         }
     }
     s.push_str(&cost_model_md(rows));
@@ -189,17 +266,19 @@ fn angle_30(rows: &[SummaryRow]) -> Option<Judged> {
     if a30.is_empty() {
         return None;
     }
-    let faster = a30.iter().all(|r| r.ratio_ci_high < 1.0);
+    let faster = all3(a30.iter().map(|r| below(r.ratio_ci_low, r.ratio_ci_high, 1.0)));
     let lost = a30.iter().any(|r| r.corrupted);
     Some(Judged {
-        verdict: Verdict::of_two(faster, lost),
+        verdict: Verdict::of_two(faster, Some(lost)),
         evidence: format!(
             "time ratios {}; differing pixels {}.{}",
             list(&a30, ratio),
             list(&a30, |r| format!("{}", r.pixels_differing)),
             angle_note(rows, 30.0)
         ),
-        why: if faster {
+        why: if faster.is_none() {
+            STRADDLES.into()
+        } else if faster == Some(true) {
             "the pre-test rejects most triangles and costs less than the tests it saves".into()
         } else {
             "here the paper's acos-based test costs more per triangle than the full Moller-Trumbore test it tries to \
@@ -215,10 +294,19 @@ fn angle_45(rows: &[SummaryRow]) -> Option<Judged> {
     if a45.is_empty() {
         return None;
     }
-    let same = a45.iter().all(|r| (r.ratio_vs_ref - 1.0).abs() <= SAME_TIME);
+    // Within SAME_TIME of 1: the interval inside the band passes, an interval wholly outside fails.
+    let same = all3(a45.iter().map(|r| {
+        if r.ratio_ci_low >= 1.0 - SAME_TIME && r.ratio_ci_high <= 1.0 + SAME_TIME {
+            Some(true)
+        } else if r.ratio_ci_high < 1.0 - SAME_TIME || r.ratio_ci_low > 1.0 + SAME_TIME {
+            Some(false)
+        } else {
+            None
+        }
+    }));
     let clean = a45.iter().all(|r| r.pixels_differing_fraction < NO_VISIBLE_LOSS);
     Some(Judged {
-        verdict: Verdict::of_two(same, clean),
+        verdict: Verdict::of_two(same, Some(clean)),
         evidence: format!(
             "time ratios {}; differing pixels {}.{}",
             list(&a45, ratio),
@@ -226,10 +314,13 @@ fn angle_45(rows: &[SummaryRow]) -> Option<Judged> {
             angle_note(rows, 45.0)
         ),
         why: format!(
-            "'same time' is read as within {:.0} % of none, 'no visible loss' as under {:.1} % of pixels differing; {}",
+            "'same time' is read as a 95 % interval within {:.0} % of none, 'no visible loss' as under {:.1} % of \
+             pixels differing; {}",
             100.0 * SAME_TIME,
             100.0 * NO_VISIBLE_LOSS,
-            if same {
+            if same.is_none() {
+                STRADDLES
+            } else if same == Some(true) {
                 "the saved full tests balance the predicate's cost"
             } else {
                 "the predicate's cost and the tests it saves do not balance on this machine"
@@ -243,9 +334,13 @@ fn angle_60(rows: &[SummaryRow]) -> Option<Judged> {
     if a60.is_empty() {
         return None;
     }
-    let slower = a60.iter().filter(|r| r.ratio_ci_low > 1.0).count();
+    // Slower: the whole interval above 1; not slower: the whole interval at or below 1.
+    let tests: Vec<Tri> = a60.iter().map(|r| below(r.ratio_ci_low, r.ratio_ci_high, 1.0).map(|b| !b)).collect();
+    let slower = tests.iter().filter(|t| **t == Some(true)).count();
     Some(Judged {
-        verdict: if slower == a60.len() {
+        verdict: if tests.contains(&None) {
+            Verdict::Inconclusive
+        } else if slower == a60.len() {
             Verdict::Holds
         } else if slower > 0 {
             Verdict::HoldsInPart
@@ -285,8 +380,30 @@ fn distance_ratio(rows: &[SummaryRow]) -> Option<Judged> {
     let rs: Vec<f64> = dist.iter().map(|r| r.ratio_vs_ref).collect();
     let (lo, hi) = (rs.iter().copied().fold(f64::INFINITY, f64::min), rs.iter().copied().fold(0.0, f64::max));
     let mean = rs.iter().sum::<f64>() / rs.len() as f64;
-    let near = (mean - PAPER_DISTANCE_RATIO).abs() <= DISTANCE_NEAR;
-    let constant = hi - lo <= DISTANCE_CONSTANT;
+    // On the intervals: the mean of the cells' lows and of their highs, and the spread at its
+    // widest (max high - min low) and narrowest (max low - min high).
+    let n = dist.len() as f64;
+    let (mlo, mhi) =
+        (dist.iter().map(|r| r.ratio_ci_low).sum::<f64>() / n, dist.iter().map(|r| r.ratio_ci_high).sum::<f64>() / n);
+    let (band_lo, band_hi) = (PAPER_DISTANCE_RATIO - DISTANCE_NEAR, PAPER_DISTANCE_RATIO + DISTANCE_NEAR);
+    let near = if mlo >= band_lo && mhi <= band_hi {
+        Some(true)
+    } else if mhi < band_lo || mlo > band_hi {
+        Some(false)
+    } else {
+        None
+    };
+    let max_of = |f: fn(&SummaryRow) -> f64| dist.iter().map(|r| f(r)).fold(f64::NEG_INFINITY, f64::max);
+    let min_of = |f: fn(&SummaryRow) -> f64| dist.iter().map(|r| f(r)).fold(f64::INFINITY, f64::min);
+    let widest = max_of(|r| r.ratio_ci_high) - min_of(|r| r.ratio_ci_low);
+    let narrowest = max_of(|r| r.ratio_ci_low) - min_of(|r| r.ratio_ci_high);
+    let constant = if widest <= DISTANCE_CONSTANT {
+        Some(true)
+    } else if narrowest > DISTANCE_CONSTANT {
+        Some(false)
+    } else {
+        None
+    };
     Some(Judged {
         verdict: Verdict::of_two(near, constant),
         evidence: format!(
@@ -298,9 +415,9 @@ fn distance_ratio(rows: &[SummaryRow]) -> Option<Judged> {
             list(&dist, |r| format!("{:.3} %", 100.0 * r.tests_ratio_vs_ref))
         ),
         why: format!(
-            "'near' is read as a mean within {:.0} points of {:.1} %, 'constant' as a spread of at most {:.0} points; \
-             the test removes almost every full test, so what remains is the predicate's cost per triangle, which is \
-             the same on every mesh",
+            "'near' is read as a mean (of the 95 % intervals) within {:.0} points of {:.1} %, 'constant' as a spread \
+             of at most {:.0} points; the test removes almost every full test, so what remains is the predicate's cost \
+             per triangle, which is the same on every mesh",
             100.0 * DISTANCE_NEAR,
             100.0 * PAPER_DISTANCE_RATIO,
             100.0 * DISTANCE_CONSTANT
@@ -328,21 +445,40 @@ fn distance_image(rows: &[SummaryRow]) -> Option<Judged> {
     })
 }
 
+/// The largest relative deviation of `time(r)` from the least-squares fit through the origin,
+/// `time = k x triangles`; returns `(k, deviation)`.
+fn fit(rs: &[&&SummaryRow], time: fn(&SummaryRow) -> f64) -> (f64, f64) {
+    let k = rs.iter().map(|r| time(r) * r.triangles as f64).sum::<f64>()
+        / rs.iter().map(|r| (r.triangles as f64).powi(2)).sum::<f64>();
+    (k, rs.iter().map(|r| (time(r) / (k * r.triangles as f64) - 1.0).abs()).fold(0.0, f64::max))
+}
+
+fn linear_class(dev: f64) -> Verdict {
+    if dev <= LINEAR_HOLDS {
+        Verdict::Holds
+    } else if dev <= LINEAR_IN_PART {
+        Verdict::HoldsInPart
+    } else {
+        Verdict::DoesNotHold
+    }
+}
+
 /// Claim 6, per experiment on the reference mode: a least-squares fit through the origin,
-/// `time = k x triangles`, and each mesh's relative deviation from it.
+/// `time = k x triangles`, and each mesh's relative deviation from it. Judged on the medians and
+/// again on the fastest samples (load only ever slows a render, so the minimum is the estimate a
+/// busy machine disturbs least); when the two disagree the claim is inconclusive.
 fn linear(rows: &[SummaryRow]) -> Option<Judged> {
     let none: Vec<&SummaryRow> = rows.iter().filter(|r| r.mode_kind == "none" && r.is_scalar()).collect();
     let mut parts = Vec::new();
-    let mut worst = 0.0f64;
+    let (mut worst, mut worst_min) = (0.0f64, 0.0f64);
     for e in &distinct(none.iter().map(|r| r.experiment.clone())) {
         let rs: Vec<&&SummaryRow> = none.iter().filter(|r| &r.experiment == e).collect();
         if rs.len() < 2 {
             continue;
         }
-        let k = rs.iter().map(|r| r.time_median_s * r.triangles as f64).sum::<f64>()
-            / rs.iter().map(|r| (r.triangles as f64).powi(2)).sum::<f64>();
-        let dev = rs.iter().map(|r| (r.time_median_s / (k * r.triangles as f64) - 1.0).abs()).fold(0.0, f64::max);
+        let (k, dev) = fit(&rs, |r| r.time_median_s);
         worst = worst.max(dev);
+        worst_min = worst_min.max(fit(&rs, |r| r.time_min_s).1);
         parts.push(format!(
             "{e}: {:.3} us per triangle, largest deviation {:.0} % ({})",
             1e6 * k,
@@ -353,20 +489,16 @@ fn linear(rows: &[SummaryRow]) -> Option<Judged> {
     if parts.is_empty() {
         return None;
     }
+    let (on_medians, on_minima) = (linear_class(worst), linear_class(worst_min));
     Some(Judged {
-        verdict: if worst <= LINEAR_HOLDS {
-            Verdict::Holds
-        } else if worst <= LINEAR_IN_PART {
-            Verdict::HoldsInPart
-        } else {
-            Verdict::DoesNotHold
-        },
-        evidence: parts.join("; "),
+        verdict: if on_medians == on_minima { on_medians } else { Verdict::Inconclusive },
+        evidence: format!("{}; largest deviation on the fastest samples {:.0} %", parts.join("; "), 100.0 * worst_min),
         why: format!(
             "a proportional fit (time = k x triangles) per experiment; 'linear' is read as every mesh within {:.0} % \
-             of the fit. Deviations come from how much of each image the mesh covers, which changes the secondary and \
-             shadow rays",
-            100.0 * LINEAR_HOLDS
+             of the fit, on the medians and on the fastest samples alike ({}). Deviations come from how much of each \
+             image the mesh covers, which changes the secondary and shadow rays",
+            100.0 * LINEAR_HOLDS,
+            if on_medians == on_minima { "they agree" } else { "inconclusive: they disagree, so the load decided it" }
         ),
     })
 }
@@ -385,6 +517,7 @@ mod tests {
             angle_form: angle.map(|_| "acos".into()),
             kernel: "scalar".into(),
             reference: "none".into(),
+            repetitions: 5,
             ratio_vs_ref: ratio,
             ratio_ci_low: ci.0,
             ratio_ci_high: ci.1,
@@ -395,55 +528,87 @@ mod tests {
         }
     }
 
+    fn verdict_in(rows: &[SummaryRow], n: u32, c: &Conditions) -> Verdict {
+        claims(rows, c).into_iter().find(|c| c.number == n).unwrap().verdict
+    }
+
     fn verdict(rows: &[SummaryRow], n: u32) -> Verdict {
-        claims(rows).into_iter().find(|c| c.number == n).unwrap().verdict
+        verdict_in(rows, n, &Conditions::default())
     }
 
     #[test]
     fn every_claim_is_not_evaluated_without_its_cells() {
-        let cs = claims(&[]);
+        let cs = claims(&[], &Conditions::default());
         assert_eq!(cs.len(), CLAIMS.len());
         assert!(cs.iter().all(|c| c.verdict == Verdict::NotEvaluated));
         assert_eq!(cs[0].evidence, "no angle-30 cells in this run");
     }
 
     #[test]
-    fn angle_claims_read_the_intervals_and_the_pixels() {
+    fn angle_claims_are_decided_by_whole_intervals() {
         // Faster (whole interval under 1) and lossy: claim 1 holds.
-        let fast_lossy = [cell("a", "angle", Some(30.0), 0.7, (0.65, 0.75), 12)];
-        assert_eq!(verdict(&fast_lossy, 1), Verdict::Holds);
-        // Interval reaches 1: not faster; lossy: holds in part.
-        let unsure = [cell("a", "angle", Some(30.0), 0.9, (0.8, 1.01), 12)];
-        assert_eq!(verdict(&unsure, 1), Verdict::HoldsInPart);
-        // 45: within 5 % and clean.
-        assert_eq!(verdict(&[cell("a", "angle", Some(45.0), 1.04, (1.0, 1.1), 0)], 2), Verdict::Holds);
-        assert_eq!(verdict(&[cell("a", "angle", Some(45.0), 1.06, (1.0, 1.1), 0)], 2), Verdict::HoldsInPart);
-        // 60: one of two meshes slower beyond its interval.
-        let sixty =
-            [cell("a", "angle", Some(60.0), 1.3, (1.2, 1.4), 0), cell("b", "angle", Some(60.0), 1.1, (0.9, 1.2), 0)];
-        assert_eq!(verdict(&sixty, 3), Verdict::HoldsInPart);
+        assert_eq!(verdict(&[cell("a", "angle", Some(30.0), 0.7, (0.65, 0.75), 12)], 1), Verdict::Holds);
+        // Whole interval over 1, lossy: holds in part.
+        assert_eq!(verdict(&[cell("a", "angle", Some(30.0), 1.5, (1.4, 1.6), 12)], 1), Verdict::HoldsInPart);
+        // The interval straddles 1: inconclusive, never "holds" or "does not hold".
+        assert_eq!(verdict(&[cell("a", "angle", Some(30.0), 0.9, (0.8, 1.01), 12)], 1), Verdict::Inconclusive);
+        // 45: the interval inside 1 +- 5 % and clean; wholly outside; straddling the band's edge.
+        assert_eq!(verdict(&[cell("a", "angle", Some(45.0), 1.0, (0.97, 1.04), 0)], 2), Verdict::Holds);
+        assert_eq!(verdict(&[cell("a", "angle", Some(45.0), 1.2, (1.1, 1.3), 0)], 2), Verdict::HoldsInPart);
+        assert_eq!(verdict(&[cell("a", "angle", Some(45.0), 1.04, (1.0, 1.1), 0)], 2), Verdict::Inconclusive);
+        // 60: one mesh slower beyond its interval, one not slower beyond its interval; one straddling.
+        let a = cell("a", "angle", Some(60.0), 1.3, (1.2, 1.4), 0);
+        let b = cell("b", "angle", Some(60.0), 0.8, (0.7, 0.9), 0);
+        let c = cell("c", "angle", Some(60.0), 1.1, (0.9, 1.2), 0);
+        assert_eq!(verdict(&[a.clone(), b.clone()], 3), Verdict::HoldsInPart);
+        assert_eq!(verdict(std::slice::from_ref(&a), 3), Verdict::Holds);
+        assert_eq!(verdict(&[a, b, c], 3), Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn too_few_samples_or_an_unstable_machine_make_timing_claims_inconclusive() {
+        let mut fast = cell("a", "angle", Some(30.0), 0.7, (0.65, 0.75), 12);
+        let lossy = cell("a", "distance", None, 0.43, (0.42, 0.44), 3);
+        let unstable = Conditions { unstable: true, ..Conditions::default() };
+        assert_eq!(verdict_in(std::slice::from_ref(&fast), 1, &unstable), Verdict::Inconclusive);
+        // The image claim does not rest on timings.
+        assert_eq!(verdict_in(std::slice::from_ref(&lossy), 5, &unstable), Verdict::DoesNotHold);
+        fast.repetitions = 2;
+        assert_eq!(verdict(std::slice::from_ref(&fast), 1), Verdict::Inconclusive);
+        let quick = Conditions { quick: true, ..Conditions::default() };
+        fast.repetitions = 5;
+        let c = &claims(std::slice::from_ref(&fast), &quick)[0];
+        assert!(c.evidence.contains("unsure"), "{}", c.evidence);
     }
 
     #[test]
     fn distance_claims_use_the_named_thresholds() {
-        let d = |mesh, ratio, px| cell(mesh, "distance", None, ratio, (0.4, 0.5), px);
-        let near = [d("a", 0.43, 0), d("b", 0.47, 0)];
+        let d = |mesh, ratio: f64, px| cell(mesh, "distance", None, ratio, (ratio - 0.01, ratio + 0.01), px);
+        let near = [d("a", 0.43, 0), d("b", 0.45, 0)];
         assert_eq!(verdict(&near, 4), Verdict::Holds);
         let spread = [d("a", 0.40, 0), d("b", 0.50, 0)];
         assert_eq!(verdict(&spread, 4), Verdict::HoldsInPart);
+        let far = [d("a", 0.80, 0), d("b", 0.81, 0)];
+        assert_eq!(verdict(&far, 4), Verdict::HoldsInPart);
+        // Spread 0.04 to 0.06 depending on where in the intervals: undecided.
+        let edge = [d("a", 0.43, 0), d("b", 0.48, 0)];
+        assert_eq!(verdict(&edge, 4), Verdict::Inconclusive);
         assert_eq!(verdict(&near, 5), Verdict::Holds);
-        let lossy = [d("a", 0.43, 1)];
-        assert_eq!(verdict(&lossy, 5), Verdict::DoesNotHold);
+        assert_eq!(verdict(&[d("a", 0.43, 1)], 5), Verdict::DoesNotHold);
     }
 
     #[test]
-    fn linear_fit_judges_the_largest_deviation() {
+    fn linear_fit_judges_the_largest_deviation_on_medians_and_minima() {
         let mut a = cell("a", "none", None, 1.0, (1.0, 1.0), 0);
         let mut b = a.clone();
-        (a.triangles, a.time_median_s) = (1000, 1.0);
-        (b.mesh, b.triangles, b.time_median_s) = ("b".into(), 2000, 2.0);
+        (a.triangles, a.time_median_s, a.time_min_s) = (1000, 1.0, 1.0);
+        (b.mesh, b.triangles, b.time_median_s, b.time_min_s) = ("b".into(), 2000, 2.0, 2.0);
         assert_eq!(verdict(&[a.clone(), b.clone()], 6), Verdict::Holds);
         b.time_median_s = 4.0;
-        assert_eq!(verdict(&[a, b], 6), Verdict::DoesNotHold);
+        b.time_min_s = 4.0;
+        assert_eq!(verdict(&[a.clone(), b.clone()], 6), Verdict::DoesNotHold);
+        // A busy machine slowed the medians, the fastest samples are linear: inconclusive.
+        b.time_min_s = 2.0;
+        assert_eq!(verdict(&[a, b], 6), Verdict::Inconclusive);
     }
 }

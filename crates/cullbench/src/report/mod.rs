@@ -35,8 +35,29 @@ pub fn distinct<T: PartialEq + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
     v
 }
 
-fn manifest_md(m: &Manifest) -> String {
+/// The noise floor, precision and fingerprint rows of a manifest's table.
+fn measurement_md(m: &Manifest) -> String {
+    let floor =
+        m.noise_floor.map_or_else(|| "- (no control cell: a run made before it existed)".into(), |n| n.describe());
+    let precision = match m.precision_target {
+        Some(p) => format!("every ratio's 95 % interval within +-{:.1} % asked (see `precision_reached`)", 100.0 * p),
+        None => {
+            format!("{} fixed repetitions{}", m.repetitions, if m.quick { " (--quick: verdicts unsure)" } else { "" })
+        }
+    };
+    let id = m.fingerprint.id();
     format!(
+        "| noise floor (A/A control) | {floor} |\n| repetitions | {precision} |\n| machine fingerprint | {} |\n",
+        if id.is_empty() {
+            "-".to_string()
+        } else {
+            format!("`{id}` ({}, kernel {})", m.fingerprint.cpu_model, m.fingerprint.kernel)
+        }
+    )
+}
+
+fn manifest_md(m: &Manifest) -> String {
+    let table = format!(
         "| | |\n|---|---|\n| commit | `{}`{} |\n| cullbench | {} ({} build, target features {}) |\n| rustc | {} \
          |\n| CPU | {} ({} cores, {} threads used) |\n| experiment | `{}` (sha256 `{}`) |\n| command | `{}` |\n| \
          started / finished | {} / {} |\n",
@@ -54,7 +75,8 @@ fn manifest_md(m: &Manifest) -> String {
         m.command_line,
         m.started,
         m.finished
-    )
+    );
+    table + &measurement_md(m)
 }
 
 /// One experiment's section of REPORT.md; writes its table files and plots.
@@ -94,9 +116,9 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, report: &mut String) -
 }
 
 /// The claims' summary and the measurement warnings, the end of REPORT.md.
-fn claims_and_warnings(all: &[SummaryRow], report: &mut String) {
+fn claims_and_warnings(all: &[SummaryRow], cond: &claims::Conditions, report: &mut String) {
     report.push_str("## The paper's claims\n\n");
-    for c in claims::claims(all) {
+    for c in claims::claims(all, cond) {
         let _ = writeln!(report, "{}. {}: **{}**. {}", c.number, c.statement, c.verdict.text(), c.evidence);
     }
     report.push_str("\nDetails and reasons in [claims.md](claims.md).\n\n## Measurement warnings\n\n");
@@ -140,8 +162,12 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
         report.push_str("## Our ratios against the paper's\n\n![ratio vs paper](plots/ratio_vs_paper.png)\n\n");
     }
     report.push_str("## Triangle tests against time\n\n![tests vs time](plots/tests_vs_time.png)\n\n");
-    write_atomic(&dir.join("claims.md"), claims::claims_md(&all).as_bytes())?;
-    claims_and_warnings(&all, &mut report);
+    let cond = claims::Conditions {
+        quick: manifests.iter().any(|m| m.quick),
+        unstable: manifests.iter().any(|m| m.noise_floor.is_some_and(|n| !n.stable)),
+    };
+    write_atomic(&dir.join("claims.md"), claims::claims_md(&all, &cond).as_bytes())?;
+    claims_and_warnings(&all, &cond, &mut report);
     write_atomic(&dir.join("REPORT.md"), report.as_bytes())?;
     Ok(())
 }

@@ -53,6 +53,27 @@ pub fn mode_label(m: &CullMode) -> String {
     }
 }
 
+/// Names an experiment may not have: its tables are `<name>.md` and `<name>_table.csv` beside these
+/// files, and in a reproduce folder `<name>/` is a folder beside these (compared ignoring case, for
+/// case-insensitive file systems).
+pub const RESERVED_NAMES: [&str; 8] = ["REPORT", "claims", "summary", "raw", "manifest", "images", "plots", "README"];
+
+/// An experiment's name names files and folders, so it must be letters, digits, `-` or `_`
+/// (no path separators, no `..`) and not one of [`RESERVED_NAMES`].
+pub fn check_experiment_name(name: &str) -> Result<(), String> {
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        return Err(format!("{name:?} must be letters, digits, - or _"));
+    }
+    if RESERVED_NAMES.iter().any(|r| r.eq_ignore_ascii_case(name)) {
+        return Err(format!(
+            "{name:?} is the name of a file or folder every run writes ({}); choose another (a file named so \
+             needs `name = \"...\"`)",
+            RESERVED_NAMES.join(", ")
+        ));
+    }
+    Ok(())
+}
+
 /// An angle as labels print it: `30`, `22.5`.
 pub fn fmt_angle(a: f32) -> String {
     if a.fract() == 0.0 { format!("{a:.0}") } else { format!("{a}") }

@@ -38,6 +38,76 @@ pub struct Manifest {
     /// which all used `mt`.
     #[serde(default)]
     pub triangle_test: String,
+    /// What the timings depend on besides the code; `compare` judges times only between runs of
+    /// one fingerprint. Empty in runs made before it existed.
+    #[serde(default)]
+    pub fingerprint: Fingerprint,
+    /// The repetitions the experiment asked for (`precision`) and what the run reached; see
+    /// `run::measure`.
+    #[serde(default)]
+    pub precision_target: Option<f64>,
+    /// The run's noise floor: the 95 % interval of the control cell's ratio (the reference timed
+    /// twice, an A/A pair), over all meshes (the lowest low, the highest high). The machine is
+    /// stable when every mesh's interval includes 1.
+    #[serde(default)]
+    pub noise_floor: Option<NoiseFloor>,
+}
+
+/// The 95 % interval of the A/A control ratio (see [`Manifest::noise_floor`]).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, Default, PartialEq)]
+pub struct NoiseFloor {
+    pub low: f64,
+    pub high: f64,
+    /// Every mesh's control interval includes 1.
+    pub stable: bool,
+}
+
+impl NoiseFloor {
+    /// The interval's half-width relative to 1, in percent (`+-2.1 %`).
+    pub fn half_width_pct(&self) -> f64 {
+        100.0 * (self.high - self.low) / 2.0
+    }
+
+    /// `+-2.1 % (0.98-1.02, stable)`, or `machine unstable`.
+    pub fn describe(&self) -> String {
+        format!(
+            "+-{:.1} % ({:.3}-{:.3}{})",
+            self.half_width_pct(),
+            self.low,
+            self.high,
+            if self.stable { ", stable" } else { ": machine unstable, the A/A control's interval excludes 1" }
+        )
+    }
+}
+
+/// The machine and build a timing comes from. Two runs' times are compared only when their
+/// fingerprints are equal (counters and images always are).
+#[derive(Clone, Debug, Serialize, Deserialize, Default, PartialEq, Eq)]
+pub struct Fingerprint {
+    pub cpu_model: String,
+    /// SHA-256 (first 16 hex digits) of the CPU's flag list.
+    pub cpu_flags_sha: String,
+    pub microcode: String,
+    pub cores: usize,
+    /// The OS kernel release.
+    pub kernel: String,
+    pub rustc: String,
+    /// CPU frequency governor, where readable.
+    pub governor: String,
+    /// Build profile, target features and cargo features.
+    pub build: String,
+}
+
+impl Fingerprint {
+    /// A short id of the whole fingerprint (empty for runs that have none).
+    pub fn id(&self) -> String {
+        if *self == Fingerprint::default() {
+            return String::new();
+        }
+        use sha2::Digest;
+        let text = toml::to_string(self).unwrap_or_default();
+        sha2::Sha256::digest(text.as_bytes()).iter().take(6).map(|b| format!("{b:02x}")).collect()
+    }
 }
 
 /// The manifest's file name inside a run folder.
@@ -48,7 +118,11 @@ impl Manifest {
     pub fn read(dir: &Path) -> Result<Manifest> {
         let p = dir.join(FILE);
         let text = super::input::read_text(&p, "manifest", super::input::MAX_TABLE_BYTES)?;
-        toml::from_str(&text).with_context(|| format!("{}: malformed manifest", p.display()))
+        let m: Manifest = toml::from_str(&text).with_context(|| format!("{}: malformed manifest", p.display()))?;
+        // The name becomes file names (`<experiment>.md`): it must not lead outside the folder.
+        super::labels::check_experiment_name(&m.experiment)
+            .map_err(|e| anyhow::anyhow!("{}: key `experiment`: {e}", p.display()))?;
+        Ok(m)
     }
 
     /// Writes `dir/manifest.toml` atomically.

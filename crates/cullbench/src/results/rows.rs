@@ -97,6 +97,10 @@ pub struct SummaryRow {
     pub cost_full_after_pass_ns: Option<f64>,
     #[serde(default)]
     pub predicted_ratio: Option<f64>,
+    /// The relative half-width of the 95 % interval of `ratio_vs_ref` the run reached (0.021:
+    /// +-2.1 %); empty for a reference cell and in runs made before it existed.
+    #[serde(default)]
+    pub precision_reached: Option<f64>,
 }
 
 /// The work counters a cell records: one list, from which the conversions to and from the tracer's
@@ -187,7 +191,7 @@ fn check_time(name: &str, t: f64) -> Result<(), String> {
 }
 
 fn check_ratio(name: &str, r: f64) -> Result<(), String> {
-    if r.is_finite() && r >= 1.0 / MAX_RATIO && r <= MAX_RATIO {
+    if (1.0 / MAX_RATIO..=MAX_RATIO).contains(&r) {
         Ok(())
     } else {
         Err(format!("`{name}` = {r} is not a ratio in [1e-9, 1e9]"))
@@ -225,9 +229,7 @@ impl SummaryRow {
         ] {
             check_time(name, t)?;
         }
-        for (name, t) in [("paper_time_s", self.paper_time_s)] {
-            t.map_or(Ok(()), |t| check_time(name, t))?;
-        }
+        self.paper_time_s.map_or(Ok(()), |t| check_time("paper_time_s", t))?;
         for (name, r) in [
             ("ratio_vs_ref", self.ratio_vs_ref),
             ("ratio_ci_low", self.ratio_ci_low),

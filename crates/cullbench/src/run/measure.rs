@@ -1,11 +1,18 @@
 //! Measuring one mesh (a "group": all its cells run on one machine, so its ratios come from one
 //! machine): pre-processing and one counting render per cell, warm-up renders of every cell, then
-//! `repetitions` rounds that render every cell once (none, distance, none, distance, ...), the
-//! order rotated by one each round so no cell always runs first. Every sample is kept. Nothing is
-//! written here.
+//! rounds that render every cell once (none, distance, none, distance, ...), the order rotated by
+//! one each round so no cell always runs first. Every sample is kept. Nothing is written here.
+//!
+//! Each round also renders the first reference a second time as the *control* cell
+//! (`none-control`): an A/A pair whose ratio must include 1; its interval is the run's noise floor.
+//! The number of rounds is the experiment's `repetitions`, or, with `precision`, as many as it
+//! takes every cell's (and the control's) 95 % ratio interval to get within +-precision of its
+//! ratio, up to `max_repetitions` and the mesh's share of `time_budget_s` (Kalibera and Jones:
+//! size the repetitions from the measured variance).
 
 use super::plan::Plan;
 use super::progress::Progress;
+use crate::analysis::timing::{median, ratio_ci};
 use crate::config::experiment::Experiment;
 use crate::results::RawRow;
 use anyhow::{Result, bail};
@@ -22,6 +29,8 @@ pub struct Group<'a> {
     pub slug: &'a str,
     pub triangles: usize,
     pub progress: &'a Progress,
+    /// How many meshes this run measures (each gets an even share of the time budget).
+    pub meshes_to_run: usize,
 }
 
 /// One group's measurements, per cell in plan order.
@@ -32,7 +41,30 @@ pub struct Measured {
     pub counted: Vec<Frame>,
     /// Timed render samples, seconds, in round order.
     pub samples: Vec<Vec<f64>>,
+    /// The control cell's samples (the first reference timed again, in the same rounds).
+    pub control: Vec<f64>,
     pub raw: Vec<RawRow>,
+}
+
+/// The label of the control cell of a reference (`none-control`).
+pub fn control_label(reference: &str) -> String {
+    format!("{reference}-control")
+}
+
+/// The relative half-width of the 95 % interval of `median(cell) / median(reference)`.
+pub fn relative_half_width(reference: &[f64], cell: &[f64]) -> f64 {
+    let (lo, hi) = ratio_ci(reference, cell);
+    let r = median(cell) / median(reference);
+    (hi - lo) / 2.0 / r
+}
+
+/// Whether every cell (and the control) is within the precision target.
+fn precise_enough(g: &Group, samples: &[Vec<f64>], control: &[f64], target: f64) -> bool {
+    let p = g.plan;
+    let cells_ok = (0..p.cells.len())
+        .filter(|&k| p.ref_of[k] != k)
+        .all(|k| relative_half_width(&samples[p.ref_of[k]], &samples[k]) <= target);
+    cells_ok && relative_half_width(&samples[0], control) <= target
 }
 
 /// Each cell's prepared mesh with its pre-processing time in seconds.
@@ -78,26 +110,48 @@ pub fn measure(g: &Group) -> Result<Measured> {
             g.progress.inc();
         }
     }
+    // Slots of a round: every cell, then the control (cell 0 timed again).
     let m = plan.cells.len();
+    let slots = m + 1;
+    let control_name = control_label(&plan.labels[0]);
     let mut samples = vec![Vec::new(); m];
+    let mut control = Vec::new();
     let mut raw = Vec::new();
-    for rep in 0..exp.repetitions {
-        g.progress.msg(format!("{slug}: repetition {}/{}", rep + 1, exp.repetitions));
-        for pos in 0..m {
-            let k = (pos + rep as usize) % m;
-            g.progress.detail(format!("{slug} {}: repetition {}/{}", plan.labels[k], rep + 1, exp.repetitions));
+    let t_start = Instant::now();
+    let budget_s = exp.precision.and_then(|p| p.time_budget_s).map(|b| b / g.meshes_to_run.max(1) as f64);
+    let max_reps = exp.precision.map_or(exp.repetitions, |p| p.max_repetitions.max(exp.repetitions));
+    let mut rep = 0u32;
+    while rep < max_reps {
+        if rep >= exp.repetitions {
+            let Some(p) = exp.precision else { break };
+            if precise_enough(g, &samples, &control, p.target)
+                || budget_s.is_some_and(|b| t_start.elapsed().as_secs_f64() > b)
+            {
+                break;
+            }
+        }
+        g.progress.msg(format!("{slug}: repetition {}/{}", rep + 1, exp.repetitions.max(rep + 1)));
+        for pos in 0..slots {
+            let slot = (pos + rep as usize) % slots;
+            let k = if slot == m { 0 } else { slot };
+            let label = if slot == m { &control_name } else { &plan.labels[k] };
+            g.progress.detail(format!("{slug} {label}: repetition {}", rep + 1));
             let t0 = Instant::now();
             let f = g.renderer.render(g.scene, g.mesh, &preps[k].0, false);
             let dt = t0.elapsed().as_secs_f64();
             if f.rgb != counted[k].rgb {
-                bail!("internal error: {slug} {}: the timed render differs from the counting render", plan.labels[k]);
+                bail!("internal error: {slug} {label}: the timed render differs from the counting render");
             }
-            samples[k].push(dt);
+            if slot == m {
+                control.push(dt)
+            } else {
+                samples[k].push(dt)
+            }
             raw.push(RawRow {
                 experiment: exp.name.clone(),
                 mesh: slug.to_string(),
-                mode: plan.labels[k].clone(),
-                angle_deg: plan.cells[k].0.angle_deg(),
+                mode: label.clone(),
+                angle_deg: if slot == m { None } else { plan.cells[k].0.angle_deg() },
                 width: exp.width,
                 height: exp.height,
                 threads: g.renderer.threads(),
@@ -107,6 +161,7 @@ pub fn measure(g: &Group) -> Result<Measured> {
             });
             g.progress.inc();
         }
+        rep += 1;
     }
-    Ok(Measured { preps, counted, samples, raw })
+    Ok(Measured { preps, counted, samples, control, raw })
 }

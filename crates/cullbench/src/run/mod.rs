@@ -18,6 +18,7 @@ pub mod progress;
 pub mod provenance;
 pub mod summarise;
 
+use crate::analysis::timing::noise_floor;
 use crate::config::experiment::Experiment;
 use crate::config::paper::PaperFigures;
 use crate::config::scene_file::{self, SceneFile};
@@ -92,7 +93,8 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         write_csv::<SummaryRow>(&summary_path, &[])?;
         write_csv::<RawRow>(&raw_path, &[])?;
     }
-    let per_mesh = plan.cells.len() as u64 * (1 + exp.warmup + exp.repetitions) as u64;
+    let per_mesh =
+        plan.cells.len() as u64 * (1 + exp.warmup) as u64 + (plan.cells.len() as u64 + 1) * exp.repetitions as u64;
     let progress = Progress::new(per_mesh * todo.len() as u64);
     if cfg!(debug_assertions) {
         progress.warn("debug build: timings are meaningless; build with --release");
@@ -123,6 +125,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
             slug,
             triangles: props.triangles,
             progress: &progress,
+            meshes_to_run: todo.len(),
         };
         let measured = measure::measure(&g)?;
         let mut group_rows = summarise::summarise(&g, &measured, &props, spec, paper.as_ref(), out)?;
@@ -137,6 +140,11 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
 
     rows.sort_by_key(|r| plan.order(r));
     write_csv(&summary_path, &rows)?;
+    manifest.precision_target = exp.precision.map(|p| p.target);
+    manifest.noise_floor = noise_floor(&raw);
+    if manifest.noise_floor.is_some_and(|n| !n.stable) {
+        progress.warn("machine unstable: the A/A control's interval excludes 1 (see the manifest's noise_floor)");
+    }
     manifest.finished = provenance::now_rfc3339();
     manifest.write(out)?;
     let conservative_failures = rows

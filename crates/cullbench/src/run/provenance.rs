@@ -2,6 +2,7 @@
 //! own fields).
 
 use crate::results::Manifest;
+use crate::results::manifest::Fingerprint;
 use std::process::Command;
 use std::time::SystemTime;
 
@@ -29,7 +30,9 @@ pub fn machine() -> Manifest {
         ($($f:literal),*) => { $( if cfg!(target_feature = $f) { target_features.push($f.to_string()); } )* };
     }
     feat!("sse2", "sse4.1", "sse4.2", "avx", "avx2", "fma", "avx512f");
+    let fingerprint = fingerprint(&cpu_model, &target_features);
     Manifest {
+        fingerprint,
         cullbench_version: env!("CARGO_PKG_VERSION").into(),
         commit: git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into()),
         dirty: git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty()),
@@ -42,5 +45,46 @@ pub fn machine() -> Manifest {
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
         started: now_rfc3339(),
         ..Manifest::default()
+    }
+}
+
+/// The first value of a `/proc/cpuinfo` field.
+fn cpuinfo(field: &str) -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.split(':').next().is_some_and(|k| k.trim() == field))
+                .map(|l| l.split_once(':').map_or("", |x| x.1).trim().to_string())
+        })
+        .unwrap_or_default()
+}
+
+fn read_trimmed(path: &str) -> String {
+    std::fs::read_to_string(path).map(|s| s.trim().to_string()).unwrap_or_default()
+}
+
+/// This machine's and build's [`Fingerprint`].
+fn fingerprint(cpu_model: &str, target_features: &[String]) -> Fingerprint {
+    use sha2::Digest;
+    let flags = cpuinfo("flags");
+    let mut cargo_features = Vec::new();
+    if cfg!(feature = "embree") {
+        cargo_features.push("embree");
+    }
+    Fingerprint {
+        cpu_model: cpu_model.to_string(),
+        cpu_flags_sha: sha2::Sha256::digest(flags.as_bytes()).iter().take(8).map(|b| format!("{b:02x}")).collect(),
+        microcode: cpuinfo("microcode"),
+        cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        kernel: read_trimmed("/proc/sys/kernel/osrelease"),
+        rustc: env!("CULLBENCH_RUSTC_VERSION").into(),
+        governor: read_trimmed("/sys/devices/system/cpu/cpu0/cpufreq/scaling_governor"),
+        build: format!(
+            "{} build; target features {}; cargo features {}",
+            env!("CULLBENCH_PROFILE"),
+            target_features.join(","),
+            if cargo_features.is_empty() { "none".to_string() } else { cargo_features.join(",") }
+        ),
     }
 }

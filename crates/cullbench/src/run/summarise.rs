@@ -2,7 +2,7 @@
 //! reference, measurement warnings, the paper's figures, and the cell's PNGs (render, difference
 //! heatmap when it differs, per-pixel test heatmap) written into the run folder.
 
-use super::measure::{Group, Measured};
+use super::measure::{Group, Measured, relative_half_width};
 use crate::analysis::image_diff::{self, ImageDiff};
 use crate::analysis::timing::{mad, median, ratio_ci};
 use crate::config::paper::PaperFigures;
@@ -112,7 +112,8 @@ pub fn summarise(
             width: exp.width,
             height: exp.height,
             threads: g.renderer.threads(),
-            repetitions: exp.repetitions,
+            repetitions: s.len() as u32,
+            precision_reached: (rk != k).then(|| relative_half_width(&m.samples[rk], s)),
             warmup: exp.warmup,
             time_median_s: med,
             time_min_s: s.iter().copied().fold(f64::INFINITY, f64::min),
