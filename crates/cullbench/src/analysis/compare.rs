@@ -307,6 +307,8 @@ pub struct CompareReport {
     pub bad: bool,
     /// Why times were not judged (`None`: they were).
     pub timing_not_judged: Option<String>,
+    /// The smallest change that counts: the time tolerance or the wider noise floor.
+    pub min_effect: f64,
     /// Each side's noise floor (the A/A control), where it has one.
     pub noise_floors: (Option<NoiseFloor>, Option<NoiseFloor>),
     /// Each side's machine fingerprint id.
@@ -339,10 +341,28 @@ pub fn compare_dirs_report(base: &Path, new: &Path, tol: f64) -> Result<CompareR
     } else {
         None
     };
+    let timing_not_judged = timing_not_judged.or_else(|| {
+        [na, nb]
+            .iter()
+            .flatten()
+            .any(|n| !n.stable)
+            .then(|| "a run's machine was unstable (its A/A control's interval excludes 1)".to_string())
+    });
+    // A change smaller than either run's noise floor (the A/A control's spread) cannot be told
+    // from the machine's noise: the minimum effect is the tolerance or the wider noise floor.
+    let floor = [na, nb].iter().flatten().map(|n| n.half_width_pct() / 100.0).fold(0.0, f64::max);
+    let min_effect = tol.max(floor);
     let (raw_a, raw_b) = (index_raw(&a)?, index_raw(&b)?);
     let raw = timing_not_judged.is_none().then_some((&raw_a, &raw_b));
-    let (rows, bad) = compare_cells(&a, &b, tol, raw, png_pixels_differing);
-    Ok(CompareReport { rows, bad, timing_not_judged, noise_floors: (na, nb), fingerprints: (id(&fa), id(&fb)) })
+    let (rows, bad) = compare_cells(&a, &b, min_effect, raw, png_pixels_differing);
+    Ok(CompareReport {
+        rows,
+        bad,
+        timing_not_judged,
+        min_effect,
+        noise_floors: (na, nb),
+        fingerprints: (id(&fa), id(&fb)),
+    })
 }
 
 /// [`compare_dirs_report`]'s rows and verdict.

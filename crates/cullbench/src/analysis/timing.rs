@@ -47,7 +47,8 @@ pub fn ratio_ci(reference: &[f64], cell: &[f64]) -> (f64, f64) {
 /// The run's noise floor from its raw samples: per mesh, the 95 % interval of the control cell
 /// (`<reference>-control`, the reference timed again in every round) against its reference,
 /// paired by round; over all meshes the lowest low and the highest high, stable when every
-/// mesh's interval includes 1. `None` for runs without control cells.
+/// mesh's interval includes 1. `None` for runs without control cells or with fewer than three
+/// rounds.
 pub fn noise_floor(raw: &[RawRow]) -> Option<NoiseFloor> {
     let mut out: Option<NoiseFloor> = None;
     let groups: Vec<(&str, &str)> = {
@@ -67,7 +68,8 @@ pub fn noise_floor(raw: &[RawRow]) -> Option<NoiseFloor> {
         let (c, r) = (series(&format!("{reference}-control")), series(reference));
         let paired: Vec<(f64, f64)> =
             c.iter().filter_map(|&(k, t)| r.iter().find(|x| x.0 == k).map(|x| (x.1, t))).collect();
-        if paired.is_empty() {
+        // Two rounds (a --quick run) cannot tell a stable machine from an unstable one.
+        if paired.len() < crate::analysis::significance::MIN_SAMPLES {
             continue;
         }
         let (a, b): (Vec<f64>, Vec<f64>) = paired.into_iter().unzip();

@@ -76,6 +76,9 @@ pub struct Conditions {
     pub quick: bool,
     /// The A/A control's interval excludes 1: timing verdicts are inconclusive.
     pub unstable: bool,
+    /// The noise floor's half-width as a fraction (0.05: the A/A control's interval is +-5 %);
+    /// claim 6, which has no interval of its own, is judged on deviations widened by it.
+    pub noise: Option<f64>,
 }
 
 impl Verdict {
@@ -121,7 +124,7 @@ pub struct ClaimDef {
     pub number: u32,
     pub statement: &'static str,
     pub missing: &'static str,
-    pub judge: fn(&[SummaryRow]) -> Option<Judged>,
+    pub judge: fn(&[SummaryRow], &Conditions) -> Option<Judged>,
     /// Whether the verdict rests on timings (an unstable machine or too few samples make it
     /// inconclusive); claim 5 rests on images only.
     pub timed: bool,
@@ -178,7 +181,7 @@ pub fn claims(rows: &[SummaryRow], c: &Conditions) -> Vec<Claim> {
     CLAIMS
         .iter()
         .map(|d| {
-            let mut j = (d.judge)(rows).unwrap_or(Judged {
+            let mut j = (d.judge)(rows, c).unwrap_or(Judged {
                 verdict: Verdict::NotEvaluated,
                 evidence: d.missing.into(),
                 why: String::new(),
@@ -261,7 +264,7 @@ fn angle_note(rows: &[SummaryRow], a: f32) -> String {
     note
 }
 
-fn angle_30(rows: &[SummaryRow]) -> Option<Judged> {
+fn angle_30(rows: &[SummaryRow], _: &Conditions) -> Option<Judged> {
     let a30 = angle_rows(rows, 30.0, "acos", false);
     if a30.is_empty() {
         return None;
@@ -289,7 +292,7 @@ fn angle_30(rows: &[SummaryRow]) -> Option<Judged> {
     })
 }
 
-fn angle_45(rows: &[SummaryRow]) -> Option<Judged> {
+fn angle_45(rows: &[SummaryRow], _: &Conditions) -> Option<Judged> {
     let a45 = angle_rows(rows, 45.0, "acos", false);
     if a45.is_empty() {
         return None;
@@ -329,7 +332,7 @@ fn angle_45(rows: &[SummaryRow]) -> Option<Judged> {
     })
 }
 
-fn angle_60(rows: &[SummaryRow]) -> Option<Judged> {
+fn angle_60(rows: &[SummaryRow], _: &Conditions) -> Option<Judged> {
     let a60 = angle_rows(rows, 60.0, "acos", false);
     if a60.is_empty() {
         return None;
@@ -363,7 +366,7 @@ fn distance_rows(rows: &[SummaryRow], simd: bool) -> Vec<&SummaryRow> {
     rows.iter().filter(|r| r.mode_kind == "distance" && if simd { r.is_simd() } else { r.is_scalar() }).collect()
 }
 
-fn distance_ratio(rows: &[SummaryRow]) -> Option<Judged> {
+fn distance_ratio(rows: &[SummaryRow], _: &Conditions) -> Option<Judged> {
     let dist = distance_rows(rows, false);
     if dist.is_empty() {
         return None;
@@ -425,7 +428,7 @@ fn distance_ratio(rows: &[SummaryRow]) -> Option<Judged> {
     })
 }
 
-fn distance_image(rows: &[SummaryRow]) -> Option<Judged> {
+fn distance_image(rows: &[SummaryRow], _: &Conditions) -> Option<Judged> {
     let dist = distance_rows(rows, false);
     if dist.is_empty() {
         return None;
@@ -467,7 +470,7 @@ fn linear_class(dev: f64) -> Verdict {
 /// `time = k x triangles`, and each mesh's relative deviation from it. Judged on the medians and
 /// again on the fastest samples (load only ever slows a render, so the minimum is the estimate a
 /// busy machine disturbs least); when the two disagree the claim is inconclusive.
-fn linear(rows: &[SummaryRow]) -> Option<Judged> {
+fn linear(rows: &[SummaryRow], c: &Conditions) -> Option<Judged> {
     let none: Vec<&SummaryRow> = rows.iter().filter(|r| r.mode_kind == "none" && r.is_scalar()).collect();
     let mut parts = Vec::new();
     let (mut worst, mut worst_min) = (0.0f64, 0.0f64);
@@ -490,15 +493,25 @@ fn linear(rows: &[SummaryRow]) -> Option<Judged> {
         return None;
     }
     let (on_medians, on_minima) = (linear_class(worst), linear_class(worst_min));
+    // Widened by the run's noise floor: a class that a deviation +- the noise could leave is
+    // not decided.
+    let nf = c.noise.unwrap_or(0.0);
+    let noisy = linear_class((worst - nf).max(0.0)) != linear_class(worst + nf);
     Some(Judged {
-        verdict: if on_medians == on_minima { on_medians } else { Verdict::Inconclusive },
+        verdict: if on_medians == on_minima && !noisy { on_medians } else { Verdict::Inconclusive },
         evidence: format!("{}; largest deviation on the fastest samples {:.0} %", parts.join("; "), 100.0 * worst_min),
         why: format!(
             "a proportional fit (time = k x triangles) per experiment; 'linear' is read as every mesh within {:.0} % \
              of the fit, on the medians and on the fastest samples alike ({}). Deviations come from how much of each \
              image the mesh covers, which changes the secondary and shadow rays",
             100.0 * LINEAR_HOLDS,
-            if on_medians == on_minima { "they agree" } else { "inconclusive: they disagree, so the load decided it" }
+            if noisy {
+                "inconclusive: the run's noise floor could move the deviation across a threshold"
+            } else if on_medians == on_minima {
+                "they agree"
+            } else {
+                "inconclusive: they disagree, so the load decided it"
+            }
         ),
     })
 }
@@ -607,8 +620,17 @@ mod tests {
         b.time_median_s = 4.0;
         b.time_min_s = 4.0;
         assert_eq!(verdict(&[a.clone(), b.clone()], 6), Verdict::DoesNotHold);
+        // The deviation is 44 %; a noise floor of +-5 % cannot move it under 35 %: still decided.
+        let noisy = Conditions { noise: Some(0.05), ..Conditions::default() };
+        assert_eq!(verdict_in(&[a.clone(), b.clone()], 6, &noisy), Verdict::DoesNotHold);
         // A busy machine slowed the medians, the fastest samples are linear: inconclusive.
         b.time_min_s = 2.0;
-        assert_eq!(verdict(&[a, b], 6), Verdict::Inconclusive);
+        assert_eq!(verdict(&[a.clone(), b], 6), Verdict::Inconclusive);
+        // A 10 % deviation (holds) with a +-10 % noise floor could be 20 % (holds in part).
+        let mut c = a.clone();
+        (c.mesh, c.triangles, c.time_median_s, c.time_min_s) = ("c".into(), 2000, 2.2, 2.2);
+        assert_eq!(verdict(&[a.clone(), c.clone()], 6), Verdict::Holds);
+        let ten = Conditions { noise: Some(0.10), ..Conditions::default() };
+        assert_eq!(verdict_in(&[a, c], 6, &ten), Verdict::Inconclusive);
     }
 }

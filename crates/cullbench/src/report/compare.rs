@@ -13,9 +13,10 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path, tol: f64) -> String 
     let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
     let timing = match &r.timing_not_judged {
         None => format!(
-            "a ratio regresses when its per-round ratios (raw.csv) grew by more than {:.0} % and Welch's t-test on \
-             their logs is significant at a false discovery rate of {:.0} % over each experiment's cells \
-             (Benjamini-Hochberg)",
+            "a ratio regresses when its per-round ratios (raw.csv) grew by more than {:.0} % (the time tolerance \
+             {:.0} %, or the wider noise floor) and Welch's t-test on their logs is significant at a false discovery \
+             rate of {:.0} % over each experiment's cells (Benjamini-Hochberg)",
+            100.0 * r.min_effect,
             100.0 * tol,
             100.0 * ALPHA
         ),
@@ -68,6 +69,7 @@ pub fn json(r: &CompareReport, base: &Path, new: &Path, tol: f64) -> serde_json:
         "baseline": base.display().to_string(),
         "new": new.display().to_string(),
         "time_tolerance": if tol.is_finite() { Some(tol) } else { None },
+        "min_effect": if r.min_effect.is_finite() { Some(r.min_effect) } else { None },
         "false_discovery_rate": ALPHA,
         "timing_not_judged": r.timing_not_judged,
         "noise_floor_baseline": r.noise_floors.0,

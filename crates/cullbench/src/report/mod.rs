@@ -38,7 +38,7 @@ pub fn distinct<T: PartialEq + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
 /// The noise floor, precision and fingerprint rows of a manifest's table.
 fn measurement_md(m: &Manifest) -> String {
     let floor =
-        m.noise_floor.map_or_else(|| "- (no control cell: a run made before it existed)".into(), |n| n.describe());
+        m.noise_floor.map_or_else(|| "not measured (no control cell, or fewer than 3 rounds)".into(), |n| n.describe());
     let precision = match m.precision_target {
         Some(p) => format!("every ratio's 95 % interval within +-{:.1} % asked (see `precision_reached`)", 100.0 * p),
         None => {
@@ -165,6 +165,7 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
     let cond = claims::Conditions {
         quick: manifests.iter().any(|m| m.quick),
         unstable: manifests.iter().any(|m| m.noise_floor.is_some_and(|n| !n.stable)),
+        noise: manifests.iter().filter_map(|m| m.noise_floor).map(|n| n.half_width_pct() / 100.0).reduce(f64::max),
     };
     write_atomic(&dir.join("claims.md"), claims::claims_md(&all, &cond).as_bytes())?;
     claims_and_warnings(&all, &cond, &mut report);
