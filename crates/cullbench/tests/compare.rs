@@ -48,7 +48,7 @@ fn raw_samples_decide_timing_verdicts_and_classes() {
         &exp,
         format!(
             "meshes = [\"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}, \
-             {{ mode = \"angle\", angle_deg = [30] }}]\nwidth = 48\nheight = 36\nrepetitions = 5\nwarmup = 1\n",
+             {{ mode = \"angle\", angle_deg = [30] }}]\nwidth = 128\nheight = 96\nrepetitions = 5\nwarmup = 1\n",
             mesh.display()
         ),
     )

@@ -12,6 +12,7 @@
 
 use super::significance::{MIN_SAMPLES, benjamini_hochberg, log_ratios, welch};
 use crate::results::folders::{load_cells, read_raw, run_folders};
+use crate::results::limits::MIN_RELIABLE_SAMPLE_S;
 use crate::results::manifest::{Fingerprint, NoiseFloor};
 use crate::results::rows::{COUNTER_NAMES, SummaryRow, named_counters};
 use crate::results::{Manifest, RawRow};
@@ -138,6 +139,9 @@ pub fn judge(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, timing: Option<
         row.verdict = "RATIO NOT A NUMBER".into();
         return row;
     }
+    // Renders too short for their times to mean anything (see MIN_RELIABLE_SAMPLE_S): shown, not judged.
+    let short = [ra.time_median_s, rb.time_median_s].iter().any(|&t| t < MIN_RELIABLE_SAMPLE_S);
+    let timing = if short { None } else { timing };
     let median_change = rb.ratio_vs_ref / ra.ratio_vs_ref - 1.0;
     row.ratio_change_pct = (!is_ref).then(|| 100.0 * timing.map_or(median_change, |t| t.effect));
     if let Some(t) = timing {
@@ -170,6 +174,8 @@ pub fn judge(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, timing: Option<
         let few = !is_ref && timing.is_some_and(|t| t.p_adjusted.is_none());
         verdict.push(if improved {
             "ok (faster)"
+        } else if short && !is_ref && tol.is_finite() {
+            "ok (timing not judged: renders under 10 ms)"
         } else if few {
             "ok (timing inconclusive: too few samples)"
         } else {
@@ -384,6 +390,7 @@ mod tests {
             width: 8,
             height: 8,
             triangles: 10,
+            time_median_s: 1.0,
             ratio_vs_ref: ratio,
             ratio_ci_low: ci.0,
             ratio_ci_high: ci.1,

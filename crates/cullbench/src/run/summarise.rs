@@ -47,7 +47,7 @@ fn write_images(
 pub fn timing_warnings(s: &[f64]) -> Vec<String> {
     let med = median(s);
     let mut warnings = Vec::new();
-    if med < 0.010 {
+    if med < crate::results::limits::MIN_RELIABLE_SAMPLE_S {
         warnings.push("samples under 10 ms: timer and scheduling noise dominate; raise width/height".to_string());
     }
     if s.len() >= 3 && s[0] > 1.5 * median(&s[1..]) {
