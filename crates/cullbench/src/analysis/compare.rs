@@ -347,13 +347,9 @@ pub fn compare_dirs_report(base: &Path, new: &Path, tol: f64) -> Result<CompareR
     } else {
         None
     };
-    let timing_not_judged = timing_not_judged.or_else(|| {
-        [na, nb]
-            .iter()
-            .flatten()
-            .any(|n| !n.stable)
-            .then(|| "a run's machine was unstable (its A/A control's interval excludes 1)".to_string())
-    });
+    // A run marked unstable (its A/A control's interval excludes 1) is still judged, but only
+    // through its wider noise floor: withholding every verdict made 5-round runs on a busy
+    // machine useless (3 of 8 were marked), and the floor already carries the instability.
     // A change smaller than either run's noise floor (the A/A control's spread) cannot be told
     // from the machine's noise: the minimum effect is the tolerance or the wider noise floor.
     let floor = [na, nb].iter().flatten().map(|n| n.half_width_pct() / 100.0).fold(0.0, f64::max);

@@ -7,9 +7,9 @@
 //! Timing verdicts are decided from each cell's 95 % interval, not its median, three ways: a test
 //! passes when the whole interval is on its side of the threshold, fails when the whole interval
 //! is on the other side, and is undecided when the interval straddles it. A claim with an
-//! undecided test, too few samples, or a run whose A/A control failed is *inconclusive* and says
-//! why; so a busy machine widens intervals into "inconclusive" instead of flipping "holds" into
-//! "does not hold". Image verdicts are exact.
+//! undecided test or too few samples is *inconclusive* and says why (a run whose A/A control
+//! failed is named in the evidence); so a busy machine widens intervals into "inconclusive"
+//! instead of flipping "holds" into "does not hold". Image verdicts are exact.
 
 use super::cost_model::cost_model_md;
 use super::distinct;
@@ -74,7 +74,8 @@ fn below(lo: f64, hi: f64, limit: f64) -> Tri {
 pub struct Conditions {
     /// A `--quick` run: verdicts say they are unsure.
     pub quick: bool,
-    /// The A/A control's interval excludes 1: timing verdicts are inconclusive.
+    /// The A/A control's interval excludes 1: timing verdicts say so (their intervals, and claim
+    /// 6's noise floor, already carry the instability).
     pub unstable: bool,
     /// The noise floor's half-width as a fraction (0.05: the A/A control's interval is +-5 %);
     /// claim 6, which has no interval of its own, is judged on deviations widened by it.
@@ -187,13 +188,11 @@ pub fn claims(rows: &[SummaryRow], c: &Conditions) -> Vec<Claim> {
                 why: String::new(),
             });
             if d.timed && j.verdict != Verdict::NotEvaluated {
-                let reason = if (fewest as usize) < MIN_SAMPLES {
-                    Some(format!("too few samples ({fewest} repetitions; {MIN_SAMPLES} at least) to decide"))
-                } else if c.unstable {
-                    Some("the machine was unstable: the A/A control's interval excludes 1".to_string())
-                } else {
-                    None
-                };
+                let reason = ((fewest as usize) < MIN_SAMPLES)
+                    .then(|| format!("too few samples ({fewest} repetitions; {MIN_SAMPLES} at least) to decide"));
+                if c.unstable {
+                    j.evidence += " (machine unstable: the A/A control's interval excludes 1)";
+                }
                 if let Some(reason) = reason {
                     j.verdict = Verdict::Inconclusive;
                     j.why = format!("{reason}. {}", j.why);
@@ -579,11 +578,12 @@ mod tests {
     }
 
     #[test]
-    fn too_few_samples_or_an_unstable_machine_make_timing_claims_inconclusive() {
+    fn too_few_samples_make_timing_claims_inconclusive_and_an_unstable_machine_is_named() {
         let mut fast = cell("a", "angle", Some(30.0), 0.7, (0.65, 0.75), 12);
         let lossy = cell("a", "distance", None, 0.43, (0.42, 0.44), 3);
         let unstable = Conditions { unstable: true, ..Conditions::default() };
-        assert_eq!(verdict_in(std::slice::from_ref(&fast), 1, &unstable), Verdict::Inconclusive);
+        let c = &claims(std::slice::from_ref(&fast), &unstable)[0];
+        assert!(c.evidence.contains("machine unstable"), "{}", c.evidence);
         // The image claim does not rest on timings.
         assert_eq!(verdict_in(std::slice::from_ref(&lossy), 5, &unstable), Verdict::DoesNotHold);
         fast.repetitions = 2;
