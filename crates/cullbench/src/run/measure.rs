@@ -53,9 +53,12 @@ pub fn control_label(reference: &str) -> String {
 
 /// The relative half-width of the 95 % interval of `median(cell) / median(reference)`.
 pub fn relative_half_width(reference: &[f64], cell: &[f64]) -> f64 {
-    let (lo, hi) = ratio_ci(reference, cell);
-    let r = median(cell) / median(reference);
-    (hi - lo) / 2.0 / r
+    half_width_of(ratio_ci(reference, cell), median(cell) / median(reference))
+}
+
+/// The relative half-width of an interval `(lo, hi)` around `ratio`.
+pub fn half_width_of((lo, hi): (f64, f64), ratio: f64) -> f64 {
+    (hi - lo) / 2.0 / ratio
 }
 
 /// Whether every cell (and the control) is within the precision target.

@@ -2,7 +2,7 @@
 //! reference, measurement warnings, the paper's figures, and the cell's PNGs (render, difference
 //! heatmap when it differs, per-pixel test heatmap) written into the run folder.
 
-use super::measure::{Group, Measured, relative_half_width};
+use super::measure::{Group, Measured, half_width_of};
 use crate::analysis::image_diff::{self, ImageDiff};
 use crate::analysis::timing::{mad, median, ratio_ci};
 use crate::config::paper::PaperFigures;
@@ -86,6 +86,7 @@ pub fn summarise(
         let s = &m.samples[k];
         let med = median(s);
         let (ci_lo, ci_hi) = ratio_ci(&m.samples[rk], s);
+        let ratio = med / median(&m.samples[rk]);
         let warnings = timing_warnings(s);
         for w in &warnings {
             g.progress.warn(&format!("{slug} {label}: {w}"));
@@ -113,13 +114,13 @@ pub fn summarise(
             height: exp.height,
             threads: g.renderer.threads(),
             repetitions: s.len() as u32,
-            precision_reached: (rk != k).then(|| relative_half_width(&m.samples[rk], s)),
+            precision_reached: (rk != k).then(|| half_width_of((ci_lo, ci_hi), ratio)),
             warmup: exp.warmup,
             time_median_s: med,
             time_min_s: s.iter().copied().fold(f64::INFINITY, f64::min),
             time_max_s: s.iter().copied().fold(0.0, f64::max),
             time_mad_s: mad(s),
-            ratio_vs_ref: med / median(&m.samples[rk]),
+            ratio_vs_ref: ratio,
             ratio_ci_low: ci_lo,
             ratio_ci_high: ci_hi,
             preprocess_s: m.preps[k].1,
