@@ -1,4 +1,6 @@
-//! Records the compiler version and profile for run manifests.
+//! Records the compiler version, profile and build commit (`../tracer/build_git.rs`) for run manifests.
+include!("../tracer/build_git.rs");
+
 fn main() {
     let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
     let version = std::process::Command::new(rustc)
@@ -9,5 +11,5 @@ fn main() {
         .unwrap_or_else(|| "unknown".into());
     println!("cargo:rustc-env=CULLBENCH_RUSTC_VERSION={}", version.trim());
     println!("cargo:rustc-env=CULLBENCH_PROFILE={}", std::env::var("PROFILE").unwrap_or_default());
-    println!("cargo:rerun-if-changed=build.rs");
+    emit_git_info("CULLBENCH");
 }

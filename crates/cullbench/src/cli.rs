@@ -38,6 +38,15 @@ pub enum Command {
     Report(ReportArgs),
     /// Compare two run folders cell by cell: counters, images, speedup ratios.
     Compare(CompareArgs),
+    /// Print the version and the commit this binary was built from (`--json` for scripts).
+    Version(VersionArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct VersionArgs {
+    /// One JSON object: version, commit, dirty, tracer_commit, tracer_dirty, rustc, profile.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args, Debug)]

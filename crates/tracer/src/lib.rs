@@ -44,6 +44,16 @@ pub mod shapes;
 pub mod simd;
 pub mod triangle;
 
+/// The commit this crate was built from (`git rev-parse HEAD` at build time; `unknown` outside a
+/// git checkout), embedded by `build.rs`.
+pub const BUILD_COMMIT: &str = env!("TRACER_BUILD_COMMIT");
+/// Whether the sources this crate was built from differed from [`BUILD_COMMIT`].
+pub const BUILD_DIRTY: bool = const_str_is_true(env!("TRACER_BUILD_DIRTY"));
+
+const fn const_str_is_true(s: &str) -> bool {
+    matches!(s.as_bytes(), b"true")
+}
+
 pub use camera::Camera;
 pub use counters::Counters;
 pub use cull::{AngleForm, CullMode};

@@ -9,6 +9,7 @@ pub mod render;
 pub mod report;
 pub mod run;
 pub mod stats;
+pub mod version;
 
 use crate::cli::{Cli, Command};
 use anyhow::Result;
@@ -33,5 +34,6 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
             let tol = if a.no_timing { f64::INFINITY } else { a.time_tolerance };
             compare::run(&a.baseline, &a.new, tol, &a.format)
         }
+        Command::Version(a) => version::run(a.json),
     }
 }

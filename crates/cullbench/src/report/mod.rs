@@ -58,11 +58,16 @@ fn measurement_md(m: &Manifest) -> String {
 
 fn manifest_md(m: &Manifest) -> String {
     let table = format!(
-        "| | |\n|---|---|\n| commit | `{}`{} |\n| cullbench | {} ({} build, target features {}) |\n| rustc | {} \
+        "| | |\n|---|---|\n| commit (the binary's build) | `{}`{}{} |\n| cullbench | {} ({} build, target features {}) |\n| rustc | {} \
          |\n| CPU | {} ({} cores, {} threads used) |\n| experiment | `{}` (sha256 `{}`) |\n| command | `{}` |\n| \
          started / finished | {} / {} |\n",
         m.commit,
         if m.dirty { " (dirty)" } else { "" },
+        if !m.checkout_head.is_empty() && m.checkout_head != m.commit {
+            format!("; ran in a checkout at `{}`", m.checkout_head)
+        } else {
+            String::new()
+        },
         m.cullbench_version,
         m.profile,
         m.target_features.join(", "),

@@ -9,8 +9,15 @@ use std::path::Path;
 #[derive(Clone, Debug, Serialize, Deserialize, Default)]
 pub struct Manifest {
     pub cullbench_version: String,
+    /// The commit the binary was built from (embedded at compile time, see `results::build`).
+    /// Runs made before that recorded the checkout's HEAD here instead.
     pub commit: String,
+    /// The binary's sources differed from `commit` (or its two crates came from different commits).
     pub dirty: bool,
+    /// `git rev-parse HEAD` of the folder the command ran in: only that, which need not be the
+    /// binary's commit (empty outside a checkout and in runs made before it was recorded).
+    #[serde(default)]
+    pub checkout_head: String,
     pub rustc: String,
     pub profile: String,
     pub target_features: Vec<String>,

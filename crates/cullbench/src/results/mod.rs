@@ -4,6 +4,7 @@
 //! the tracer.
 
 pub mod atomic;
+pub mod build;
 pub mod folders;
 pub mod input;
 pub mod labels;
@@ -12,6 +13,7 @@ pub mod manifest;
 pub mod rows;
 
 pub use atomic::write_atomic;
+pub use build::BuildInfo;
 pub use folders::{read_csv, write_csv};
 pub use manifest::Manifest;
 pub use rows::{RawRow, SummaryRow};

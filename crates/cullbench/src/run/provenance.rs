@@ -1,8 +1,8 @@
 //! The machine and build facts a run records in its manifest (everything but the experiment's
 //! own fields).
 
-use crate::results::Manifest;
 use crate::results::manifest::Fingerprint;
+use crate::results::{BuildInfo, Manifest};
 use std::process::Command;
 use std::time::SystemTime;
 
@@ -31,11 +31,13 @@ pub fn machine() -> Manifest {
     }
     feat!("sse2", "sse4.1", "sse4.2", "avx", "avx2", "fma", "avx512f");
     let fingerprint = fingerprint(&cpu_model, &target_features);
+    let build = BuildInfo::this();
     Manifest {
         fingerprint,
         cullbench_version: env!("CARGO_PKG_VERSION").into(),
-        commit: git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into()),
-        dirty: git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty()),
+        commit: build.commit.clone(),
+        dirty: build.any_dirty(),
+        checkout_head: git(&["rev-parse", "HEAD"]).unwrap_or_default(),
         rustc: env!("CULLBENCH_RUSTC_VERSION").into(),
         profile: env!("CULLBENCH_PROFILE").into(),
         target_features,
