@@ -40,6 +40,99 @@ pub enum Command {
     Compare(CompareArgs),
     /// Print the version and the commit this binary was built from (`--json` for scripts).
     Version(VersionArgs),
+    /// Regression tracking over commits: run an experiment at each commit, a dashboard, bisect.
+    #[command(subcommand)]
+    History(HistoryCommand),
+}
+
+#[derive(Subcommand, Debug)]
+pub enum HistoryCommand {
+    /// Build each commit in its own worktree and run the current checkout's experiment files with
+    /// its binary; keep the run folders in the store (skips stored commits, resumes interrupted ones).
+    Run(HistoryRunArgs),
+    /// Write the dashboard (SITE/index.html, self-contained) and SITE/history.csv from a store.
+    Report(HistoryReportArgs),
+    /// Find the first commit where one cell's ratio (or time) changed, re-measuring where unsure.
+    Bisect(HistoryBisectArgs),
+    /// One task of a `history run` on an engine (used by the generated task script).
+    #[command(hide = true)]
+    Task(HistoryTaskArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct EngineArgs {
+    /// Where the tasks run: local (here, one after another), parallel (GNU parallel) or slurm
+    /// (a Slurm job array, `sbatch --wait`).
+    #[arg(long, default_value = "local")]
+    pub engine: String,
+    /// Tasks at once on parallel or slurm (tasks that share a machine disturb each other's times).
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct HistoryRunArgs {
+    /// Experiment files (of the current checkout), each run with every commit's binary.
+    #[arg(required = true)]
+    pub experiments: Vec<PathBuf>,
+    /// A range (`A..B`) or revisions separated by commas.
+    #[arg(long)]
+    pub commits: String,
+    /// The store folder.
+    #[arg(long)]
+    pub store: PathBuf,
+    /// Run the experiments with --quick.
+    #[arg(long)]
+    pub quick: bool,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct HistoryTaskArgs {
+    #[arg(long)]
+    pub store: PathBuf,
+    #[arg(long)]
+    pub plan: PathBuf,
+    #[arg(long)]
+    pub index: usize,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct HistoryReportArgs {
+    /// The store folder.
+    #[arg(long)]
+    pub store: PathBuf,
+    /// Where the site goes (index.html, history.csv).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct HistoryBisectArgs {
+    /// The experiment file (of the current checkout).
+    pub experiment: PathBuf,
+    /// A commit where the cell is as it used to be.
+    #[arg(long)]
+    pub good: String,
+    /// A later commit where it changed.
+    #[arg(long)]
+    pub bad: String,
+    /// The cell: MESH/MODE, as in summary.csv (`mesh-11002/distance-simd`).
+    #[arg(long)]
+    pub cell: String,
+    /// ratio (the cell's time over its reference's, in the same run) or time.
+    #[arg(long, default_value = "ratio")]
+    pub metric: String,
+    /// The store folder (builds and runs are kept and reused).
+    #[arg(long)]
+    pub store: PathBuf,
+    /// Stop when the posterior probability of the answer reaches this.
+    #[arg(long, default_value_t = 0.95)]
+    pub confidence: f64,
+    /// At most this many extra measurement rounds per commit where the evidence is weak.
+    #[arg(long, default_value_t = 3)]
+    pub max_rounds: usize,
 }
 
 #[derive(clap::Args, Debug)]

@@ -18,6 +18,7 @@ pub mod analysis;
 pub mod cli;
 pub mod commands;
 pub mod config;
+pub mod history;
 pub mod mesh;
 pub mod report;
 pub mod results;

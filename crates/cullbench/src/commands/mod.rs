@@ -3,6 +3,7 @@
 //! (0 ok, 1 ran and found a difference, 2 error).
 
 pub mod compare;
+pub mod history;
 pub mod merge;
 pub mod meshgen;
 pub mod render;
@@ -35,5 +36,6 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
             compare::run(&a.baseline, &a.new, tol, &a.format)
         }
         Command::Version(a) => version::run(a.json),
+        Command::History(h) => history::run(h),
     }
 }

@@ -9,7 +9,7 @@ pub fn run(json: bool) -> Result<ExitCode> {
     if json {
         println!("{}", serde_json::to_string(&b)?);
     } else {
-        println!("cullbench {}\nrustc {}, {} build", b.describe(), b.rustc, b.profile);
+        println!("cullbench {}\n{}, {} build", b.describe(), b.rustc, b.profile);
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -11,6 +11,7 @@
 //!    already in summary.csv.
 
 pub mod cost_model;
+pub mod engine;
 pub mod folder;
 pub mod measure;
 pub mod plan;

@@ -1,0 +1,133 @@
+//! One commit's binary: built in its own worktree into the store's shared target folder, and
+//! proven to be that commit's build before anything runs it.
+//!
+//! A target folder shared between worktrees judges the local crates' freshness by file times
+//! and can hand back another commit's build (two worktrees made at once, built one after the
+//! other, gave byte-identical binaries). So each build first removes both local crates'
+//! artefacts (`cargo clean -p tracer -p cullbench`), which leaves the dependencies' builds to
+//! share, and afterwards checks the binary: newer than the build's start, and, for commits that
+//! embed their build commit (`cullbench version --json`), naming this commit, clean, for both
+//! crates. A binary that names another commit is a failed build, never run.
+
+use super::store::{BuildRecord, BuildStatus, Proof, Store, sha256_file};
+use super::{Commit, git};
+use crate::results::BuildInfo;
+use anyhow::{Context, Result};
+use std::path::Path;
+use std::process::Command;
+use std::time::{Instant, SystemTime};
+
+/// The end of a command's output, for a record's message.
+fn tail(bytes: &[u8], lines: usize) -> String {
+    let s = String::from_utf8_lossy(bytes);
+    let v: Vec<&str> = s.lines().collect();
+    v[v.len().saturating_sub(lines)..].join("\n")
+}
+
+fn cargo(worktree: &Path, target: &Path, args: &[&str]) -> Result<std::process::Output> {
+    Command::new("cargo")
+        .current_dir(worktree)
+        .args(args)
+        .arg("--target-dir")
+        .arg(target)
+        .env_remove("CARGO_TARGET_DIR")
+        .env_remove("CARGO_BUILD_TARGET_DIR")
+        .output()
+        .context("cannot start cargo")
+}
+
+/// What `cullbench version --json` of `binary` says, or `None` for a binary that predates it.
+pub fn build_info(binary: &Path) -> Option<BuildInfo> {
+    let o = Command::new(binary).args(["version", "--json"]).output().ok()?;
+    o.status.success().then(|| serde_json::from_slice(&o.stdout).ok()).flatten()
+}
+
+/// The commit's binary in the store: an earlier build when its record says built and the
+/// binary is unchanged, else a new build. A commit that does not build is recorded as such.
+pub fn ensure_built(store: &Store, repo: &Path, commit: &Commit) -> Result<BuildRecord> {
+    if let Some(r) = store.build_record(&commit.id)? {
+        let intact = r.status == BuildStatus::BuildFailed
+            || sha256_file(&store.binary(&commit.id)).is_ok_and(|h| h == r.binary_sha256);
+        if intact {
+            return Ok(r);
+        }
+    }
+    let start = Instant::now();
+    let mut record = build(store, repo, commit)?;
+    record.seconds = start.elapsed().as_secs_f64();
+    store.save_build(&record)?;
+    Ok(record)
+}
+
+fn failed(commit: &Commit, message: String) -> BuildRecord {
+    BuildRecord {
+        commit: commit.clone(),
+        status: BuildStatus::BuildFailed,
+        proof: None,
+        build_info: None,
+        binary_sha256: String::new(),
+        seconds: 0.0,
+        message,
+    }
+}
+
+fn build(store: &Store, repo: &Path, commit: &Commit) -> Result<BuildRecord> {
+    let wt = store.worktree(&commit.id);
+    let target = store.target_dir();
+    if wt.exists() {
+        let _ = git(repo, &["worktree", "remove", "--force", &wt.to_string_lossy()]);
+        let _ = std::fs::remove_dir_all(&wt);
+    }
+    let _ = git(repo, &["worktree", "prune"]);
+    std::fs::create_dir_all(wt.parent().unwrap_or(&wt)).with_context(|| format!("{}: cannot create", wt.display()))?;
+    git(repo, &["worktree", "add", "--detach", "--force", &wt.to_string_lossy(), &commit.id])
+        .with_context(|| format!("commit {}: cannot make its worktree", commit.short()))?;
+    let result = build_in(store, &wt, &target, commit);
+    let _ = git(repo, &["worktree", "remove", "--force", &wt.to_string_lossy()]);
+    let _ = std::fs::remove_dir_all(&wt);
+    result
+}
+
+fn build_in(store: &Store, wt: &Path, target: &Path, commit: &Commit) -> Result<BuildRecord> {
+    let head = git(wt, &["rev-parse", "HEAD"])?;
+    if head != commit.id {
+        return Ok(failed(commit, format!("the worktree is at {head}, not {}", commit.id)));
+    }
+    let clean = cargo(wt, target, &["clean", "--release", "-p", "tracer", "-p", "cullbench"])?;
+    if !clean.status.success() {
+        return Ok(failed(commit, format!("cargo clean -p failed:\n{}", tail(&clean.stderr, 20))));
+    }
+    let started = SystemTime::now();
+    let out = cargo(wt, target, &["build", "--release", "-p", "cullbench", "--bin", "cullbench"])?;
+    if !out.status.success() {
+        return Ok(failed(commit, format!("cargo build failed:\n{}", tail(&out.stderr, 20))));
+    }
+    let built = target.join("release").join("cullbench");
+    let fresh = std::fs::metadata(&built).and_then(|m| m.modified()).is_ok_and(|t| t >= started);
+    if !fresh {
+        return Ok(failed(commit, format!("{} is older than the build: not this commit's binary", built.display())));
+    }
+    let info = build_info(&built);
+    let proof = match &info {
+        Some(b) if b.is_clean_build_of(&commit.id) => Proof::Embedded,
+        Some(b) => {
+            let msg = format!("the binary says it is {}, not a clean build of {}", b.describe(), commit.id);
+            return Ok(failed(commit, msg));
+        }
+        None => Proof::CleanRebuild,
+    };
+    let dest = store.binary(&commit.id);
+    std::fs::create_dir_all(store.commit_dir(&commit.id))?;
+    let tmp = dest.with_extension("tmp");
+    std::fs::copy(&built, &tmp).with_context(|| format!("{}: cannot copy the binary", tmp.display()))?;
+    std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
+    Ok(BuildRecord {
+        commit: commit.clone(),
+        status: BuildStatus::Built,
+        proof: Some(proof),
+        build_info: info,
+        binary_sha256: sha256_file(&dest)?,
+        seconds: 0.0,
+        message: String::new(),
+    })
+}
