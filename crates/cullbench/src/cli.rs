@@ -84,6 +84,11 @@ pub struct HistoryRunArgs {
     /// Run the experiments with --quick.
     #[arg(long)]
     pub quick: bool,
+    /// The cargo target folder the builds share (default STORE/.build/target). Each build
+    /// removes the two local crates' artefacts first, so another checkout's target folder only
+    /// lends its dependencies.
+    #[arg(long)]
+    pub target_dir: Option<PathBuf>,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -184,6 +189,12 @@ pub struct RunArgs {
     /// Run every N-th mesh, starting with the K-th (all modes of a mesh stay on one machine).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
+    /// Split the run into N shards (by mesh), one task each on --engine, then merge them into
+    /// --out (the shards' folders go to OUT.shards/ and are removed after the merge).
+    #[arg(long, value_name = "N", conflicts_with_all = ["shard", "resume", "overwrite", "baseline"])]
+    pub shards: Option<usize>,
+    #[command(flatten)]
+    pub engine: EngineArgs,
     /// After the run, compare it with this run folder (as `cullbench compare`).
     #[arg(long)]
     pub baseline: Option<PathBuf>,

@@ -12,8 +12,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The layers of `cullbench`, top first; a module may use only modules of a later (lower) entry.
-const LAYERS: [&[&str]; 7] =
-    [&["commands"], &["cli"], &["run", "report"], &["config", "analysis"], &["mesh"], &["results"], &[]];
+const LAYERS: [&[&str]; 8] =
+    [&["commands"], &["cli"], &["history"], &["run", "report"], &["config", "analysis"], &["mesh"], &["results"], &[]];
 
 fn rs_files(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();

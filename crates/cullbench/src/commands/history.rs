@@ -1,6 +1,6 @@
 //! `cullbench history run | report | bisect | task` (see `history`).
 
-use crate::cli::{EngineArgs, HistoryCommand, HistoryRunArgs, HistoryTaskArgs};
+use crate::cli::{EngineArgs, HistoryBisectArgs, HistoryCommand, HistoryReportArgs, HistoryRunArgs, HistoryTaskArgs};
 use crate::history::execute::{self, ExperimentFile, Plan};
 use crate::history::store::{BuildStatus, Store};
 use crate::history::{self, build};
@@ -14,7 +14,8 @@ pub fn run(cmd: HistoryCommand) -> Result<ExitCode> {
     match cmd {
         HistoryCommand::Run(a) => history_run(&a),
         HistoryCommand::Task(a) => task(&a),
-        HistoryCommand::Report(_) | HistoryCommand::Bisect(_) => bail!("not built yet"),
+        HistoryCommand::Report(a) => report(&a),
+        HistoryCommand::Bisect(a) => bisect(&a),
     }
 }
 
@@ -44,7 +45,10 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
     let experiments = a.experiments.iter().map(|p| ExperimentFile::open(p)).collect::<Result<Vec<_>>>()?;
     let repo = repo()?;
     let commits = history::commits(&repo, &a.commits)?;
-    let store = open_store(&a.store)?;
+    let mut store = open_store(&a.store)?;
+    if let Some(t) = &a.target_dir {
+        store.target = std::path::absolute(t).with_context(|| format!("--target-dir {}", t.display()))?;
+    }
     let t0 = std::time::Instant::now();
     let (mut built, mut failed) = (0, 0);
     for (i, c) in commits.iter().enumerate() {
@@ -59,7 +63,13 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
                 format!("does not build: {}", r.message.lines().last().unwrap_or(""))
             }
         };
-        eprintln!("[{}/{}] {} {}: {what}", i + 1, commits.len(), c.short(), c.subject.chars().take(60).collect::<String>());
+        eprintln!(
+            "[{}/{}] {} {}: {what}",
+            i + 1,
+            commits.len(),
+            c.short(),
+            c.subject.chars().take(60).collect::<String>()
+        );
     }
     let plan = Plan {
         commits: commits.iter().map(|c| c.id.clone()).collect(),
@@ -71,11 +81,11 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
     let mut ran_failed = 0;
     for c in &commits {
         for e in &experiments {
-            if let Some(r) = store.run_record(&c.id, &e.name)? {
-                if r.status != history::store::RunStatus::Ok {
-                    ran_failed += 1;
-                    eprintln!("{} {}: {:?}: {}", c.short(), e.name, r.status, r.message.lines().last().unwrap_or(""));
-                }
+            if let Some(r) = store.run_record(&c.id, &e.name)?
+                && r.status != history::store::RunStatus::Ok
+            {
+                ran_failed += 1;
+                eprintln!("{} {}: {:?}: {}", c.short(), e.name, r.status, r.message.lines().last().unwrap_or(""));
             }
         }
     }
@@ -94,8 +104,106 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
 fn task(a: &HistoryTaskArgs) -> Result<ExitCode> {
     let text = std::fs::read_to_string(&a.plan).with_context(|| format!("{}: cannot read", a.plan.display()))?;
     let plan: Plan = serde_json::from_str(&text).with_context(|| format!("{}: malformed plan", a.plan.display()))?;
-    let commit = plan.commits.get(a.index).with_context(|| format!("--index {}: the plan has {}", a.index, plan.commits.len()))?;
+    let commit = plan
+        .commits
+        .get(a.index)
+        .with_context(|| format!("--index {}: the plan has {}", a.index, plan.commits.len()))?;
     let store = open_store(&a.store)?;
     execute::run_commit(&store, &plan, commit)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
+    let repo = repo().ok();
+    let machines = crate::history::series::read_store(&a.store, repo.as_deref())?;
+    if machines.iter().all(|m| m.commits.is_empty()) {
+        bail!("{}: no stored commits (run `cullbench history run` first)", a.store.display());
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    let html = crate::history::dashboard::page(&machines, &a.store.display().to_string());
+    crate::results::write_atomic(&a.out.join("index.html"), html.as_bytes())?;
+    crate::history::series::write_csv(&machines, &a.out.join("history.csv"))?;
+    for m in &machines {
+        for s in &m.series {
+            for (metric, cps) in [("ratio", &s.ratio_changes), ("time", &s.time_changes)] {
+                for c in cps {
+                    let p = &m.points[c.index];
+                    println!(
+                        "{}: {}/{} {metric} {} (x{:.3}, 95 % CI {:.3}-{:.3}, p {:.1e}) at {} {}",
+                        s.experiment,
+                        s.mesh,
+                        s.mode,
+                        crate::history::dashboard::describe_factor(c.factor),
+                        c.factor,
+                        c.low,
+                        c.high,
+                        c.p,
+                        &p.commit[..7],
+                        p.subject
+                    );
+                }
+            }
+        }
+    }
+    eprintln!("wrote {} and history.csv", a.out.join("index.html").display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
+    use crate::history::bisect::{Bisect, Metric};
+    let metric = match a.metric.as_str() {
+        "ratio" => Metric::Ratio,
+        "time" => Metric::Time,
+        other => bail!("--metric {other:?}: ratio or time"),
+    };
+    if !(a.confidence > 0.5 && a.confidence < 1.0) {
+        bail!("--confidence {}: must be in (0.5, 1)", a.confidence);
+    }
+    let (mesh, mode) = a.cell.split_once('/').with_context(|| format!("--cell {:?}: MESH/MODE", a.cell))?;
+    let experiment = ExperimentFile::open(&a.experiment)?;
+    let repo = repo()?;
+    let good = history::commits(&repo, &a.good)?.remove(0);
+    let bad = history::commits(&repo, &a.bad)?.remove(0);
+    let mut commits = vec![good.clone()];
+    commits.extend(history::commits(&repo, &format!("{}..{}", good.id, bad.id))?);
+    if commits.last().map(|c| &c.id) != Some(&bad.id) {
+        bail!("--good {} is not an ancestor of --bad {} on its first-parent line", good.short(), bad.short());
+    }
+    let store = open_store(&a.store)?;
+    eprintln!("bisecting {}/{} ({}) over {} commits", mesh, mode, a.metric, commits.len());
+    let b = Bisect {
+        store: &store,
+        repo: &repo,
+        experiment: &experiment,
+        mesh: mesh.into(),
+        mode: mode.into(),
+        metric,
+        confidence: a.confidence,
+        max_rounds: a.max_rounds,
+        log: &|m| eprintln!("{m}"),
+    };
+    let ans = b.run(&commits)?;
+    println!("| commit | subject | runs | {} | P(bad) |\n|---|---|---|---|---|", a.metric);
+    for s in &ans.steps {
+        println!("| `{}` | {} | {} | {:.4} | {:.3} |", s.commit.short(), s.commit.subject, s.runs, s.value, s.p_bad);
+    }
+    println!(
+        "\nfirst commit where {}/{} changed ({}, x{:.3} from good to bad): {} {}\n(last good {}; confidence {:.3}, the \
+         product of {} steps' probabilities{})",
+        mesh,
+        mode,
+        a.metric,
+        ans.factor,
+        ans.first_bad.id,
+        ans.first_bad.subject,
+        ans.last_good.short(),
+        ans.confidence,
+        ans.steps.len(),
+        if ans.skipped.is_empty() {
+            String::new()
+        } else {
+            format!("; skipped {}", ans.skipped.iter().map(|c| c.short().to_string()).collect::<Vec<_>>().join(", "))
+        }
+    );
     Ok(ExitCode::SUCCESS)
 }

@@ -21,6 +21,11 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render(a) => render::run(&a),
         Command::Stats(a) => stats::run(&a),
         Command::Meshgen(a) => meshgen::run(&a),
+        Command::Run(a) if a.shards.is_some() || a.engine.engine != "local" => {
+            let engine = crate::run::engine::Engine::parse(&a.engine.engine, a.engine.jobs)?;
+            let Some(n) = a.shards else { anyhow::bail!("--engine {} needs --shards N", engine.name()) };
+            run::run_sharded(&a.file, a.out, a.quick, n, engine)
+        }
         Command::Run(a) => {
             let tol = if a.no_timing { f64::INFINITY } else { 0.10 };
             let folder = run::Folder { out: a.out, resume: a.resume, overwrite: a.overwrite };

@@ -4,6 +4,7 @@ use crate::config::experiment::Experiment;
 use crate::report::{self, Group};
 use crate::results::folders::{PAPER_EXPERIMENTS, load_cells};
 use crate::results::{Manifest, SummaryRow, write_csv};
+use crate::run::engine::{self, Engine, Outcome, Tasks};
 use crate::run::{self, RunOptions, RunOutcome};
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
@@ -73,6 +74,55 @@ pub fn run(
             Ok(if code != ExitCode::SUCCESS { code } else { cmp })
         }
     }
+}
+
+/// `run --shards N --engine E`: one task per shard (`run FILE --shard K/N --resume`, so a
+/// repeated command after an interruption keeps every finished cell) on the engine, then the
+/// shards merged into `out`, as `cullbench merge` does. Exit 1 when a shard found a corrupted
+/// cell; an error when a shard failed (its log is shown) or the engine could not run.
+pub fn run_sharded(file: &Path, out: Option<PathBuf>, quick: bool, shards: usize, engine: Engine) -> Result<ExitCode> {
+    if shards == 0 || shards > crate::results::limits::MAX_THREADS {
+        bail!("--shards {shards}: must be in [1, {}]", crate::results::limits::MAX_THREADS);
+    }
+    let exp = Experiment::load(file, quick)?;
+    let out = out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
+    if std::fs::read_dir(&out).is_ok_and(|mut d| d.next().is_some()) {
+        bail!("--out {}: holds files; shards merge into a new folder", out.display());
+    }
+    let name = out.file_name().map_or("run".into(), |n| n.to_string_lossy().into_owned());
+    let work = out.with_file_name(format!("{name}.shards"));
+    let file_abs = file.canonicalize().with_context(|| format!("{}: cannot open", file.display()))?;
+    let work_abs = std::path::absolute(&work).with_context(|| format!("{}: bad path", work.display()))?;
+    let mut args =
+        vec!["run".to_string(), file_abs.to_string_lossy().into(), "--shard".into(), format!("{{i}}/{shards}")];
+    args.extend(["--out".into(), work_abs.join("{i}").to_string_lossy().into(), "--resume".into()]);
+    if quick {
+        args.push("--quick".into());
+    }
+    let me = std::env::current_exe().context("cannot find this binary")?;
+    let tasks = Tasks { program: &me, args, first: 1, count: shards, work_dir: &work_abs };
+    eprintln!("cullbench: {}: {shards} shards on {}", exp.name, engine.name());
+    let outcomes = engine::run_tasks(engine, &tasks)?;
+    let mut failed = Vec::new();
+    for (k, o) in outcomes.iter().enumerate() {
+        if !matches!(o, Outcome::Exited(0 | 1)) {
+            failed.push(format!("shard {}/{shards}: {o:?}\n{}", k + 1, engine::log_tail(&work_abs, k + 1, 8)));
+        }
+    }
+    if !failed.is_empty() {
+        bail!(
+            "{} of {shards} shards failed (their finished cells are kept in {}):\n{}",
+            failed.len(),
+            work.display(),
+            failed.join("\n")
+        );
+    }
+    let dirs: Vec<PathBuf> =
+        (1..=shards).map(|k| work_abs.join(k.to_string())).filter(|d| d.join("summary.csv").is_file()).collect();
+    let code = super::merge::run(&dirs, &out)?;
+    std::fs::remove_dir_all(&work).with_context(|| format!("{}: cannot remove", work.display()))?;
+    let corrupted = outcomes.contains(&Outcome::Exited(1));
+    Ok(if corrupted { ExitCode::from(1) } else { code })
 }
 
 fn experiments_dir() -> Result<PathBuf> {

@@ -26,7 +26,8 @@ pub struct ExperimentFile {
 
 impl ExperimentFile {
     pub fn open(path: &Path) -> Result<ExperimentFile> {
-        let path = path.canonicalize().with_context(|| format!("{}: cannot open the experiment file", path.display()))?;
+        let path =
+            path.canonicalize().with_context(|| format!("{}: cannot open the experiment file", path.display()))?;
         let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("").to_string();
         crate::results::labels::check_experiment_name(&name)
             .map_err(|e| anyhow::anyhow!("{}: the file name: {e}", path.display()))?;
@@ -121,7 +122,35 @@ fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, 
     store.save_run(&rec)
 }
 
-fn invoke(bin: &Path, exp: &ExperimentFile, dir: &Path, quick: bool, resume: bool, cwd: &Path) -> Result<std::process::Output> {
+/// One more measurement of `exp` with `commit`'s (built) binary, for `history bisect`: a run
+/// folder `<commit>/bisect/<experiment>-<round>/`, kept (so an interrupted bisect reuses it).
+/// `None` when the binary cannot run it.
+pub fn extra_round(store: &Store, commit: &str, exp: &ExperimentFile, round: usize) -> Result<Option<PathBuf>> {
+    let dir = store.commit_dir(commit).join("bisect").join(format!("{}-{round}", exp.name));
+    let done = dir.join(".complete");
+    if done.is_file() {
+        return Ok(Some(dir));
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).with_context(|| format!("{}: cannot remove", dir.display()))?;
+    }
+    std::fs::create_dir_all(dir.parent().unwrap_or(&dir))?;
+    let o = invoke(&store.binary(commit), exp, &dir, false, false, &store.commit_dir(commit))?;
+    if !(matches!(o.status.code(), Some(0 | 1)) && dir.join("summary.csv").is_file()) {
+        return Ok(None);
+    }
+    std::fs::write(&done, exp.sha256.as_bytes())?;
+    Ok(Some(dir))
+}
+
+fn invoke(
+    bin: &Path,
+    exp: &ExperimentFile,
+    dir: &Path,
+    quick: bool,
+    resume: bool,
+    cwd: &Path,
+) -> Result<std::process::Output> {
     let mut c = Command::new(bin);
     c.current_dir(cwd).arg("run").arg(&exp.path).arg("--out").arg(dir);
     if quick {
@@ -135,12 +164,19 @@ fn invoke(bin: &Path, exp: &ExperimentFile, dir: &Path, quick: bool, resume: boo
 
 /// Runs `plan` on `engine`: here, one commit after the other, or one task per commit through
 /// `self_exe history task`. Returns the commits whose task did not finish (engine trouble).
-pub fn run_plan(store: &Store, plan: &Plan, engine: Engine, self_exe: &Path, progress: &dyn Fn(&str)) -> Result<Vec<String>> {
+pub fn run_plan(
+    store: &Store,
+    plan: &Plan,
+    engine: Engine,
+    self_exe: &Path,
+    progress: &dyn Fn(&str),
+) -> Result<Vec<String>> {
     let todo: Vec<&String> = plan
         .commits
         .iter()
         .filter(|c| plan.experiments.iter().any(|e| !is_stored(store, c, e).unwrap_or(false)))
         .collect();
+    progress(&format!("{} commits to run on {}", todo.len(), engine.name()));
     if engine == Engine::Local {
         for (i, c) in todo.iter().enumerate() {
             progress(&format!("[{}/{}] running {}", i + 1, todo.len(), &c[..7.min(c.len())]));
@@ -153,7 +189,6 @@ pub fn run_plan(store: &Store, plan: &Plan, engine: Engine, self_exe: &Path, pro
     std::fs::create_dir_all(&work)?;
     let plan_path = work.join("plan.json");
     crate::results::write_atomic(&plan_path, serde_json::to_string_pretty(&sub)?.as_bytes())?;
-    progress(&format!("{} commits to run on {}", sub.commits.len(), engine.name()));
     if sub.commits.is_empty() {
         return Ok(Vec::new());
     }

@@ -7,10 +7,13 @@
 //!   points of each cell's series (`analysis::changepoint`);
 //! - `bisect`: the first commit where one cell changed, re-measured where the evidence is weak.
 //!
-//! The dashboard page is drawn by `report::dashboard` from `series`' rows.
+//! - `dashboard`: the static page of the series (with `report::html`, shared with REPORT.html).
 
+pub mod bisect;
 pub mod build;
+pub mod dashboard;
 pub mod execute;
+pub mod series;
 pub mod store;
 
 use anyhow::{Context, Result, bail};

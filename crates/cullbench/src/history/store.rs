@@ -78,6 +78,8 @@ pub struct RunRecord {
 pub struct Store {
     pub root: PathBuf,
     pub fingerprint: Fingerprint,
+    /// The cargo target folder the builds share (default `STORE/.build/target`).
+    pub target: PathBuf,
 }
 
 pub fn sha256_file(p: &Path) -> Result<String> {
@@ -105,8 +107,9 @@ impl Store {
     /// Opens (creating) the store for this machine: `fingerprint` is this machine's, with
     /// `build` describing how `history run` builds.
     pub fn open(root: &Path, fingerprint: Fingerprint) -> Result<Store> {
-        let s = Store { root: root.to_path_buf(), fingerprint };
-        std::fs::create_dir_all(s.machine_dir()).with_context(|| format!("{}: cannot create the store", root.display()))?;
+        let s = Store { root: root.to_path_buf(), fingerprint, target: root.join(".build").join("target") };
+        std::fs::create_dir_all(s.machine_dir())
+            .with_context(|| format!("{}: cannot create the store", root.display()))?;
         write_atomic(&s.machine_dir().join("fingerprint.toml"), toml::to_string(&s.fingerprint)?.as_bytes())?;
         Ok(s)
     }
@@ -124,7 +127,7 @@ impl Store {
         self.commit_dir(commit).join(experiment)
     }
     pub fn target_dir(&self) -> PathBuf {
-        self.root.join(".build").join("target")
+        self.target.clone()
     }
     pub fn worktree(&self, commit: &str) -> PathBuf {
         self.root.join(".build").join("worktrees").join(commit)
@@ -163,7 +166,7 @@ pub fn machines(root: &Path) -> Result<Vec<(PathBuf, Fingerprint)>> {
 pub fn stored_builds(machine_dir: &Path) -> Result<Vec<BuildRecord>> {
     let mut out = Vec::new();
     let rd = std::fs::read_dir(machine_dir).with_context(|| format!("{}: cannot read", machine_dir.display()))?;
-    for e in rd.flatten() {
+    for e in rd.flatten().filter(|e| e.path().is_dir()) {
         if let Some(r) = read_json::<BuildRecord>(&e.path().join("build.json"))? {
             out.push(r);
         }

@@ -7,6 +7,7 @@
 pub mod claims;
 pub mod compare;
 pub mod cost_model;
+pub mod html;
 pub mod plots;
 pub mod tables;
 
@@ -58,7 +59,8 @@ fn measurement_md(m: &Manifest) -> String {
 
 fn manifest_md(m: &Manifest) -> String {
     let table = format!(
-        "| | |\n|---|---|\n| commit (the binary's build) | `{}`{}{} |\n| cullbench | {} ({} build, target features {}) |\n| rustc | {} \
+        "| | |\n|---|---|\n| commit (the binary's build) | `{}`{}{} |\n| cullbench | {} ({} build, target \
+         features {}) |\n| rustc | {} \
          |\n| CPU | {} ({} cores, {} threads used) |\n| experiment | `{}` (sha256 `{}`) |\n| command | `{}` |\n| \
          started / finished | {} / {} |\n",
         m.commit,

@@ -72,12 +72,14 @@ fn quote(s: &str) -> String {
 
 fn script(t: &Tasks) -> String {
     let word = |a: &str| a.split("{i}").map(quote).collect::<Vec<_>>().join("\"$i\"");
-    let cmd: Vec<String> = std::iter::once(quote(&t.program.to_string_lossy())).chain(t.args.iter().map(|a| word(a))).collect();
+    let cmd: Vec<String> =
+        std::iter::once(quote(&t.program.to_string_lossy())).chain(t.args.iter().map(|a| word(a))).collect();
     let dir = quote(&t.work_dir.to_string_lossy());
     format!(
         "#!/bin/sh\n# Written by cullbench (run/engine.rs): one task of {count}.\ni=\"${{1:-$SLURM_ARRAY_TASK_ID}}\"\n\
          [ -n \"$i\" ] || {{ echo 'task.sh: no task index' >&2; exit 2; }}\n\
-         rm -f {dir}/task-\"$i\".rc\n{cmd} > {dir}/task-\"$i\".log 2>&1\nrc=$?\necho $rc > {dir}/task-\"$i\".rc\nexit $rc\n",
+         rm -f {dir}/task-\"$i\".rc\n{cmd} > {dir}/task-\"$i\".log 2>&1\nrc=$?\n\
+         echo $rc > {dir}/task-\"$i\".rc\nexit $rc\n",
         count = t.count,
         cmd = cmd.join(" "),
     )
@@ -85,7 +87,10 @@ fn script(t: &Tasks) -> String {
 
 fn tool(name: &str, args: &[String]) -> Result<std::process::ExitStatus> {
     Command::new(name).args(args).status().with_context(|| {
-        format!("cannot start `{name}` (is it installed? Debian: {})", if name == "parallel" { "parallel" } else { "slurm-wlm" })
+        format!(
+            "cannot start `{name}` (is it installed? Debian: {})",
+            if name == "parallel" { "parallel" } else { "slurm-wlm" }
+        )
     })
 }
 
@@ -107,7 +112,8 @@ pub fn run_tasks(engine: Engine, t: &Tasks) -> Result<Vec<Outcome>> {
             }
         }
         Engine::Parallel { jobs } => {
-            let mut args = vec!["--will-cite".into(), "--jobs".into(), jobs.to_string(), "sh".into(), sp.clone(), ":::".into()];
+            let mut args =
+                vec!["--will-cite".into(), "--jobs".into(), jobs.to_string(), "sh".into(), sp.clone(), ":::".into()];
             args.extend(indices.iter().cloned());
             // parallel's exit status counts failed tasks; each task's own status is in its .rc.
             tool("parallel", &args)?;

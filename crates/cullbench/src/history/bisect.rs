@@ -1,0 +1,319 @@
+//! `history bisect`: the first commit between a good and a bad one where one cell's ratio (or
+//! time) changed, on a noisy machine.
+//!
+//! Each commit's measurements are runs of the experiment with its binary (the first is the
+//! store's `history run` folder, reused when present; more go to `<commit>/bisect/`). A run
+//! gives one value, the mean over its repetitions of the log ratio (each repetition's cell time
+//! over its reference's, timed back to back) or of the log time, with its standard error.
+//! Commits are compared by their mean value over runs with a variance that includes the
+//! between-run noise tau^2 (estimated from every commit measured twice or more, floored at 1 %),
+//! because one run's repetitions share the machine's state and understate it.
+//!
+//! A commit is classified as good or bad by the posterior probability of the two levels (the good
+//! and the bad endpoint's means, equal priors, Gaussian likelihoods). While that probability is
+//! below the asked confidence, the commit and both endpoints are measured again, interleaved
+//! (good, commit, bad: so a slow spell of the machine hits all three), up to `max_rounds`. The
+//! search then halves the range as git bisect does, skipping commits that do not build or run;
+//! the answer's confidence is the product of its steps' probabilities (all of them right).
+
+use super::Commit;
+use super::build::ensure_built;
+use super::execute::{self, ExperimentFile, Plan};
+use super::store::{BuildStatus, RunStatus, Store};
+use anyhow::{Context, Result, bail};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What is compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Metric {
+    Ratio,
+    Time,
+}
+
+/// One run's value: the mean log and its standard error.
+#[derive(Clone, Copy, Debug)]
+pub struct RunValue {
+    pub mean: f64,
+    pub se: f64,
+}
+
+/// The between-run noise floor (log units).
+const MIN_TAU: f64 = 0.01;
+
+fn read_table(path: &Path) -> Result<Vec<BTreeMap<String, String>>> {
+    let mut r = csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let headers = r.headers()?.clone();
+    let mut out = Vec::new();
+    for rec in r.records() {
+        let rec = rec.with_context(|| format!("{}: malformed row", path.display()))?;
+        out.push(headers.iter().zip(rec.iter()).map(|(h, v)| (h.to_string(), v.to_string())).collect());
+    }
+    Ok(out)
+}
+
+/// The value of `mesh/mode` in one run folder (`None` when the run lacks the cell).
+pub fn run_value(dir: &Path, mesh: &str, mode: &str, metric: Metric) -> Result<Option<RunValue>> {
+    let summary = read_table(&dir.join("summary.csv"))?;
+    let Some(row) = summary
+        .iter()
+        .find(|r| r.get("mesh").map(String::as_str) == Some(mesh) && r.get("mode").map(String::as_str) == Some(mode))
+    else {
+        return Ok(None);
+    };
+    let reference = row.get("reference").cloned().unwrap_or_default();
+    let raw = read_table(&dir.join("raw.csv"))?;
+    let times = |m: &str| -> BTreeMap<String, f64> {
+        raw.iter()
+            .filter(|r| r.get("mesh").map(String::as_str) == Some(mesh) && r.get("mode").map(String::as_str) == Some(m))
+            .filter_map(|r| Some((r.get("repetition")?.clone(), r.get("time_s")?.parse::<f64>().ok()?)))
+            .filter(|(_, t)| *t > 0.0 && t.is_finite())
+            .collect()
+    };
+    let cell = times(mode);
+    let logs: Vec<f64> = match metric {
+        Metric::Time => cell.values().map(|t| t.ln()).collect(),
+        Metric::Ratio => {
+            if reference.is_empty() || reference == mode {
+                bail!("{}: {mesh}/{mode} is its own reference; bisect its time (--metric time)", dir.display());
+            }
+            let r = times(&reference);
+            cell.iter().filter_map(|(k, t)| r.get(k).map(|rt| (t / rt).ln())).collect()
+        }
+    };
+    if logs.len() < 2 {
+        return Ok(None);
+    }
+    let n = logs.len() as f64;
+    let mean = logs.iter().sum::<f64>() / n;
+    let var = logs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    Ok(Some(RunValue { mean, se: (var / n).sqrt() }))
+}
+
+/// The between-run variance, from every commit with two or more runs.
+fn tau2(all: &BTreeMap<usize, Vec<RunValue>>) -> f64 {
+    let (mut num, mut df) = (0.0, 0.0);
+    for runs in all.values().filter(|r| r.len() >= 2) {
+        let m = runs.iter().map(|r| r.mean).sum::<f64>() / runs.len() as f64;
+        let ss: f64 = runs.iter().map(|r| (r.mean - m).powi(2)).sum();
+        let within: f64 = runs.iter().map(|r| r.se * r.se).sum::<f64>() / runs.len() as f64;
+        num += (ss - within * (runs.len() - 1) as f64).max(0.0);
+        df += (runs.len() - 1) as f64;
+    }
+    if df == 0.0 { MIN_TAU * MIN_TAU } else { (num / df).max(MIN_TAU * MIN_TAU) }
+}
+
+/// A commit's mean over its runs and that mean's variance.
+fn level(runs: &[RunValue], tau2: f64) -> (f64, f64) {
+    let k = runs.len() as f64;
+    let m = runs.iter().map(|r| r.mean).sum::<f64>() / k;
+    let within = runs.iter().map(|r| r.se * r.se).sum::<f64>() / k;
+    (m, (within + tau2) / k)
+}
+
+/// P(commit is at the bad level), from the three levels.
+fn p_bad(good: (f64, f64), x: (f64, f64), bad: (f64, f64)) -> f64 {
+    let ll = |lvl: (f64, f64)| -(x.0 - lvl.0).powi(2) / (2.0 * (x.1 + lvl.1)) - 0.5 * (x.1 + lvl.1).ln();
+    let d = ll(good) - ll(bad);
+    1.0 / (1.0 + d.exp())
+}
+
+pub struct Bisect<'a> {
+    pub store: &'a Store,
+    pub repo: &'a Path,
+    pub experiment: &'a ExperimentFile,
+    pub mesh: String,
+    pub mode: String,
+    pub metric: Metric,
+    pub confidence: f64,
+    pub max_rounds: usize,
+    pub log: &'a dyn Fn(&str),
+}
+
+/// One measured commit, for the report.
+pub struct Step {
+    pub commit: Commit,
+    pub runs: usize,
+    /// exp(mean log value).
+    pub value: f64,
+    pub p_bad: f64,
+}
+
+pub struct Answer {
+    pub first_bad: Commit,
+    pub last_good: Commit,
+    /// `exp(bad level - good level)`.
+    pub factor: f64,
+    pub confidence: f64,
+    pub steps: Vec<Step>,
+    /// Commits skipped because they do not build or cannot run the experiment.
+    pub skipped: Vec<Commit>,
+}
+
+impl Bisect<'_> {
+    /// The runs of commit `c`: at least `want` (measuring more if needed); empty when it cannot run.
+    fn measure(&self, c: &Commit, want: usize, have: &mut Vec<RunValue>) -> Result<bool> {
+        let built = ensure_built(self.store, self.repo, c)?;
+        if built.status != BuildStatus::Built {
+            return Ok(false);
+        }
+        if have.is_empty() {
+            let plan = Plan { commits: vec![c.id.clone()], experiments: vec![self.experiment.clone()], quick: false };
+            execute::run_commit(self.store, &plan, &c.id)?;
+            let ok = self.store.run_record(&c.id, &self.experiment.name)?.is_some_and(|r| r.status == RunStatus::Ok);
+            if !ok {
+                return Ok(false);
+            }
+            let dir = self.store.run_dir(&c.id, &self.experiment.name);
+            match run_value(&dir, &self.mesh, &self.mode, self.metric)? {
+                Some(v) => have.push(v),
+                None => return Ok(false),
+            }
+        }
+        while have.len() < want {
+            let round = have.len() + 1;
+            (self.log)(&format!("  measuring {} again (round {round})", c.short()));
+            let Some(dir): Option<PathBuf> = execute::extra_round(self.store, &c.id, self.experiment, round)? else {
+                return Ok(false);
+            };
+            match run_value(&dir, &self.mesh, &self.mode, self.metric)? {
+                Some(v) => have.push(v),
+                None => return Ok(false),
+            }
+        }
+        Ok(true)
+    }
+
+    pub fn run(&self, commits: &[Commit]) -> Result<Answer> {
+        let n = commits.len();
+        if n < 2 {
+            bail!("--good and --bad must be two different commits, the good one an ancestor of the bad one");
+        }
+        let mut runs: BTreeMap<usize, Vec<RunValue>> = BTreeMap::new();
+        let mut skipped = Vec::new();
+        for i in [0, n - 1] {
+            if !self.measure(&commits[i], 1, runs.entry(i).or_default())? {
+                bail!(
+                    "commit {} cannot be measured (it does not build, or its run lacks {}/{})",
+                    commits[i].short(),
+                    self.mesh,
+                    self.mode
+                );
+            }
+        }
+        // The endpoints must differ: re-measure both until they do, or give up.
+        loop {
+            let t2 = tau2(&runs);
+            let (g, b) = (level(&runs[&0], t2), level(&runs[&(n - 1)], t2));
+            let z = (b.0 - g.0).abs() / (g.1 + b.1).sqrt();
+            (self.log)(&format!(
+                "good {} vs bad {}: x{:.3}, z = {z:.1}",
+                commits[0].short(),
+                commits[n - 1].short(),
+                (b.0 - g.0).exp()
+            ));
+            if z >= 3.0 {
+                break;
+            }
+            let k = runs[&0].len();
+            if k > self.max_rounds {
+                bail!(
+                    "{}/{} does not differ measurably between {} and {} (x{:.3}, z = {z:.1} after {k} runs each)",
+                    self.mesh,
+                    self.mode,
+                    commits[0].short(),
+                    commits[n - 1].short(),
+                    (b.0 - g.0).exp()
+                );
+            }
+            for i in [0, n - 1] {
+                self.measure(&commits[i], k + 1, runs.get_mut(&i).expect("measured"))?;
+            }
+        }
+        let (mut lo, mut hi) = (0, n - 1);
+        let mut confidence = 1.0;
+        let mut steps = Vec::new();
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            // Skip commits that cannot be measured: the others of the range, nearest first.
+            let mut order: Vec<usize> = (lo + 1..hi).collect();
+            order.sort_by_key(|&i| (i.abs_diff(mid), i));
+            let mut chosen = None;
+            for c in order {
+                if skipped.iter().any(|s: &Commit| s.id == commits[c].id) {
+                    continue;
+                }
+                if self.measure(&commits[c], 1, runs.entry(c).or_default())? {
+                    chosen = Some(c);
+                    break;
+                }
+                runs.remove(&c);
+                (self.log)(&format!("  skipping {} (does not build or run)", commits[c].short()));
+                skipped.push(commits[c].clone());
+            }
+            let Some(c) = chosen else { break };
+            let p = loop {
+                let t2 = tau2(&runs);
+                let (g, x, b) = (level(&runs[&0], t2), level(&runs[&c], t2), level(&runs[&(n - 1)], t2));
+                let p = p_bad(g, x, b);
+                if p.max(1.0 - p) >= self.confidence || runs[&c].len() > self.max_rounds {
+                    break p;
+                }
+                // Weak evidence: measure good, this commit and bad again, interleaved.
+                for i in [0, c, n - 1] {
+                    let want = runs[&i].len() + 1;
+                    self.measure(&commits[i], want, runs.get_mut(&i).expect("measured"))?;
+                }
+            };
+            let t2 = tau2(&runs);
+            let (m, g) = (level(&runs[&c], t2).0, level(&runs[&0], t2).0);
+            let subject: String = commits[c].subject.chars().take(50).collect();
+            (self.log)(&format!("{} {subject}: x{:.3} of good, P(bad) = {p:.3}", commits[c].short(), (m - g).exp()));
+            steps.push(Step { commit: commits[c].clone(), runs: runs[&c].len(), value: m.exp(), p_bad: p });
+            confidence *= p.max(1.0 - p);
+            if p >= 0.5 { hi = c } else { lo = c }
+        }
+        let t2 = tau2(&runs);
+        let factor = (level(&runs[&(n - 1)], t2).0 - level(&runs[&0], t2).0).exp();
+        Ok(Answer {
+            first_bad: commits[hi].clone(),
+            last_good: commits[lo].clone(),
+            factor,
+            confidence,
+            steps,
+            skipped,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rv(mean: f64) -> RunValue {
+        RunValue { mean, se: 0.01 }
+    }
+
+    #[test]
+    fn a_commit_is_called_by_the_level_it_is_near_and_unsure_in_between() {
+        let (good, bad) = (level(&[rv(0.0)], 0.0001), level(&[rv(-0.6)], 0.0001));
+        assert!(p_bad(good, level(&[rv(-0.58)], 0.0001), bad) > 0.999);
+        assert!(p_bad(good, level(&[rv(0.03)], 0.0001), bad) < 0.001);
+        let mid = p_bad(good, level(&[rv(-0.3)], 0.0001), bad);
+        assert!((mid - 0.5).abs() < 1e-9, "{mid}");
+        // Between-run noise as large as the step leaves a near-bad commit uncertain.
+        let noisy = 0.3f64.powi(2);
+        let p = p_bad(level(&[rv(0.0)], noisy), level(&[rv(-0.45)], noisy), level(&[rv(-0.6)], noisy));
+        assert!(p > 0.5 && p < 0.95, "{p}");
+    }
+
+    #[test]
+    fn between_run_noise_comes_from_repeated_commits_and_is_floored() {
+        let mut runs = BTreeMap::new();
+        runs.insert(0, vec![rv(0.0)]);
+        assert_eq!(tau2(&runs), MIN_TAU * MIN_TAU, "one run a commit: only the floor");
+        runs.insert(1, vec![rv(0.0), rv(0.2), rv(-0.2)]);
+        let t = tau2(&runs).sqrt();
+        assert!((t - 0.2).abs() < 0.01, "{t}");
+    }
+}

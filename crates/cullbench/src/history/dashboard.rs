@@ -1,0 +1,261 @@
+//! The history dashboard: `SITE/index.html`, one self-contained page (`report::html`) of a
+//! store's series: the change points first (size, interval, p-value, commit), then the commits
+//! whose counters or images changed, then per experiment and cell a chart of the ratio over
+//! commits with its interval band and, beside it, the time (one machine fingerprint per page
+//! section, so times are comparable), with dashed lines at change points and triangles where
+//! counters (orange) or images (purple) changed; points and markers name their commit on hover;
+//! and the table of every commit with its subject, proof of build and status.
+
+use super::series::{MIN_EFFECT, Machine, Point, Series};
+use crate::analysis::changepoint::ChangePoint;
+use crate::report::html::{Cell, Chart, Line, Marker, Page, esc};
+use std::fmt::Write;
+
+const RATIO: &str = "#1f77b4";
+const TIME: &str = "#2ca02c";
+const CHANGE: &str = "#d62728";
+const COUNTERS: &str = "#ff7f0e";
+const IMAGE: &str = "#9467bd";
+
+/// A change in words: `1.82x faster` (factor 0.55), `1.25x slower`.
+pub fn describe_factor(f: f64) -> String {
+    if f < 1.0 { format!("{:.2}x faster", 1.0 / f) } else { format!("{f:.2}x slower") }
+}
+
+fn anchor(s: &Series) -> String {
+    format!("{}-{}-{}", s.experiment, s.mesh, s.mode).replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_")
+}
+
+fn cell_name(s: &Series) -> String {
+    format!("{}: {}/{}", s.experiment, s.mesh, s.mode)
+}
+
+/// A change point found on a series, for the top table.
+struct Found<'a> {
+    series: &'a Series,
+    metric: &'static str,
+    cp: &'a ChangePoint,
+}
+
+fn changes_table(page: &mut Page, m: &Machine) {
+    let mut found: Vec<Found> = Vec::new();
+    for s in &m.series {
+        found.extend(s.ratio_changes.iter().map(|cp| Found { series: s, metric: "ratio", cp }));
+        found.extend(s.time_changes.iter().map(|cp| Found { series: s, metric: "time", cp }));
+    }
+    found.sort_by(|a, b| {
+        a.cp.p.total_cmp(&b.cp.p).then(a.cp.factor.ln().abs().total_cmp(&b.cp.factor.ln().abs()).reverse())
+    });
+    page.heading(2, &format!("Change points ({})", found.len()), &format!("changes-{}", m.id));
+    page.para(&format!(
+        "Steps of at least {:.0} % in a cell's ratio (to its reference, in the same run) or its median time, found by \
+         a penalised step fit over the commits (analysis/changepoint.rs): the size is the ratio of the segment means \
+         after and before, with its 95 % interval and the p-value of no step.",
+        100.0 * MIN_EFFECT
+    ));
+    let rows: Vec<Vec<Cell>> = found
+        .iter()
+        .map(|f| {
+            let p = &m.points[f.cp.index];
+            vec![
+                Cell::Html(format!("<a href=\"#{}\">{}</a>", anchor(f.series), esc(&cell_name(f.series)))),
+                Cell::text(f.metric),
+                Cell::Num(describe_factor(f.cp.factor), f.cp.factor),
+                Cell::text(&format!("{:.3} ({:.3}-{:.3})", f.cp.factor, f.cp.low, f.cp.high)),
+                Cell::Num(format!("{:.1e}", f.cp.p), f.cp.p),
+                Cell::Html(format!("<code>{}</code> {}", &p.commit[..7], esc(&p.subject))),
+                Cell::text(&format!("{} | {}", f.cp.before_n, f.cp.after_n)),
+            ]
+        })
+        .collect();
+    page.table(
+        &["cell", "metric", "change", "factor (95 % CI)", "p", "at commit", "commits before | after"],
+        &rows,
+        true,
+    );
+}
+
+fn events_table(page: &mut Page, m: &Machine) {
+    let rows: Vec<Vec<Cell>> = m
+        .points
+        .iter()
+        .filter(|p| p.counters_changed || p.image_changed)
+        .map(|p| {
+            let what = match (p.counters_changed, p.image_changed) {
+                (true, true) => "counters and image",
+                (true, false) => "counters",
+                _ => "image",
+            };
+            vec![
+                Cell::Html(format!("<code>{}</code> {}", &p.commit[..7], esc(&p.subject))),
+                Cell::text(&format!("{}: {}/{}", p.experiment, p.mesh, p.mode)),
+                Cell::text(what),
+            ]
+        })
+        .collect();
+    page.heading(2, &format!("Counters or images changed ({})", rows.len()), &format!("events-{}", m.id));
+    page.para(
+        "Against the previous commit where the cell ran: a counter both binaries record differs, or the image's \
+         pixels.",
+    );
+    page.table(&["commit", "cell", "what changed"], &rows, true);
+}
+
+fn tooltip(p: &Point, value: &str) -> String {
+    format!("{} {}\n{}\n{value}", &p.commit[..7], p.date, p.subject)
+}
+
+fn charts(m: &Machine, s: &Series) -> String {
+    let x_labels: Vec<String> = m.commits.iter().map(|c| c.short().to_string()).collect();
+    let n = x_labels.len();
+    let mut ratio = vec![None; n];
+    let mut time = vec![None; n];
+    let mut events = Vec::new();
+    for &i in &s.points {
+        let p = &m.points[i];
+        if let Some(r) = p.ratio_vs_ref {
+            let iv = p.ratio_ci_low.zip(p.ratio_ci_high);
+            let ci = iv.map(|(a, b)| format!(" (95 % CI {a:.3}-{b:.3})")).unwrap_or_default();
+            ratio[p.position] = Some((r, iv, tooltip(p, &format!("ratio {r:.3}{ci}"))));
+        }
+        if let Some(t) = p.time_median_s {
+            time[p.position] = Some((t, None, tooltip(p, &format!("median {:.2} ms", 1e3 * t))));
+        }
+        if p.counters_changed {
+            events.push(Marker {
+                x: p.position,
+                change: false,
+                color: COUNTERS.into(),
+                tooltip: tooltip(p, "counters changed"),
+            });
+        }
+        if p.image_changed {
+            events.push(Marker {
+                x: p.position,
+                change: false,
+                color: IMAGE.into(),
+                tooltip: tooltip(p, "image changed"),
+            });
+        }
+    }
+    let change_markers = |cps: &[ChangePoint]| -> Vec<Marker> {
+        cps.iter()
+            .map(|c| {
+                let p = &m.points[c.index];
+                let text = format!(
+                    "{} (x{:.3}, {:.3}-{:.3}, p {:.1e})",
+                    describe_factor(c.factor),
+                    c.factor,
+                    c.low,
+                    c.high,
+                    c.p
+                );
+                Marker { x: p.position, change: true, color: CHANGE.into(), tooltip: tooltip(p, &text) }
+            })
+            .chain(events.iter().map(|e| Marker {
+                x: e.x,
+                change: false,
+                color: e.color.clone(),
+                tooltip: e.tooltip.clone(),
+            }))
+            .collect()
+    };
+    let mut out = String::from("<div class=\"charts\">");
+    if !s.is_reference {
+        let c = Chart {
+            title: format!("{}/{}: ratio to {}", s.mesh, s.mode, m.points[s.points[0]].reference),
+            y_label: "ratio".into(),
+            x_labels: x_labels.clone(),
+            lines: vec![Line { name: "ratio, 95 % CI band".into(), color: RATIO.into(), values: ratio }],
+            markers: change_markers(&s.ratio_changes),
+            width: 560.0,
+            height: 240.0,
+        };
+        out.push_str(&c.svg());
+    }
+    let c = Chart {
+        title: format!("{}/{}: median time", s.mesh, s.mode),
+        y_label: "seconds".into(),
+        x_labels,
+        lines: vec![Line { name: "median time".into(), color: TIME.into(), values: time }],
+        markers: change_markers(&s.time_changes),
+        width: 560.0,
+        height: 240.0,
+    };
+    out.push_str(&c.svg());
+    out.push_str("</div>");
+    out
+}
+
+fn commits_table(page: &mut Page, m: &Machine) {
+    let experiments = crate::report::distinct(m.points.iter().map(|p| p.experiment.clone()));
+    let mut headers = vec!["#", "commit", "date", "subject", "binary proven by"];
+    headers.extend(experiments.iter().map(String::as_str));
+    let rows: Vec<Vec<Cell>> = m
+        .commits
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let pts: Vec<&Point> = m.points.iter().filter(|p| p.position == i).collect();
+            let mut row = vec![
+                Cell::Num(i.to_string(), i as f64),
+                Cell::Html(format!("<code title=\"{}\">{}</code>", c.id, c.short())),
+                Cell::text(&c.date),
+                Cell::text(&c.subject),
+                Cell::text(pts.first().map_or("", |p| p.proof.as_str())),
+            ];
+            for e in &experiments {
+                let status =
+                    pts.iter().find(|p| &p.experiment == e).map_or(("not run".to_string(), String::new()), |p| {
+                        (p.status.clone(), p.message.lines().last().unwrap_or("").to_string())
+                    });
+                let class = if status.0 == "ok" { "good" } else { "bad" };
+                row.push(Cell::Html(format!(
+                    "<span class=\"{class}\" title=\"{}\">{}</span>",
+                    esc(&status.1),
+                    esc(&status.0)
+                )));
+            }
+            row
+        })
+        .collect();
+    page.heading(2, &format!("Commits ({})", m.commits.len()), &format!("commits-{}", m.id));
+    page.table(&headers, &rows, true);
+}
+
+/// The whole page.
+pub fn page(machines: &[Machine], store: &str) -> String {
+    let mut page = Page::new("cullbench history");
+    page.para(&format!(
+        "Store {store}: {} machine fingerprint(s). Each commit's binary ran the current checkout's experiment files \
+         (history run); times are comparable within one fingerprint, ratios are measured within each run.",
+        machines.len()
+    ));
+    for m in machines {
+        page.heading(2, &format!("Machine {}", m.id), &m.id);
+        let fp = &m.fingerprint;
+        page.para(&format!("{} ({} cores), kernel {}, {}; {}", fp.cpu_model, fp.cores, fp.kernel, fp.rustc, fp.build));
+        changes_table(&mut page, m);
+        events_table(&mut page, m);
+        let mut last_exp = String::new();
+        for s in &m.series {
+            if s.experiment != last_exp {
+                page.heading(2, &format!("Experiment {}", s.experiment), &format!("exp-{}-{}", m.id, s.experiment));
+                last_exp = s.experiment.clone();
+            }
+            let mut h = String::new();
+            let _ = write!(
+                h,
+                "<h3 id=\"{}\">{}/{}{}</h3>",
+                anchor(s),
+                esc(&s.mesh),
+                esc(&s.mode),
+                if s.is_reference { " (reference)" } else { "" }
+            );
+            page.raw(&h);
+            page.raw(&charts(m, s));
+        }
+        commits_table(&mut page, m);
+    }
+    page.finish()
+}

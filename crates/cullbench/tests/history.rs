@@ -1,0 +1,184 @@
+//! Regression tracking (issue 14): the build commit a binary embeds, the dashboard and
+//! history.csv of a store, and history's errors. The builds themselves (a worktree per commit,
+//! the proof of each binary) run for real in CI (`.ci/run`), which builds HEAD in a store; they
+//! take a minute each, too long for this suite.
+
+mod common;
+use common::{bin, edit_summary, expect_exit_2, repo, tmpdir};
+use std::path::Path;
+use std::process::Command;
+
+fn git(args: &[&str]) -> Option<String> {
+    let o = Command::new("git").arg("-C").arg(repo()).args(args).output().ok()?;
+    o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
+}
+
+#[test]
+fn the_binary_names_the_commit_it_was_built_from() {
+    let o = bin().args(["version", "--json"]).output().unwrap();
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let Some(head) = git(&["rev-parse", "HEAD"]) else {
+        assert_eq!(v["commit"], "unknown", "outside a git checkout the commit is unknown");
+        return;
+    };
+    assert_eq!(v["commit"], head.as_str(), "{v}");
+    assert_eq!(v["tracer_commit"], head.as_str(), "{v}");
+    let dirty = git(&["status", "--porcelain", "--", ":/crates", ":/Cargo.toml", ":/Cargo.lock"]).unwrap();
+    assert_eq!(v["dirty"], !dirty.is_empty(), "{v}\n{dirty}");
+    let text = String::from_utf8(bin().arg("version").output().unwrap().stdout).unwrap();
+    assert!(text.contains(&head[..12]), "{text}");
+}
+
+#[test]
+fn a_run_records_the_build_commit_and_the_checkout_head_apart() {
+    let out = tmpdir("manifest");
+    let exp = repo().join("experiments/smoke.toml");
+    // Run from a folder outside any checkout: the build commit is still known.
+    let o = bin()
+        .current_dir(std::env::temp_dir())
+        .args(["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quick"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: toml::Value = toml::from_str(&std::fs::read_to_string(out.join("manifest.toml")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_slice(&bin().args(["version", "--json"]).output().unwrap().stdout).unwrap();
+    assert_eq!(m["commit"].as_str(), v["commit"].as_str());
+    assert_eq!(m["checkout_head"].as_str(), Some(""), "the temp folder is no checkout");
+}
+
+const FINGERPRINT: &str = "cpu_model = \"test\"\ncpu_flags_sha = \"0\"\nmicrocode = \"\"\ncores = 2\nkernel = \"k\"\n\
+                           rustc = \"r\"\ngovernor = \"\"\nbuild = \"b\"\n";
+
+fn commit_record(dir: &Path, id: &str, date: &str, built: bool) {
+    std::fs::create_dir_all(dir).unwrap();
+    let status = if built { "built" } else { "build-failed" };
+    let rec = serde_json::json!({
+        "commit": { "id": id, "subject": format!("subject of {}", &id[..7]), "date": date },
+        "status": status, "proof": if built { Some("embedded") } else { None },
+        "build_info": null, "binary_sha256": "", "seconds": 1.0,
+        "message": if built { "" } else { "cargo build failed:\nerror[E0425]: cannot find value" },
+    });
+    std::fs::write(dir.join("build.json"), rec.to_string()).unwrap();
+}
+
+fn run_record(dir: &Path, id: &str) {
+    let rec = serde_json::json!({
+        "commit": id, "experiment": "smoke", "experiment_sha256": "x", "binary_sha256": "", "status": "ok",
+        "exit_code": 0, "seconds": 1.0, "started": "2026-12-16T00:00:00Z", "message": "",
+    });
+    std::fs::write(dir.join("smoke.json"), rec.to_string()).unwrap();
+}
+
+/// A store with three commits: two with real smoke runs (the second with one counter changed),
+/// one that did not build. The records are written here; the run folders are real runs.
+fn make_store(root: &Path) -> std::path::PathBuf {
+    let machine = root.join("abcdef012345");
+    std::fs::create_dir_all(&machine).unwrap();
+    std::fs::write(machine.join("fingerprint.toml"), FINGERPRINT).unwrap();
+    let exp = repo().join("experiments/smoke.toml");
+    let ids = ["a".repeat(40), "b".repeat(40), "c".repeat(40)];
+    for (k, id) in ids.iter().enumerate() {
+        let dir = machine.join(id);
+        commit_record(&dir, id, &format!("2026-12-1{}T00:00:00Z", k + 1), k < 2);
+        if k < 2 {
+            let out = dir.join("smoke");
+            let o =
+                bin().args(["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quick"]).output().unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            run_record(&dir, id);
+        }
+    }
+    let second = machine.join(&ids[1]).join("smoke");
+    let rows = std::fs::read_to_string(second.join("summary.csv")).unwrap();
+    let tests = rows.lines().find(|l| l.contains(",distance,")).unwrap().split(',').count();
+    assert!(tests > 0);
+    edit_summary(&second, "distance", "triangle_tests", "12345");
+    machine
+}
+
+#[test]
+fn the_dashboard_and_history_csv_of_a_store() {
+    let d = tmpdir("dashboard");
+    make_store(&d.join("store"));
+    let site = d.join("site");
+    let o = bin()
+        .args(["history", "report", "--store", d.join("store").to_str().unwrap(), "--out", site.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(site.join("index.html")).unwrap();
+    for must in [
+        "Change points",
+        "Counters or images changed (1)",
+        "build-failed",
+        "subject of bbbbbbb",
+        "<svg class=\"chart\"",
+    ] {
+        assert!(html.contains(must), "index.html lacks {must:?}");
+    }
+    assert!(!html.contains("http://") || !html.contains("src=\"http"), "the page must not load anything");
+    let mut r = csv::Reader::from_path(site.join("history.csv")).unwrap();
+    let rows: Vec<std::collections::BTreeMap<String, String>> = r.deserialize().map(|x| x.unwrap()).collect();
+    let cells = rows.iter().filter(|r| r["commit"] == "a".repeat(40)).count();
+    assert!(cells >= 4, "one row per cell of the first commit: {cells}");
+    assert_eq!(rows.iter().filter(|r| r["commit"] == "c".repeat(40)).count(), 1);
+    assert_eq!(rows.iter().find(|r| r["commit"] == "c".repeat(40)).unwrap()["status"], "build-failed");
+    let changed: Vec<_> =
+        rows.iter().filter(|r| r["counters_changed"] == "true").map(|r| (&r["commit"][..1], &r["mode"])).collect();
+    assert_eq!(changed, vec![("b", &"distance".to_string())]);
+    browser_check(&site.join("index.html"), "history-dashboard");
+}
+
+/// The page in a real browser (scripts/browser-check.sh, headless chromium), when chromium is
+/// installed; required when CULLBENCH_REQUIRE_BROWSER=1 (CI). The screenshot is kept in
+/// CULLBENCH_ARTIFACTS (CI) or the temp folder.
+pub fn browser_check(page: &Path, name: &str) {
+    let has = Command::new("sh")
+        .args(["-c", "command -v chromium || command -v chromium-browser"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has {
+        let required = std::env::var("CULLBENCH_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
+        assert!(!required, "no chromium, and CULLBENCH_REQUIRE_BROWSER=1");
+        eprintln!("skipped the browser check: no chromium");
+        return;
+    }
+    let dir =
+        std::env::var("CULLBENCH_ARTIFACTS").map(std::path::PathBuf::from).unwrap_or_else(|_| std::env::temp_dir());
+    std::fs::create_dir_all(&dir).unwrap();
+    let shot = dir.join(format!("{name}.png"));
+    let o = Command::new(repo().join("scripts/browser-check.sh")).arg(page).arg(&shot).output().unwrap();
+    assert!(
+        o.status.success(),
+        "browser check failed:\n{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(std::fs::metadata(&shot).unwrap().len() > 1000);
+}
+
+#[test]
+fn history_errors_name_what_is_wrong() {
+    let d = tmpdir("errors");
+    let s = d.join("store");
+    let smoke = repo().join("experiments/smoke.toml");
+    let (e, st) = (smoke.to_str().unwrap(), s.to_str().unwrap());
+    expect_exit_2(&["history", "run", e, "--commits", "no-such-revision", "--store", st], &["no-such-revision"]);
+    expect_exit_2(&["history", "run", "/no/such.toml", "--commits", "HEAD", "--store", st], &["/no/such.toml"]);
+    expect_exit_2(&["history", "run", e, "--commits", "HEAD", "--store", st, "--engine", "k8s"], &["k8s"]);
+    expect_exit_2(&["history", "report", "--store", d.join("empty").to_str().unwrap(), "--out", st], &["empty"]);
+    expect_exit_2(
+        &["history", "bisect", e, "--good", "HEAD", "--bad", "HEAD", "--cell", "nocell", "--store", st],
+        &["--cell", "MESH/MODE"],
+    );
+    expect_exit_2(
+        &[
+            "history", "bisect", e, "--good", "HEAD", "--bad", "HEAD", "--cell", "a/b", "--store", st, "--metric",
+            "speed",
+        ],
+        &["speed"],
+    );
+    expect_exit_2(&["run", e, "--engine", "parallel"], &["--shards"]);
+}
