@@ -182,3 +182,98 @@ fn history_errors_name_what_is_wrong() {
     );
     expect_exit_2(&["run", e, "--engine", "parallel"], &["--shards"]);
 }
+
+fn sha256(p: &Path) -> String {
+    use std::fmt::Write;
+    let o = Command::new("sha256sum").arg(p).output().unwrap();
+    let s = String::from_utf8_lossy(&o.stdout);
+    let mut out = String::new();
+    let _ = write!(out, "{}", s.split_whitespace().next().unwrap());
+    out
+}
+
+/// `history task` with a store whose commit's binary is this build's (copied in, with its build
+/// record): the run is stored, a second task skips it, an interrupted one (record `running`) is
+/// resumed, and an experiment the binary cannot run is recorded as run-failed without failing.
+#[test]
+fn history_tasks_store_skip_resume_and_record_failures() {
+    let d = tmpdir("tasks");
+    let store = d.join("store");
+    // The store's machine folder is named by this machine's fingerprint: the first task makes it.
+    let id = "d".repeat(40);
+    let plan = |exps: &[&Path]| {
+        let files: Vec<serde_json::Value> = exps
+            .iter()
+            .map(|p| {
+                let name = p.file_stem().unwrap().to_str().unwrap().to_string();
+                serde_json::json!({ "path": p, "name": name, "sha256": sha256(p) })
+            })
+            .collect();
+        let p = d.join("plan.json");
+        std::fs::write(&p, serde_json::json!({ "commits": [id], "experiments": files, "quick": true }).to_string())
+            .unwrap();
+        p
+    };
+    let task = |plan: &Path| {
+        let o = bin()
+            .args([
+                "history",
+                "task",
+                "--store",
+                store.to_str().unwrap(),
+                "--plan",
+                plan.to_str().unwrap(),
+                "--index",
+                "0",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    // A first task with no build record is an error that names the commit.
+    let smoke = repo().join("experiments/smoke.toml");
+    let p = plan(&[&smoke]);
+    let o = bin()
+        .args(["history", "task", "--store", store.to_str().unwrap(), "--plan", p.to_str().unwrap(), "--index", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains(&id[..7]));
+    let machine = std::fs::read_dir(&store)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.join("fingerprint.toml").is_file())
+        .unwrap();
+    let cdir = machine.join(&id);
+    std::fs::create_dir_all(&cdir).unwrap();
+    std::fs::copy(env!("CARGO_BIN_EXE_cullbench"), cdir.join("cullbench")).unwrap();
+    let rec = serde_json::json!({
+        "commit": { "id": id, "subject": "this build", "date": "2026-12-16T00:00:00Z" }, "status": "built",
+        "proof": "embedded", "build_info": null, "binary_sha256": sha256(&cdir.join("cullbench")), "seconds": 1.0, "message": "",
+    });
+    std::fs::write(cdir.join("build.json"), rec.to_string()).unwrap();
+    task(&p);
+    let record = || -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(cdir.join("smoke.json")).unwrap()).unwrap()
+    };
+    assert_eq!(record()["status"], "ok");
+    let summary = cdir.join("smoke/summary.csv");
+    let first = std::fs::metadata(&summary).unwrap().modified().unwrap();
+    task(&p);
+    assert_eq!(std::fs::metadata(&summary).unwrap().modified().unwrap(), first, "a stored run is skipped");
+    // Interrupted: the record says running. The next task resumes it and marks it ok.
+    let mut r = record();
+    r["status"] = "running".into();
+    std::fs::write(cdir.join("smoke.json"), r.to_string()).unwrap();
+    task(&p);
+    assert_eq!(record()["status"], "ok");
+    // An experiment this binary cannot run (an unknown key) is recorded, not fatal.
+    let bad = d.join("future.toml");
+    std::fs::write(&bad, std::fs::read_to_string(&smoke).unwrap() + "\nkey_from_the_future = 1\n").unwrap();
+    task(&plan(&[&smoke, &bad]));
+    let f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(cdir.join("future.json")).unwrap()).unwrap();
+    assert_eq!(f["status"], "run-failed");
+    assert!(f["message"].as_str().unwrap().contains("key_from_the_future"), "{f}");
+}

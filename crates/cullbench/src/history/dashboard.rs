@@ -22,6 +22,14 @@ pub fn describe_factor(f: f64) -> String {
     if f < 1.0 { format!("{:.2}x faster", 1.0 / f) } else { format!("{f:.2}x slower") }
 }
 
+/// A commit's id and subject for a table cell: the subject cut at 90 characters, whole on hover.
+fn commit_cell(id: &str, subject: &str) -> Cell {
+    let short: String = subject.chars().take(90).collect();
+    let more = if short.len() < subject.len() { "..." } else { "" };
+    let code = if id.is_empty() { String::new() } else { format!("<code>{}</code> ", &id[..7.min(id.len())]) };
+    Cell::Html(format!("{code}<span title=\"{}\">{}{more}</span>", esc(subject), esc(&short)))
+}
+
 fn anchor(s: &Series) -> String {
     format!("{}-{}-{}", s.experiment, s.mesh, s.mode).replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_")
 }
@@ -50,7 +58,11 @@ fn changes_table(page: &mut Page, m: &Machine) {
     page.para(&format!(
         "Steps of at least {:.0} % in a cell's ratio (to its reference, in the same run) or its median time, found by \
          a penalised step fit over the commits (analysis/changepoint.rs): the size is the ratio of the segment means \
-         after and before, with its 95 % interval and the p-value of no step.",
+         after and before, with its 95 % interval and the p-value of no step. Ratios are measured within each run \
+         (cell and reference timed back to back), so machine drift cancels; times are comparable only within one \
+         fingerprint, and the commits ran one after another, so a step that every cell shows at once may be the \
+         machine's (check it with `cullbench history bisect`, which re-measures interleaved). Two steps on \
+         neighbouring commits are seen as one (segments are at least two commits long).",
         100.0 * MIN_EFFECT
     ));
     let rows: Vec<Vec<Cell>> = found
@@ -63,7 +75,7 @@ fn changes_table(page: &mut Page, m: &Machine) {
                 Cell::Num(describe_factor(f.cp.factor), f.cp.factor),
                 Cell::text(&format!("{:.3} ({:.3}-{:.3})", f.cp.factor, f.cp.low, f.cp.high)),
                 Cell::Num(format!("{:.1e}", f.cp.p), f.cp.p),
-                Cell::Html(format!("<code>{}</code> {}", &p.commit[..7], esc(&p.subject))),
+                commit_cell(&p.commit, &p.subject),
                 Cell::text(&format!("{} | {}", f.cp.before_n, f.cp.after_n)),
             ]
         })
@@ -87,7 +99,7 @@ fn events_table(page: &mut Page, m: &Machine) {
                 _ => "image",
             };
             vec![
-                Cell::Html(format!("<code>{}</code> {}", &p.commit[..7], esc(&p.subject))),
+                commit_cell(&p.commit, &p.subject),
                 Cell::text(&format!("{}: {}/{}", p.experiment, p.mesh, p.mode)),
                 Cell::text(what),
             ]
@@ -201,7 +213,7 @@ fn commits_table(page: &mut Page, m: &Machine) {
                 Cell::Num(i.to_string(), i as f64),
                 Cell::Html(format!("<code title=\"{}\">{}</code>", c.id, c.short())),
                 Cell::text(&c.date),
-                Cell::text(&c.subject),
+                commit_cell("", &c.subject),
                 Cell::text(pts.first().map_or("", |p| p.proof.as_str())),
             ];
             for e in &experiments {
