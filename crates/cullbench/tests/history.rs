@@ -250,7 +250,8 @@ fn history_tasks_store_skip_resume_and_record_failures() {
     std::fs::copy(env!("CARGO_BIN_EXE_cullbench"), cdir.join("cullbench")).unwrap();
     let rec = serde_json::json!({
         "commit": { "id": id, "subject": "this build", "date": "2026-12-16T00:00:00Z" }, "status": "built",
-        "proof": "embedded", "build_info": null, "binary_sha256": sha256(&cdir.join("cullbench")), "seconds": 1.0, "message": "",
+        "proof": "embedded", "build_info": null, "binary_sha256": sha256(&cdir.join("cullbench")),
+        "seconds": 1.0, "message": "",
     });
     std::fs::write(cdir.join("build.json"), rec.to_string()).unwrap();
     task(&p);
