@@ -50,6 +50,9 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
         store.target = std::path::absolute(t).with_context(|| format!("--target-dir {}", t.display()))?;
     }
     let t0 = std::time::Instant::now();
+    // Engine tasks run this binary; copy it first, because a build into --target-dir can replace
+    // the very file this process was started from.
+    let me = task_program(&store)?;
     let (mut built, mut failed) = (0, 0);
     for (i, c) in commits.iter().enumerate() {
         let r = build::ensure_built(&store, &repo, c)?;
@@ -76,7 +79,6 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
         experiments: experiments.clone(),
         quick: a.quick,
     };
-    let me = std::env::current_exe().context("cannot find this binary")?;
     let unfinished = execute::run_plan(&store, &plan, engine, &me, &|m| eprintln!("{m}"))?;
     let mut ran_failed = 0;
     for c in &commits {
@@ -99,6 +101,20 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
         bail!("{} tasks did not finish on {}: {}", unfinished.len(), engine.name(), unfinished.join(", "));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A copy of this binary in the store, for engine tasks (`/proc/self/exe` still reads when the
+/// file was replaced since this process started).
+fn task_program(store: &Store) -> Result<PathBuf> {
+    let dir = store.root.join(".build").join("tasks");
+    std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    let dest = dir.join("cullbench");
+    let me = std::env::current_exe().context("cannot find this binary")?;
+    let src = if Path::new("/proc/self/exe").exists() { PathBuf::from("/proc/self/exe") } else { me };
+    let tmp = dir.join(format!(".cullbench.tmp{}", std::process::id()));
+    std::fs::copy(&src, &tmp).with_context(|| format!("{}: cannot copy this binary", tmp.display()))?;
+    std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
+    Ok(dest)
 }
 
 fn task(a: &HistoryTaskArgs) -> Result<ExitCode> {
