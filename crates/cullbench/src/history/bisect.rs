@@ -19,8 +19,9 @@
 use super::Commit;
 use super::build::ensure_built;
 use super::execute::{self, ExperimentFile, Plan};
+use super::series::read_table;
 use super::store::{BuildStatus, RunStatus, Store};
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -40,17 +41,6 @@ pub struct RunValue {
 
 /// The between-run noise floor (log units).
 const MIN_TAU: f64 = 0.01;
-
-fn read_table(path: &Path) -> Result<Vec<BTreeMap<String, String>>> {
-    let mut r = csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    let headers = r.headers()?.clone();
-    let mut out = Vec::new();
-    for rec in r.records() {
-        let rec = rec.with_context(|| format!("{}: malformed row", path.display()))?;
-        out.push(headers.iter().zip(rec.iter()).map(|(h, v)| (h.to_string(), v.to_string())).collect());
-    }
-    Ok(out)
-}
 
 /// The value of `mesh/mode` in one run folder (`None` when the run lacks the cell).
 pub fn run_value(dir: &Path, mesh: &str, mode: &str, metric: Metric) -> Result<Option<RunValue>> {

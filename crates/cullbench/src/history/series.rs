@@ -76,8 +76,8 @@ pub struct Machine {
 /// A/A pairs on a quiet machine, above it on a shared one (see the statistics page).
 pub const MIN_EFFECT: f64 = 0.05;
 
-/// A summary.csv read by column name.
-fn read_table(path: &Path) -> Result<Vec<BTreeMap<String, String>>> {
+/// A CSV file (summary.csv, raw.csv of any version) read by column name.
+pub fn read_table(path: &Path) -> Result<Vec<BTreeMap<String, String>>> {
     let mut r = csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
     let headers = r.headers().with_context(|| format!("{}: no header", path.display()))?.clone();
     let mut out = Vec::new();
