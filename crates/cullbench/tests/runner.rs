@@ -10,11 +10,6 @@ use std::path::{Path, PathBuf};
 
 type Row = HashMap<String, String>;
 
-fn read_rows(p: &Path) -> Vec<Row> {
-    let mut r = csv::Reader::from_path(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    r.deserialize().map(|x| x.unwrap()).collect()
-}
-
 fn cell<'a>(rows: &'a [Row], mesh: &str, mode: &str) -> &'a Row {
     rows.iter().find(|r| r["mesh"] == mesh && r["mode"] == mode).unwrap_or_else(|| panic!("no cell {mesh} {mode}"))
 }

@@ -5,33 +5,13 @@
 //! and pass, unless CULLBENCH_REQUIRE_SCALEOUT=1 (CI sets it), where a missing engine fails.
 
 mod common;
-use common::{bin, repo, tmpdir};
-use std::collections::BTreeMap;
+use common::{bin, read_rows, repo, tmpdir};
+use cullbench::results::rows::COUNTER_NAMES;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-type Row = BTreeMap<String, String>;
-
-fn read_rows(p: &Path) -> Vec<Row> {
-    let mut r = csv::Reader::from_path(p).unwrap();
-    r.deserialize().map(|x| x.unwrap()).collect()
-}
-
-/// The columns that must not depend on where a shard ran.
-const EXACT: &[&str] = &[
-    "rays_total",
-    "rays_primary",
-    "rays_shadow",
-    "rays_reflection",
-    "rays_refraction",
-    "cull_tests",
-    "triangle_tests",
-    "triangle_hits",
-    "object_tests",
-    "nodes_visited",
-    "pixels_differing",
-    "hit_id_mismatches",
-];
+/// Besides the counters, the columns that must not depend on where a shard ran.
+const EXACT: &[&str] = &["pixels_differing", "hit_id_mismatches"];
 
 fn experiment(dir: &Path) -> PathBuf {
     let m = repo().join("meshes");
@@ -57,7 +37,7 @@ fn assert_same(one: &Path, gathered: &Path) {
     assert_eq!(a.len(), b.len());
     for r in &a {
         let s = b.iter().find(|s| s["mesh"] == r["mesh"] && s["mode"] == r["mode"]).expect("the cell was gathered");
-        for k in EXACT {
+        for k in COUNTER_NAMES.iter().chain(EXACT) {
             assert_eq!(r[*k], s[*k], "{} {} {k}", r["mesh"], r["mode"]);
         }
         let (ia, ib) = (image::open(one.join(&r["image"])).unwrap(), image::open(gathered.join(&s["image"])).unwrap());

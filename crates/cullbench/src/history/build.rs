@@ -19,9 +19,7 @@ use std::time::{Instant, SystemTime};
 
 /// The end of a command's output, for a record's message.
 fn tail(bytes: &[u8], lines: usize) -> String {
-    let s = String::from_utf8_lossy(bytes);
-    let v: Vec<&str> = s.lines().collect();
-    v[v.len().saturating_sub(lines)..].join("\n")
+    crate::run::engine::last_lines(&String::from_utf8_lossy(bytes), lines)
 }
 
 fn cargo(worktree: &Path, target: &Path, args: &[&str]) -> Result<std::process::Output> {

@@ -115,9 +115,7 @@ fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, 
     let ran = matches!(o.status.code(), Some(0 | 1)) && dir.join("summary.csv").is_file();
     rec.status = if ran { RunStatus::Ok } else { RunStatus::RunFailed };
     if !ran {
-        let err = String::from_utf8_lossy(&o.stderr);
-        let v: Vec<&str> = err.lines().collect();
-        rec.message = v[v.len().saturating_sub(6)..].join("\n");
+        rec.message = engine::last_lines(&String::from_utf8_lossy(&o.stderr), 6);
     }
     store.save_run(&rec)
 }

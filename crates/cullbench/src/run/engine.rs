@@ -145,12 +145,16 @@ fn outcome(rc: &Path) -> Outcome {
     }
 }
 
+/// The last `n` lines of `text` (a command's output, for an error message or a record).
+pub fn last_lines(text: &str, n: usize) -> String {
+    let v: Vec<&str> = text.lines().collect();
+    v[v.len().saturating_sub(n)..].join("\n")
+}
+
 /// The last `lines` lines of a task's log, for an error message.
 pub fn log_tail(work_dir: &Path, index: usize, lines: usize) -> String {
     let p: PathBuf = work_dir.join(format!("task-{index}.log"));
-    let s = std::fs::read_to_string(p).unwrap_or_default();
-    let v: Vec<&str> = s.lines().collect();
-    v[v.len().saturating_sub(lines)..].join("\n")
+    last_lines(&std::fs::read_to_string(p).unwrap_or_default(), lines)
 }
 
 #[cfg(test)]

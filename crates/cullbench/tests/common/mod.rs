@@ -57,3 +57,9 @@ pub fn edit_summary(dir: &Path, mode: &str, column: &str, value: &str) {
     }
     std::fs::write(&p, w.into_inner().unwrap()).unwrap();
 }
+
+/// A CSV file (summary.csv, raw.csv) as rows of column name -> value.
+pub fn read_rows(p: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut r = csv::Reader::from_path(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    r.deserialize().map(|x| x.unwrap()).collect()
+}
