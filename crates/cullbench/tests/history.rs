@@ -4,7 +4,7 @@
 //! take a minute each, too long for this suite.
 
 mod common;
-use common::{bin, edit_summary, expect_exit_2, repo, tmpdir};
+use common::{bin, browser_check, edit_summary, expect_exit_2, repo, tmpdir};
 use std::path::Path;
 use std::process::Command;
 
@@ -129,34 +129,6 @@ fn the_dashboard_and_history_csv_of_a_store() {
         rows.iter().filter(|r| r["counters_changed"] == "true").map(|r| (&r["commit"][..1], &r["mode"])).collect();
     assert_eq!(changed, vec![("b", &"distance".to_string())]);
     browser_check(&site.join("index.html"), "history-dashboard");
-}
-
-/// The page in a real browser (scripts/browser-check.sh, headless chromium), when chromium is
-/// installed; required when CULLBENCH_REQUIRE_BROWSER=1 (CI). The screenshot is kept in
-/// CULLBENCH_ARTIFACTS (CI) or the temp folder.
-pub fn browser_check(page: &Path, name: &str) {
-    let has = Command::new("sh")
-        .args(["-c", "command -v chromium || command -v chromium-browser"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !has {
-        let required = std::env::var("CULLBENCH_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
-        assert!(!required, "no chromium, and CULLBENCH_REQUIRE_BROWSER=1");
-        eprintln!("skipped the browser check: no chromium");
-        return;
-    }
-    let dir =
-        std::env::var("CULLBENCH_ARTIFACTS").map(std::path::PathBuf::from).unwrap_or_else(|_| std::env::temp_dir());
-    std::fs::create_dir_all(&dir).unwrap();
-    let shot = dir.join(format!("{name}.png"));
-    let o = Command::new(repo().join("scripts/browser-check.sh")).arg(page).arg(&shot).output().unwrap();
-    assert!(
-        o.status.success(),
-        "browser check failed:\n{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(std::fs::metadata(&shot).unwrap().len() > 1000);
 }
 
 #[test]

@@ -41,6 +41,39 @@ fn run(args: &[&str]) -> std::process::Output {
     o
 }
 
+/// The figures of a smoke run: SVG with its size in inches and its text as outlines (no font
+/// needed), PNG at 300 dpi and 3.5 or 7 in wide; captions naming run, commit and command; the
+/// corrupted cell's difference enlarged; REPORT.html self-contained and passing the browser check.
+fn assert_figures(out: &Path) {
+    for (p, width_in) in [("smoke_ratios", 7.0), ("smoke_times", 7.0), ("tests_vs_time", 3.5), ("colour_scales", 3.5)] {
+        let svg = std::fs::read_to_string(out.join(format!("plots/{p}.svg"))).unwrap();
+        assert!(svg.contains(&format!("<svg width=\"{width_in}in\"")), "{p}.svg is {width_in} in wide");
+        assert!(!svg.contains("<text"), "{p}.svg: text left as <text> needs a font to show");
+        assert!(svg.contains("aria-label=\""), "{p}.svg: outlined text keeps its words");
+        let bytes = std::fs::read(out.join(format!("plots/{p}.png"))).unwrap();
+        let dec = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap();
+        let info = dec.info();
+        assert_eq!(info.width, (width_in * 300.0) as u32, "{p}.png");
+        let dims = info.pixel_dims.expect("pHYs");
+        assert_eq!((dims.xppu, dims.unit), (11811, png::Unit::Meter), "{p}.png at 300 dpi");
+    }
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    let commit = String::from_utf8(bin().arg("version").output().unwrap().stdout).unwrap();
+    let commit = commit.split(['(', ',', ')']).nth(1).unwrap().to_string();
+    assert!(report.contains("*Figure 1. "), "{report}");
+    for line in report.lines().filter(|l| l.starts_with("*Figure ")) {
+        assert!(line.contains("Run `") && line.contains(&commit[..10]) && line.contains("run "), "{line}");
+    }
+    let zoom: Vec<_> = std::fs::read_dir(out.join("plots/zoom")).unwrap().flatten().map(|e| e.file_name()).collect();
+    assert!(zoom.iter().any(|n| n.to_string_lossy().contains("angle-5")), "{zoom:?}");
+    assert!(report.contains("](plots/zoom/smoke__dolphin__angle-5_x"), "the grid shows the enlarged difference");
+    let html = std::fs::read_to_string(out.join("REPORT.html")).unwrap();
+    assert!(html.contains("<table class=\"sortable\">") && html.contains("class=\"zoom\""));
+    assert!(!html.contains("src=\"plots/") && !html.contains("src=\"images/"), "every image inline");
+    assert_eq!(html.matches("<img ").count(), report.matches("![").count(), "the same images as REPORT.md");
+    browser_check(&out.join("REPORT.html"), "report-smoke");
+}
+
 #[test]
 fn smoke_experiment_end_to_end() {
     let out = tmpdir("smoke");
@@ -49,11 +82,7 @@ fn smoke_experiment_end_to_end() {
     for f in ["manifest.toml", "raw.csv", "summary.csv", "smoke.md", "smoke_table.csv", "claims.md", "REPORT.md"] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
-    for p in ["smoke_time_bars", "tests_vs_time"] {
-        assert!(std::fs::read_to_string(out.join(format!("plots/{p}.svg"))).unwrap().contains("<svg"), "{p}.svg");
-        let img = image::open(out.join(format!("plots/{p}.png"))).unwrap();
-        assert!(img.width() > 100, "{p}.png");
-    }
+    assert_figures(&out);
     let manifest: toml::Table = toml::from_str(&std::fs::read_to_string(out.join("manifest.toml")).unwrap()).unwrap();
     for k in [
         "commit",

@@ -31,6 +31,10 @@ impl Page {
     pub fn new(title: &str) -> Page {
         Page { title: title.into(), body: format!("<h1>{}</h1>\n", esc(title)) }
     }
+    /// A page whose body brings its own `<h1>` (a rendered REPORT.md).
+    pub fn untitled(title: &str) -> Page {
+        Page { title: title.into(), body: String::new() }
+    }
     /// Raw HTML (already escaped).
     pub fn raw(&mut self, html: &str) {
         self.body.push_str(html);
@@ -298,4 +302,36 @@ fn line_svg(ln: &Line, xs: &dyn Fn(usize) -> f64, ys: &dyn Fn(f64) -> f64) -> St
         );
     }
     s
+}
+
+/// A Markdown document (REPORT.md) as a self-contained page: CommonMark with tables, every table
+/// sortable, every image inlined as a data URI (read relative to `dir`) and zoomable on click.
+/// An image that cannot be read keeps its path, and the page's self-check then fails on it.
+pub fn markdown_page(dir: &std::path::Path, title: &str, md: &str) -> String {
+    use base64::Engine as _;
+    let mut opts = pulldown_cmark::Options::empty();
+    opts.insert(pulldown_cmark::Options::ENABLE_TABLES);
+    let mut body = String::new();
+    pulldown_cmark::html::push_html(&mut body, pulldown_cmark::Parser::new_ext(md, opts));
+    let body = body.replace("<table>", "<table class=\"sortable\">");
+    let mut out = String::with_capacity(body.len() * 4);
+    let mut rest = body.as_str();
+    while let Some(i) = rest.find("<img src=\"") {
+        let start = i + "<img src=\"".len();
+        let Some(len) = rest[start..].find('"') else { break };
+        let src = &rest[start..start + len];
+        out.push_str(&rest[..i]);
+        let path = dir.join(src.replace("%20", " "));
+        let inline =
+            (!src.contains("..") && !src.starts_with('/')).then(|| std::fs::read(&path).ok()).flatten().map(|bytes| {
+                let mime = if src.ends_with(".svg") { "image/svg+xml" } else { "image/png" };
+                format!("data:{mime};base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes))
+            });
+        let _ = write!(out, "<img class=\"zoom\" src=\"{}\"", inline.unwrap_or_else(|| src.to_string()));
+        rest = &rest[start + len + 1..];
+    }
+    out.push_str(rest);
+    let mut page = Page::untitled(title);
+    page.raw(&out);
+    page.finish()
 }

@@ -7,9 +7,12 @@
 pub mod claims;
 pub mod compare;
 pub mod cost_model;
+pub mod figure;
+pub mod grammar;
 pub mod html;
 pub mod plots;
 pub mod tables;
+pub mod zoom;
 
 use crate::results::{Manifest, SummaryRow, write_atomic};
 use anyhow::Result;
@@ -86,31 +89,86 @@ fn manifest_md(m: &Manifest) -> String {
     table + &measurement_md(m)
 }
 
+/// Numbers the figures and writes their captions: what a figure shows, then the run folder,
+/// commit and command that made it.
+pub struct Captions {
+    run: String,
+    commits: String,
+    command: String,
+    n: usize,
+}
+
+impl Captions {
+    fn new(dir: &Path, manifests: &[Manifest]) -> Captions {
+        let cwd = std::env::current_dir().unwrap_or_default();
+        let run = dir.strip_prefix(&cwd).unwrap_or(dir).display().to_string();
+        let commits = distinct(manifests.iter().map(|m| {
+            let c = m.commit.get(..10).unwrap_or(&m.commit).to_string();
+            if m.dirty { format!("`{c}` (dirty)") } else { format!("`{c}`") }
+        }))
+        .join(", ");
+        let command = distinct(manifests.iter().map(|m| m.command_line.clone())).join("`; `");
+        Captions { run, commits, command, n: 0 }
+    }
+    /// The Markdown of one figure: the PNG (linking to its SVG) and its caption.
+    fn figure(&mut self, stem: &str, what: &str) -> String {
+        self.n += 1;
+        format!(
+            "[![{what}](plots/{stem}.png)](plots/{stem}.svg)\n\n*Figure {}. {what} Run `{}`, commit {}, `{}`.*\n",
+            self.n, self.run, self.commits, self.command
+        )
+    }
+}
+
 /// One experiment's section of REPORT.md; writes its table files and plots.
-fn group_section(dir: &Path, plots_dir: &Path, g: &Group, report: &mut String) -> Result<()> {
+fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, report: &mut String) -> Result<()> {
     let (md, csv) = tables::table_md(g);
     write_atomic(&dir.join(format!("{}.md", g.name)), md.as_bytes())?;
     write_atomic(&dir.join(format!("{}_table.csv", g.name)), csv.as_bytes())?;
-    let stem = format!("{}_time_bars", g.name);
-    plots::time_bars(plots_dir, &stem, &format!("{}: median render time per mesh and mode", g.name), g.rows)?;
     let _ = writeln!(report, "## {}\n\n{}\n", g.name, md.lines().skip(2).collect::<Vec<_>>().join("\n"));
-    let _ = writeln!(report, "![{} times](plots/{stem}.png)\n", g.name);
+    let reference = g.rows.first().map(|r| r.reference.as_str()).unwrap_or("none");
+    let stem = format!("{}_ratios", g.name);
+    if plots::ratios(plots_dir, &stem, g.rows)? {
+        let what = format!(
+            "{}: each mode's median time over `{reference}`'s on the same mesh and kernel, with its 95 % \
+             bootstrap interval (circle: scalar kernel, triangle: SIMD, square: hierarchy; hollow diamond: the \
+             paper's ratio).",
+            g.name
+        );
+        let _ = writeln!(report, "{}", caps.figure(&stem, &what));
+    }
+    let stem = format!("{}_times", g.name);
+    if plots::times(plots_dir, &stem, g.rows)? {
+        let what = format!(
+            "{}: median render time per mesh and mode (whiskers: fastest to slowest repetition); below, the \
+             paper's times for its own modes.",
+            g.name
+        );
+        let _ = writeln!(report, "{}", caps.figure(&stem, &what));
+    }
     if distinct(g.rows.iter().filter_map(|r| r.angle_deg.map(f32::to_bits))).len() >= 6 {
         let stem = format!("{}_angle_sweep", g.name);
-        plots::angle_sweep(plots_dir, &stem, g.rows)?;
-        let _ = writeln!(report, "![{} angle sweep](plots/{stem}.png)\n", g.name);
+        if plots::angle_sweep(plots_dir, &stem, g.rows)? {
+            let what = "The angle test against its threshold: time over `none`'s (top) and pixels that differ \
+                        from `none`'s image (bottom), per mesh.";
+            let _ = writeln!(report, "{}", caps.figure(&stem, what));
+        }
     }
     if distinct(g.rows.iter().map(|r| r.triangles)).len() >= 4 {
         let stem = format!("{}_scaling", g.name);
-        plots::scaling(plots_dir, &stem, g.rows)?;
-        let _ = writeln!(report, "![{} scaling](plots/{stem}.png)\n\n{}", g.name, tables::crossover_md(g.rows));
+        if plots::scaling(plots_dir, &stem, g.rows)? {
+            let what = "Median render time against triangle count, log-log.";
+            let _ = writeln!(report, "{}\n{}", caps.figure(&stem, what), tables::crossover_md(g.rows));
+        }
     }
+    let zoomed = zoom::enlarge_diffs(dir, plots_dir, g)?;
     let _ = writeln!(
         report,
-        "### Renders ({})\n\nEach mode's image; a corrupted cell also shows its difference from the reference \
-         (black = identical).\n\n{}\n",
+        "### Renders ({})\n\nEach mode's image; a corrupted cell also shows where its image differs from the \
+         reference's, enlarged with nearest-neighbour sampling so that a single lost pixel shows (black = \
+         identical; the factor and the crop are in the image's text).\n\n{}\n",
         g.name,
-        tables::image_grid(g)
+        tables::image_grid(g, &zoomed)
     );
     let _ = writeln!(
         report,
@@ -119,6 +177,10 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, report: &mut String) -
         g.name,
         tables::tests_grid(g)
     );
+    if g.rows.iter().any(|r| !r.tests_image.is_empty()) && plots::colour_scales(plots_dir, "colour_scales")? {
+        let what = "The colour scales of the heatmaps above: tests per pixel, and the difference images.";
+        let _ = writeln!(report, "{}", caps.figure("colour_scales", what));
+    }
     Ok(())
 }
 
@@ -142,17 +204,24 @@ fn claims_and_warnings(all: &[SummaryRow], cond: &claims::Conditions, report: &m
     }
 }
 
-/// Writes tables, claims, plots and REPORT.md for one or more experiments into `dir`.
+/// Writes tables, claims, plots, REPORT.md and REPORT.html for one or more experiments into
+/// `dir`. `plots/` belongs to the report: it is emptied first, so no figure of an older layout
+/// survives a rewrite.
 pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Manifest]) -> Result<()> {
     let plots_dir = dir.join("plots");
+    if plots_dir.is_dir() {
+        std::fs::remove_dir_all(&plots_dir)?;
+    }
     std::fs::create_dir_all(&plots_dir)?;
     let all: Vec<SummaryRow> = groups.iter().flat_map(|g| g.rows.iter().cloned()).collect();
+    let mut caps = Captions::new(dir, manifests);
     let mut report = format!("# {title}\n\n");
     let _ = writeln!(
         report,
         "Reproduction of the paper's brute-force ray tracing experiments by cullbench. Files in this folder: \
          `summary.csv` (one row per cell) and `raw.csv` (every timing sample) per experiment, the tables below as \
-         Markdown and CSV, [claims.md](claims.md), plots in `plots/` (SVG and PNG) and renders in `images/`.\n"
+         Markdown and CSV, [claims.md](claims.md), figures in `plots/` (SVG and PNG at 300 dpi, 3.5 or 7 in wide), \
+         renders in `images/`, and this page as REPORT.html.\n"
     );
     for (i, m) in manifests.iter().enumerate() {
         if i == 0 {
@@ -161,14 +230,18 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
         let _ = writeln!(report, "{}", manifest_md(m));
     }
     for g in groups {
-        group_section(dir, &plots_dir, g, &mut report)?;
+        group_section(dir, &plots_dir, g, &mut caps, &mut report)?;
     }
-    plots::ratio_vs_paper(&plots_dir, "ratio_vs_paper", &all)?;
-    plots::tests_vs_time(&plots_dir, "tests_vs_time", &all)?;
-    if plots_dir.join("ratio_vs_paper.png").exists() {
-        report.push_str("## Our ratios against the paper's\n\n![ratio vs paper](plots/ratio_vs_paper.png)\n\n");
+    if plots::ratio_vs_paper(&plots_dir, "ratio_vs_paper", &all)? {
+        let what = "Our ratio to `none` (with its 95 % interval) against the paper's, one point per cell the paper \
+                    has; on the diagonal, the paper's ratio is reproduced.";
+        let _ = writeln!(report, "## Our ratios against the paper's\n\n{}", caps.figure("ratio_vs_paper", what));
     }
-    report.push_str("## Triangle tests against time\n\n![tests vs time](plots/tests_vs_time.png)\n\n");
+    if plots::tests_vs_time(&plots_dir, "tests_vs_time", &all)? {
+        let what = "Full triangle tests per render against median render time, one point per cell (whiskers: fastest \
+                    to slowest repetition).";
+        let _ = writeln!(report, "## Triangle tests against time\n\n{}", caps.figure("tests_vs_time", what));
+    }
     let cond = claims::Conditions {
         quick: manifests.iter().any(|m| m.quick),
         unstable: manifests.iter().any(|m| m.noise_floor.is_some_and(|n| !n.stable)),
@@ -177,6 +250,7 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
     write_atomic(&dir.join("claims.md"), claims::claims_md(&all, &cond).as_bytes())?;
     claims_and_warnings(&all, &cond, &mut report);
     write_atomic(&dir.join("REPORT.md"), report.as_bytes())?;
+    write_atomic(&dir.join("REPORT.html"), html::markdown_page(dir, title, &report).as_bytes())?;
     Ok(())
 }
 

@@ -148,12 +148,19 @@ fn grid(g: &Group, cell: impl Fn(&SummaryRow) -> Option<String>) -> String {
     s
 }
 
-/// Image grid: each cell the render (and the diff heatmap when corrupted).
-pub fn image_grid(g: &Group) -> String {
+/// Image grid: each cell the render and, when corrupted, its enlarged difference image
+/// (`zoomed`, from [`super::zoom`]; the plain difference image when there is none).
+pub fn image_grid(g: &Group, zoomed: &std::collections::HashMap<String, super::zoom::Zoomed>) -> String {
     grid(g, |r| {
         let mut c = format!("![{} {}]({}{})", r.mesh, r.mode, g.prefix, r.image);
-        if !r.diff_image.is_empty() {
-            let _ = write!(c, " ![diff]({}{})", g.prefix, r.diff_image);
+        match zoomed.get(&r.image) {
+            Some(z) => {
+                let _ = write!(c, " ![difference, {}]({})", z.what, z.path);
+            }
+            None if !r.diff_image.is_empty() => {
+                let _ = write!(c, " ![difference]({}{})", g.prefix, r.diff_image);
+            }
+            None => {}
         }
         Some(c)
     })
