@@ -1,5 +1,5 @@
 //! The limits cullbench enforces on what it is asked to do, each with its reason. Every command
-//! and file format checks against these before any work starts (README, "Limits").
+//! and file format checks against these before any work starts (docs/bad-input-and-limits.md, "Limits").
 
 /// Largest image side in pixels: 16384 x 16384 x 3 bytes is 768 MiB per image, and a run keeps
 /// one image per cell of a mesh in memory.
