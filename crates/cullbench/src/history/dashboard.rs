@@ -8,11 +8,10 @@
 
 use super::series::{MIN_EFFECT, Machine, Point, Series};
 use crate::analysis::changepoint::ChangePoint;
+use crate::report::grammar::hex_of_label;
 use crate::report::html::{Cell, Chart, Line, Marker, Page, esc};
 use std::fmt::Write;
 
-const RATIO: &str = "#1f77b4";
-const TIME: &str = "#2ca02c";
 const CHANGE: &str = "#d62728";
 const COUNTERS: &str = "#ff7f0e";
 const IMAGE: &str = "#9467bd";
@@ -178,7 +177,7 @@ fn charts(m: &Machine, s: &Series) -> String {
             title: format!("{}/{}: ratio to {}", s.mesh, s.mode, m.points[s.points[0]].reference),
             y_label: "ratio".into(),
             x_labels: x_labels.clone(),
-            lines: vec![Line { name: "ratio, 95 % CI band".into(), color: RATIO.into(), values: ratio }],
+            lines: vec![Line { name: "ratio, 95 % CI band".into(), color: hex_of_label(&s.mode), values: ratio }],
             markers: change_markers(&s.ratio_changes),
             width: 560.0,
             height: 240.0,
@@ -189,7 +188,7 @@ fn charts(m: &Machine, s: &Series) -> String {
         title: format!("{}/{}: median time", s.mesh, s.mode),
         y_label: "seconds".into(),
         x_labels,
-        lines: vec![Line { name: "median time".into(), color: TIME.into(), values: time }],
+        lines: vec![Line { name: "median time".into(), color: hex_of_label(&s.mode), values: time }],
         markers: change_markers(&s.time_changes),
         width: 560.0,
         height: 240.0,

@@ -181,3 +181,39 @@ pub fn wants_log(lo: f64, hi: f64) -> bool {
 pub fn is_paper_mode(r: &SummaryRow) -> bool {
     r.is_scalar() && matches!(Family::of(r), Family::None | Family::Angle | Family::Distance)
 }
+
+/// The colour of a cell named by its label (`angle-45-cosine-simd`) as `#rrggbb`: the family
+/// and shade the figures give it, for pages that have labels rather than rows (the dashboard).
+pub fn hex_of_label(mode: &str) -> String {
+    let m = mode.strip_suffix("-simd").unwrap_or(mode);
+    let mut parts = m.split('-');
+    let family = match parts.next() {
+        Some("angle") if m.ends_with("-cosine") => Family::AngleSqrtFree,
+        Some("angle") => Family::Angle,
+        Some("distance") => Family::Distance,
+        Some("sphere") => Family::Sphere,
+        Some("bvh") => Family::Bvh,
+        Some("embree") => Family::Embree,
+        _ => Family::None,
+    };
+    let angle = matches!(family, Family::Angle | Family::AngleSqrtFree).then(|| parts.next()?.parse().ok()).flatten();
+    let RGBColor(r, g, b) = color_of(family, angle);
+    format!("#{r:02x}{g:02x}{b:02x}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_and_rows_get_the_same_colours() {
+        assert_eq!(hex_of_label("angle-45-simd"), hex_of_label("angle-45"));
+        assert_ne!(hex_of_label("angle-30"), hex_of_label("angle-60"), "shade = angle");
+        assert_ne!(hex_of_label("angle-30"), hex_of_label("angle-30-cosine"), "colour = family");
+        let RGBColor(r, g, b) = color_of(Family::Distance, None);
+        assert_eq!(hex_of_label("distance-simd"), format!("#{r:02x}{g:02x}{b:02x}"));
+        // Narrower angles are lighter.
+        let lum = |c: RGBColor| c.0 as u32 + c.1 as u32 + c.2 as u32;
+        assert!(lum(color_of(Family::Angle, Some(30.0))) > lum(color_of(Family::Angle, Some(60.0))));
+    }
+}

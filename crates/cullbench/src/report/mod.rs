@@ -157,7 +157,7 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, r
     if distinct(g.rows.iter().map(|r| r.triangles)).len() >= 4 {
         let stem = format!("{}_scaling", g.name);
         if plots::scaling(plots_dir, &stem, g.rows)? {
-            let what = "Median render time against triangle count, log-log.";
+            let what = "Median render time against triangle count, log-log (whiskers: fastest to slowest repetition).";
             let _ = writeln!(report, "{}\n{}", caps.figure(&stem, what), tables::crossover_md(g.rows));
         }
     }

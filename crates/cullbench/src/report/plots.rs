@@ -565,7 +565,8 @@ pub fn angle_sweep(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<bool> 
     Ok(true)
 }
 
-/// Median render time against triangle count on log-log axes, one line per variant and kernel.
+/// Median render time against triangle count on log-log axes, one line per variant and kernel
+/// (whiskers: fastest to slowest repetition).
 pub fn scaling(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<bool> {
     let cells: Vec<&SummaryRow> = rows.iter().filter(|r| r.triangles > 0 && r.time_median_s > 0.0).collect();
     let (tl, th) = bounds(cells.iter().map(|r| r.triangles as f64));
@@ -576,14 +577,11 @@ pub fn scaling(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<bool> {
     let curves: Vec<Curve> = distinct(cells.iter().map(|r| r.mode.clone()))
         .iter()
         .map(|mode| {
-            let mut pts: Vec<(f64, f64, RGBColor)> = cells
-                .iter()
-                .filter(|r| &r.mode == mode)
-                .map(|r| (r.triangles as f64, r.time_median_s, color(r)))
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let r = cells.iter().find(|r| &r.mode == mode).expect("mode has cells");
-            let intervals = vec![None; pts.len()];
+            let mut these: Vec<&&SummaryRow> = cells.iter().filter(|r| &r.mode == mode).collect();
+            these.sort_by_key(|r| r.triangles);
+            let pts = these.iter().map(|r| (r.triangles as f64, r.time_median_s, color(r))).collect();
+            let intervals = these.iter().map(|r| Some((r.time_min_s, r.time_max_s))).collect();
+            let r = these[0];
             Curve { pts, intervals, color: color(r), mark: KernelMark::of(r) }
         })
         .collect();
