@@ -317,7 +317,8 @@ pub fn legend_strip<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: 
     for (e, (x, row)) in entries.iter().zip(legend_layout(entries, w as f64)) {
         let (x, y) = (x as i32, (pt(7.0) + pt(LEGEND_ROW_PT) * row as f64) as i32);
         if let Some(dashed) = e.line {
-            let st = e.color.stroke_width(ptu(1.0));
+            // A colour-only entry is a thick bar; a kernel's entry a line sample in its dash.
+            let st = e.color.stroke_width(if e.shape.is_none() { ptu(3.0) } else { ptu(1.0) });
             if dashed {
                 let third = sample / 3;
                 area.draw(&PathElement::new(vec![(x, y), (x + third, y)], st)).map_err(err)?;

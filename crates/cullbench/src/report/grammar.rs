@@ -37,8 +37,8 @@ impl Family {
     fn ends(self) -> ([u8; 3], [u8; 3]) {
         match self {
             Family::None => ([120, 120, 120], [40, 40, 40]),
-            Family::Angle => ([240, 170, 120], [150, 55, 0]),
-            Family::AngleSqrtFree => ([225, 165, 205], [125, 40, 95]),
+            Family::Angle => ([253, 190, 133], [127, 39, 4]),
+            Family::AngleSqrtFree => ([218, 170, 230], [73, 0, 106]),
             Family::Distance => ([110, 170, 220], [0, 114, 178]),
             Family::Sphere => ([100, 200, 170], [0, 158, 115]),
             Family::Bvh => ([240, 200, 110], [230, 159, 0]),
@@ -47,14 +47,10 @@ impl Family {
     }
 }
 
-/// The shade of an angle: 0 (lightest) at 5 degrees or less, 1 (darkest) at 90 or more.
-fn shade(angle_deg: f32) -> f64 {
-    ((angle_deg as f64 - 5.0) / 85.0).clamp(0.0, 1.0)
-}
-
-/// How far along a family's light-to-dark ramp an angle sits (30, 45, 60 degrees: 0.44, 0.59, 0.74).
+/// How far along a family's light-to-dark ramp an angle sits: 0 at 15 degrees or less, 1 at 75 or
+/// more (the paper's 30, 45 and 60 degrees: 0.25, 0.5, 0.75).
 fn ramp(angle_deg: f32) -> f64 {
-    0.1 + 0.9 * shade(angle_deg).powf(0.8)
+    ((angle_deg as f64 - 15.0) / 60.0).clamp(0.0, 1.0)
 }
 
 /// A family's colour at an angle (or its own colour without one).
@@ -147,12 +143,7 @@ pub fn variants(rows: &[&SummaryRow]) -> Vec<(String, SummaryRow)> {
 pub fn legend(rows: &[&SummaryRow], marks: &[KernelMark], lines: bool) -> Vec<Entry> {
     let mut e: Vec<Entry> = variants(rows)
         .iter()
-        .map(|(_, r)| Entry {
-            label: variant_title(r),
-            color: color(r),
-            shape: if lines { None } else { Some(Shape::Square) },
-            line: lines.then_some(false),
-        })
+        .map(|(_, r)| Entry { label: variant_title(r), color: color(r), shape: None, line: Some(false) })
         .collect();
     let grey = RGBColor(90, 90, 90);
     for m in marks {

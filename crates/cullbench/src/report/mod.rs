@@ -63,7 +63,7 @@ fn measurement_md(m: &Manifest) -> String {
 fn manifest_md(m: &Manifest) -> String {
     let table = format!(
         "| | |\n|---|---|\n| commit (the binary's build) | `{}`{}{} |\n| cullbench | {} ({} build, target \
-         features {}) |\n| rustc | {} \
+         features {}; SIMD kernel {}) |\n| rustc | {} \
          |\n| CPU | {} ({} cores, {} threads used) |\n| experiment | `{}` (sha256 `{}`) |\n| command | `{}` |\n| \
          started / finished | {} / {} |\n",
         m.commit,
@@ -76,6 +76,7 @@ fn manifest_md(m: &Manifest) -> String {
         m.cullbench_version,
         m.profile,
         m.target_features.join(", "),
+        if m.simd.is_empty() { "not used" } else { m.simd.as_str() },
         m.rustc,
         m.cpu_model,
         m.cores,
@@ -95,7 +96,11 @@ pub struct Captions {
     run: String,
     commits: String,
     command: String,
+    /// Resolution and repetitions, per experiment.
+    setup: String,
     n: usize,
+    /// Whether the colour scales have been drawn (once per report).
+    scales: bool,
 }
 
 impl Captions {
@@ -108,14 +113,24 @@ impl Captions {
         }))
         .join(", ");
         let command = distinct(manifests.iter().map(|m| m.command_line.clone())).join("`; `");
-        Captions { run, commits, command, n: 0 }
+        let setup = distinct(manifests.iter().map(|m| {
+            format!(
+                "{}x{} pixels, {} repetitions{}",
+                m.width,
+                m.height,
+                m.repetitions,
+                if m.quick { ", --quick" } else { "" }
+            )
+        }))
+        .join("; ");
+        Captions { run, commits, command, setup, n: 0, scales: false }
     }
     /// The Markdown of one figure: the PNG (linking to its SVG) and its caption.
     fn figure(&mut self, stem: &str, what: &str) -> String {
         self.n += 1;
         format!(
-            "[![{what}](plots/{stem}.png)](plots/{stem}.svg)\n\n*Figure {}. {what} Run `{}`, commit {}, `{}`.*\n",
-            self.n, self.run, self.commits, self.command
+            "[![{what}](plots/{stem}.png)](plots/{stem}.svg)\n\n*Figure {}. {what} Run `{}` ({}), commit {}, `{}`.*\n",
+            self.n, self.run, self.setup, self.commits, self.command
         )
     }
 }
@@ -154,7 +169,9 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, r
             let _ = writeln!(report, "{}", caps.figure(&stem, what));
         }
     }
-    if distinct(g.rows.iter().map(|r| r.triangles)).len() >= 4 {
+    // A size series: four or more generated meshes (`generated:sphere:N`), not a table's meshes.
+    let series = g.rows.iter().all(|r| r.mesh_spec.starts_with("generated:"));
+    if series && distinct(g.rows.iter().map(|r| r.triangles)).len() >= 4 {
         let stem = format!("{}_scaling", g.name);
         if plots::scaling(plots_dir, &stem, g.rows)? {
             let what = "Median render time against triangle count, log-log (whiskers: fastest to slowest repetition).";
@@ -166,7 +183,7 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, r
         report,
         "### Renders ({})\n\nEach mode's image; a corrupted cell also shows where its image differs from the \
          reference's, enlarged with nearest-neighbour sampling so that a single lost pixel shows (black = \
-         identical; the factor and the crop are in the image's text).\n\n{}\n",
+         identical; the factor and the crop are in the image's alt text, shown on hover in REPORT.html).\n\n{}\n",
         g.name,
         tables::image_grid(g, &zoomed)
     );
@@ -177,7 +194,11 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, r
         g.name,
         tables::tests_grid(g)
     );
-    if g.rows.iter().any(|r| !r.tests_image.is_empty()) && plots::colour_scales(plots_dir, "colour_scales")? {
+    if g.rows.iter().any(|r| !r.tests_image.is_empty())
+        && !caps.scales
+        && plots::colour_scales(plots_dir, "colour_scales")?
+    {
+        caps.scales = true;
         let what = "The colour scales of the heatmaps above: tests per pixel, and the difference images.";
         let _ = writeln!(report, "{}", caps.figure("colour_scales", what));
     }
@@ -221,7 +242,7 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
         "Reproduction of the paper's brute-force ray tracing experiments by cullbench. Files in this folder: \
          `summary.csv` (one row per cell) and `raw.csv` (every timing sample) per experiment, the tables below as \
          Markdown and CSV, [claims.md](claims.md), figures in `plots/` (SVG and PNG at 300 dpi, 3.5 or 7 in wide), \
-         renders in `images/`, and this page as REPORT.html.\n"
+         renders in `images/` (each experiment's own folder in a reproduction), and this page as REPORT.html.\n"
     );
     for (i, m) in manifests.iter().enumerate() {
         if i == 0 {
@@ -238,8 +259,8 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
         let _ = writeln!(report, "## Our ratios against the paper's\n\n{}", caps.figure("ratio_vs_paper", what));
     }
     if plots::tests_vs_time(&plots_dir, "tests_vs_time", &all)? {
-        let what = "Full triangle tests per render against median render time, one point per cell (whiskers: fastest \
-                    to slowest repetition).";
+        let what = "Full triangle tests per render against median render time, one point per cell of every \
+                    experiment and mesh in this folder (whiskers: fastest to slowest repetition).";
         let _ = writeln!(report, "## Triangle tests against time\n\n{}", caps.figure("tests_vs_time", what));
     }
     let cond = claims::Conditions {

@@ -45,6 +45,9 @@ struct PanelRow {
     ref_x: Option<f64>,
 }
 
+/// Panels per figure row: more meshes wrap into further rows sharing the axis.
+const MAX_COLS: usize = 4;
+
 impl PanelRow {
     fn range(&self) -> (f64, f64, bool) {
         let vals = self.panels.iter().flat_map(|(_, d)| d.iter()).flat_map(|d| [d.x, d.lo, d.hi]);
@@ -63,8 +66,8 @@ impl PanelRow {
 /// Vertical offset of a kernel's marker inside its variant's row.
 fn offset(m: KernelMark) -> f64 {
     match m {
-        KernelMark::Scalar => 0.17,
-        KernelMark::Simd => -0.17,
+        KernelMark::Scalar => 0.25,
+        KernelMark::Simd => -0.25,
         _ => 0.0,
     }
 }
@@ -75,6 +78,7 @@ fn dot_panel<DB: DrawingBackend, X>(
     row: &PanelRow,
     k: usize,
     labels: bool,
+    desc: bool,
 ) -> Result<()>
 where
     X: AsRangedCoord<Value = f64>,
@@ -105,7 +109,7 @@ where
         })
         .x_labels(5)
         .x_label_formatter(&fmt_axis)
-        .x_desc(if k == row.panels.len() / 2 { row.x_desc.as_str() } else { "" })
+        .x_desc(if desc { row.x_desc.as_str() } else { "" })
         .max_light_lines(1)
         .label_style(font(6.5))
         .axis_desc_style(font(7.0))
@@ -134,10 +138,27 @@ where
     Ok(())
 }
 
-/// A figure of panel rows (one panel per mesh), with its legend strip below.
+/// A figure of panel rows (one panel per mesh, at most [`MAX_COLS`] per line, wrapping), with
+/// its legend strip below. Panels of one row share their x axis.
 fn dot_figure(dir: &Path, stem: &str, rows: &[PanelRow], entries: &[Entry]) -> Result<bool> {
-    let Some(ncols) = rows.iter().map(|r| r.panels.len()).max().filter(|n| *n > 0) else { return Ok(false) };
-    let heights: Vec<f64> = rows.iter().map(|r| 0.3 + 0.45 + 0.16 * r.cats.len() as f64).collect();
+    if rows.iter().all(|r| r.panels.is_empty()) {
+        return Ok(false);
+    }
+    // Each row's range, then its panels cut into lines of at most MAX_COLS.
+    let lines: Vec<(&PanelRow, (f64, f64, bool), usize, bool)> = rows
+        .iter()
+        .flat_map(|r| {
+            let range = r.range();
+            (0..r.panels.len().div_ceil(MAX_COLS)).map(move |k| (r, range, k * MAX_COLS, k == 0))
+        })
+        .collect();
+    let ncols = rows.iter().map(|r| r.panels.len().min(MAX_COLS)).max().unwrap_or(1);
+    let heights: Vec<f64> = lines
+        .iter()
+        .map(|(r, _, _, first)| {
+            0.42 + 0.16 * r.cats.len() as f64 + if *first && !r.heading.is_empty() { 0.3 } else { 0.06 }
+        })
+        .collect();
     let leg = legend_height_in(entries, PAGE_IN);
     let total = heights.iter().sum::<f64>() + leg;
     figure!(dir, stem, (PAGE_IN, total), |root| {
@@ -150,26 +171,28 @@ fn dot_figure(dir: &Path, stem: &str, rows: &[PanelRow], entries: &[Entry]) -> R
                 Some(super::figure::px(*acc))
             })
             .collect();
-        let row_areas = body.split_by_breakpoints(Vec::<u32>::new(), &breaks[..breaks.len() - 1]);
-        for (row, area) in rows.iter().zip(&row_areas) {
-            let area = if row.heading.is_empty() {
-                area.clone()
-            } else {
+        let line_areas = body.split_by_breakpoints(Vec::<u32>::new(), &breaks[..breaks.len() - 1]);
+        for ((row, (lo, hi, log), start, first), area) in lines.iter().zip(&line_areas) {
+            let area = if *first && !row.heading.is_empty() {
                 area.margin(pt(4.0) as i32, 0, 0, 0).titled(&row.heading, font(8.0)).map_err(err)?
+            } else {
+                area.margin(pt(4.0) as i32, 0, 0, 0)
             };
             let (w, _) = area.dim_in_pixel();
             let label_w = pt(74.0) as u32;
             let col_w = (w - label_w) / ncols as u32;
-            let xs: Vec<u32> = (1..row.panels.len()).map(|k| label_w + col_w * k as u32).collect();
-            let (lo, hi, log) = row.range();
-            for (k, panel) in area.split_by_breakpoints(&xs[..], Vec::<u32>::new()).iter().enumerate() {
-                if k >= row.panels.len() {
+            let end = (start + MAX_COLS).min(row.panels.len());
+            let xs: Vec<u32> = (1..end - start).map(|k| label_w + col_w * k as u32).collect();
+            for (j, panel) in area.split_by_breakpoints(&xs[..], Vec::<u32>::new()).iter().enumerate() {
+                let k = start + j;
+                if k >= end {
                     break;
                 }
-                if log {
-                    dot_panel(panel, (lo..hi).log_scale(), row, k, k == 0)?;
+                let desc = j == (end - start) / 2 && end == row.panels.len();
+                if *log {
+                    dot_panel(panel, (*lo..*hi).log_scale(), row, k, j == 0, desc)?;
                 } else {
-                    dot_panel(panel, lo..hi, row, k, k == 0)?;
+                    dot_panel(panel, *lo..*hi, row, k, j == 0, desc)?;
                 }
             }
         }
@@ -196,8 +219,21 @@ fn dots(rows: &[&SummaryRow], keys: &[String], value: impl Fn(&SummaryRow) -> Va
 
 /// Small multiples of the time ratio to the reference: one panel per mesh, one row per variant,
 /// our median with its 95 % interval per kernel, the paper's ratio (hollow diamond) on its modes.
+///
+/// Hierarchies (bvh, embree) are left out when they alone would stretch the axis past 10x (they
+/// are 100 times faster; the times figure shows them), so the brute-force ratios stay readable.
 pub fn ratios(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<bool> {
-    let cells: Vec<&SummaryRow> = rows.iter().filter(|r| !r.is_reference() && Family::of(r) != Family::None).collect();
+    let mut cells: Vec<&SummaryRow> =
+        rows.iter().filter(|r| !r.is_reference() && Family::of(r) != Family::None).collect();
+    let brute: Vec<&SummaryRow> =
+        cells.iter().copied().filter(|r| KernelMark::of(r) != KernelMark::Hierarchy).collect();
+    let (lo, hi) = bounds(brute.iter().flat_map(|r| [r.ratio_ci_low, r.ratio_ci_high]).chain([1.0]));
+    if !brute.is_empty() && !wants_log(lo, hi) {
+        cells = brute;
+    }
+    if cells.is_empty() {
+        return Ok(false);
+    }
     let (keys, cats) = cats_of(&cells);
     let mut panels = Vec::new();
     for mesh in distinct(cells.iter().map(|r| r.mesh.clone())) {
@@ -262,6 +298,7 @@ pub fn times(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<bool> {
                 d.iter_mut().for_each(|x| x.mark = KernelMark::Paper);
                 (m.clone(), d)
             })
+            .filter(|(_, d)| !d.is_empty())
             .collect();
         figure_rows.push(PanelRow {
             heading: "the paper (its modes only; its 2009 machine)".into(),
@@ -613,7 +650,12 @@ pub fn colour_scales(dir: &Path, stem: &str) -> Result<bool> {
             (
                 "difference from the reference (largest channel; black = identical)",
                 &|t| {
-                    if t <= 0.0 { [0, 0, 0] } else { crate::analysis::image_diff::heat(0.25 + 0.75 * t) }
+                    // The first 4 % is the value 0 (black); then 1 to 255 on the ramp.
+                    if t < 0.04 {
+                        [0, 0, 0]
+                    } else {
+                        crate::analysis::image_diff::heat(0.25 + 0.75 * (t - 0.04) / 0.96)
+                    }
                 },
                 ["0", "128", "255"],
             ),
