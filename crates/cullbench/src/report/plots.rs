@@ -45,6 +45,10 @@ struct PanelRow {
     ref_x: Option<f64>,
 }
 
+/// One line of panels in a figure: its row, the row's x range (low, high, log), the index of its
+/// first panel, and whether it is the row's first line (which carries the heading).
+type FigureLine<'a> = (&'a PanelRow, (f64, f64, bool), usize, bool);
+
 /// Panels per figure row: more meshes wrap into further rows sharing the axis.
 const MAX_COLS: usize = 4;
 
@@ -145,7 +149,7 @@ fn dot_figure(dir: &Path, stem: &str, rows: &[PanelRow], entries: &[Entry]) -> R
         return Ok(false);
     }
     // Each row's range, then its panels cut into lines of at most MAX_COLS.
-    let lines: Vec<(&PanelRow, (f64, f64, bool), usize, bool)> = rows
+    let lines: Vec<FigureLine> = rows
         .iter()
         .flat_map(|r| {
             let range = r.range();
