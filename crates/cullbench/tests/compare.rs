@@ -98,10 +98,11 @@ fn compare_reports_each_kind_of_change() {
     assert!(out.contains("4 cells compared, 0 with a difference"), "{out}");
 
     // A changed counter is reported with both values.
-    edit_summary(&b, "distance", "triangle_tests", "12345");
+    // (`object_tests`: a total of full tests must match its parts by ray kind, or the row is corrupt.)
+    edit_summary(&b, "distance", "object_tests", "12345");
     let (code, out) = compare(&a, &b, &["--time-tolerance", "10"]);
     assert_eq!(code, Some(1));
-    assert!(out.contains("COUNTERS CHANGED") && out.contains("triangle_tests") && out.contains("-> 12345"), "{out}");
+    assert!(out.contains("COUNTERS CHANGED") && out.contains("object_tests") && out.contains("-> 12345"), "{out}");
 
     // Two rounds are too few for a timing verdict: said, not judged.
     assert!(out.contains("too few samples"), "{out}");

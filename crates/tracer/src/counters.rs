@@ -23,7 +23,34 @@ pub struct Counters {
     pub object_tests: u64,
     /// BVH nodes visited (mode `bvh` only).
     pub nodes_visited: u64,
+    /// `cull_tests` and `triangle_tests` split by the kind of ray that made them (they sum to
+    /// the totals): where the work goes, and what each ray kind keeps.
+    pub cull_tests_primary: u64,
+    pub cull_tests_shadow: u64,
+    pub cull_tests_reflection: u64,
+    pub cull_tests_refraction: u64,
+    pub triangle_tests_primary: u64,
+    pub triangle_tests_shadow: u64,
+    pub triangle_tests_reflection: u64,
+    pub triangle_tests_refraction: u64,
+    /// The kind of the ray being traced (the last one counted): the kernels count a ray before
+    /// they test it, and test it before the next ray is counted. Not a count: equal in every
+    /// comparison and not summed.
+    pub current: CurrentKind,
 }
+
+/// The ray kind [`Counters`] attributes tests to; compares equal to any other, so that counters
+/// compare by their counts alone.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CurrentKind(pub RayKind);
+
+impl PartialEq for CurrentKind {
+    fn eq(&self, _: &CurrentKind) -> bool {
+        true
+    }
+}
+
+impl Eq for CurrentKind {}
 
 impl Counters {
     pub fn rays_total(&self) -> u64 {
@@ -47,6 +74,27 @@ impl AddAssign for Counters {
         self.triangle_hits += o.triangle_hits;
         self.object_tests += o.object_tests;
         self.nodes_visited += o.nodes_visited;
+        self.cull_tests_primary += o.cull_tests_primary;
+        self.cull_tests_shadow += o.cull_tests_shadow;
+        self.cull_tests_reflection += o.cull_tests_reflection;
+        self.cull_tests_refraction += o.cull_tests_refraction;
+        self.triangle_tests_primary += o.triangle_tests_primary;
+        self.triangle_tests_shadow += o.triangle_tests_shadow;
+        self.triangle_tests_reflection += o.triangle_tests_reflection;
+        self.triangle_tests_refraction += o.triangle_tests_refraction;
+    }
+}
+
+impl Counters {
+    /// The current ray kind's (cull tests, triangle tests) counters.
+    #[inline(always)]
+    fn by_kind(&mut self) -> (&mut u64, &mut u64) {
+        match self.current.0 {
+            RayKind::Primary => (&mut self.cull_tests_primary, &mut self.triangle_tests_primary),
+            RayKind::Shadow => (&mut self.cull_tests_shadow, &mut self.triangle_tests_shadow),
+            RayKind::Reflection => (&mut self.cull_tests_reflection, &mut self.triangle_tests_reflection),
+            RayKind::Refraction => (&mut self.cull_tests_refraction, &mut self.triangle_tests_refraction),
+        }
     }
 }
 
@@ -74,18 +122,22 @@ impl Stats for Counters {
             RayKind::Reflection => self.rays_reflection += 1,
             RayKind::Refraction => self.rays_refraction += 1,
         }
+        self.current = CurrentKind(kind);
     }
     #[inline(always)]
     fn cull_tests(&mut self, n: u64) {
         self.cull_tests += n;
+        *self.by_kind().0 += n;
     }
     #[inline(always)]
     fn triangle_test(&mut self) {
         self.triangle_tests += 1;
+        *self.by_kind().1 += 1;
     }
     #[inline(always)]
     fn triangle_tests_add(&mut self, n: u64) {
         self.triangle_tests += n;
+        *self.by_kind().1 += n;
     }
     #[inline(always)]
     fn triangle_hit(&mut self) {

@@ -57,8 +57,9 @@ impl ObjectId {
 pub const NO_HIT_ID: u32 = u32::MAX;
 
 /// The kinds of rays the Whitted renderer traces; every kind goes through the same mesh kernel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum RayKind {
+    #[default]
     Primary,
     Shadow,
     Reflection,

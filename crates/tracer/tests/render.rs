@@ -153,6 +153,24 @@ fn brute_force_counters_obey_the_invariants() {
     // Distance: every triangle is pre-tested on every closest-hit ray.
     let d = render(&r, &glass_scene_for(&mesh), &mesh, CullMode::Distance, true).counters.unwrap();
     assert!(d.cull_tests >= d.rays_closest() * n && d.cull_tests <= (d.rays_closest() + d.rays_shadow) * n);
+    // By ray kind: the parts sum to the totals, and each kind's share follows its rays.
+    for c in [c, d] {
+        let cull = [c.cull_tests_primary, c.cull_tests_shadow, c.cull_tests_reflection, c.cull_tests_refraction];
+        let tri = [
+            c.triangle_tests_primary,
+            c.triangle_tests_shadow,
+            c.triangle_tests_reflection,
+            c.triangle_tests_refraction,
+        ];
+        assert_eq!(cull.iter().sum::<u64>(), c.cull_tests, "{c:?}");
+        assert_eq!(tri.iter().sum::<u64>(), c.triangle_tests, "{c:?}");
+    }
+    // Mode none: every primary, reflection and refraction ray tests every triangle.
+    assert_eq!(c.triangle_tests_primary, c.rays_primary * n);
+    assert_eq!(c.triangle_tests_reflection, c.rays_reflection * n);
+    assert_eq!(c.triangle_tests_refraction, c.rays_refraction * n);
+    assert!(c.triangle_tests_shadow <= c.rays_shadow * n);
+    assert_eq!(d.cull_tests_primary, d.rays_primary * n, "distance pre-tests every triangle per primary ray");
 }
 
 #[test]

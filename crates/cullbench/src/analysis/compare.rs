@@ -14,7 +14,7 @@ use super::significance::{MIN_SAMPLES, benjamini_hochberg, log_ratios, welch};
 use crate::results::folders::{load_cells, read_raw, run_folders};
 use crate::results::limits::MIN_RELIABLE_SAMPLE_S;
 use crate::results::manifest::{Fingerprint, NoiseFloor};
-use crate::results::rows::{COUNTER_NAMES, SummaryRow, named_counters};
+use crate::results::rows::{BY_KIND, COUNTER_NAMES, SummaryRow, named_counters};
 use crate::results::{Manifest, RawRow};
 use anyhow::Result;
 use std::collections::HashMap;
@@ -108,9 +108,12 @@ pub fn changed_counters(a: &SummaryRow, b: &SummaryRow) -> Vec<String> {
         v
     };
     debug_assert_eq!(with_pixels(a).len(), COUNTER_NAMES.len() + 1);
+    // A run made before the tests were counted by ray kind has those columns 0: not a change.
+    let both_by_kind = a.has_by_kind() && b.has_by_kind();
     with_pixels(a)
         .iter()
         .zip(with_pixels(b).iter())
+        .filter(|(x, _)| both_by_kind || !BY_KIND.contains(&x.0))
         .filter(|(x, y)| x.1 != y.1)
         .map(|(x, y)| format!("{} {} -> {}", x.0, x.1, y.1))
         .collect()

@@ -66,6 +66,23 @@ pub struct SummaryRow {
     pub triangle_hits: u64,
     pub object_tests: u64,
     pub nodes_visited: u64,
+    /// `cull_tests` and `triangle_tests` by ray kind (0 in runs made before they existed).
+    #[serde(default)]
+    pub cull_tests_primary: u64,
+    #[serde(default)]
+    pub cull_tests_shadow: u64,
+    #[serde(default)]
+    pub cull_tests_reflection: u64,
+    #[serde(default)]
+    pub cull_tests_refraction: u64,
+    #[serde(default)]
+    pub triangle_tests_primary: u64,
+    #[serde(default)]
+    pub triangle_tests_shadow: u64,
+    #[serde(default)]
+    pub triangle_tests_reflection: u64,
+    #[serde(default)]
+    pub triangle_tests_refraction: u64,
     pub tests_ratio_vs_ref: f64,
     pub pixels_differing: u64,
     pub pixels_differing_fraction: f64,
@@ -118,7 +135,7 @@ macro_rules! counter_columns {
         impl SummaryRow {
             /// The cell's counters as the tracer's type.
             pub fn counters(&self) -> Counters {
-                Counters { $($name: self.$name,)* }
+                Counters { $($name: self.$name,)* ..Counters::default() }
             }
 
             /// Sets the cell's counter columns from a counting render.
@@ -140,9 +157,42 @@ counter_columns!(
     triangle_hits,
     object_tests,
     nodes_visited,
+    cull_tests_primary,
+    cull_tests_shadow,
+    cull_tests_reflection,
+    cull_tests_refraction,
+    triangle_tests_primary,
+    triangle_tests_shadow,
+    triangle_tests_reflection,
+    triangle_tests_refraction,
 );
 
+/// The per-kind counter columns (a run made before they existed has them all 0).
+pub const BY_KIND: [&str; 8] = [
+    "cull_tests_primary",
+    "cull_tests_shadow",
+    "cull_tests_reflection",
+    "cull_tests_refraction",
+    "triangle_tests_primary",
+    "triangle_tests_shadow",
+    "triangle_tests_reflection",
+    "triangle_tests_refraction",
+];
+
 impl SummaryRow {
+    /// Whether the row records its tests by ray kind (runs made before that have the columns 0).
+    pub fn has_by_kind(&self) -> bool {
+        self.cull_tests_primary
+            + self.cull_tests_shadow
+            + self.cull_tests_reflection
+            + self.cull_tests_refraction
+            + self.triangle_tests_primary
+            + self.triangle_tests_shadow
+            + self.triangle_tests_reflection
+            + self.triangle_tests_refraction
+            > 0
+    }
+
     /// Whether the cell ran the SIMD brute-force kernel.
     pub fn is_simd(&self) -> bool {
         self.kernel == Kernel::Simd.name()
@@ -248,6 +298,17 @@ impl SummaryRow {
             // Nanoseconds per test: 0 for a mode without a predicate.
             c.map_or(Ok(()), |c| check_time(name, c))?;
         }
+        let cull = self.cull_tests_primary + self.cull_tests_shadow + self.cull_tests_reflection + self.cull_tests_refraction;
+        let tri = self.triangle_tests_primary
+            + self.triangle_tests_shadow
+            + self.triangle_tests_reflection
+            + self.triangle_tests_refraction;
+        if self.has_by_kind() && (cull != self.cull_tests || tri != self.triangle_tests) {
+            return Err(format!(
+                "the tests by ray kind ({cull} cull, {tri} full) do not sum to `cull_tests` = {} and `triangle_tests` = {}",
+                self.cull_tests, self.triangle_tests
+            ));
+        }
         if !(self.tests_ratio_vs_ref.is_finite() && self.tests_ratio_vs_ref >= 0.0) {
             return Err(format!("`tests_ratio_vs_ref` = {} is not a ratio", self.tests_ratio_vs_ref));
         }
@@ -293,14 +354,24 @@ mod tests {
             triangle_hits: 7,
             object_tests: 8,
             nodes_visited: 9,
+            cull_tests_primary: 1,
+            cull_tests_shadow: 1,
+            cull_tests_reflection: 1,
+            cull_tests_refraction: 2,
+            triangle_tests_primary: 1,
+            triangle_tests_shadow: 2,
+            triangle_tests_reflection: 2,
+            triangle_tests_refraction: 1,
+            ..Counters::default()
         };
         let mut r = SummaryRow::default();
         r.set_counters(&c);
         assert_eq!(r.counters(), c);
         assert_eq!(r.rays_total, 10);
+        assert!(r.has_by_kind());
         let named = named_counters(&c);
         assert_eq!(named.iter().map(|x| x.0).collect::<Vec<_>>(), COUNTER_NAMES);
-        assert_eq!(named.iter().map(|x| x.1).sum::<u64>(), 45);
+        assert_eq!(named.iter().map(|x| x.1).sum::<u64>(), 45 + 11);
     }
 
     fn good_row() -> SummaryRow {
@@ -321,7 +392,8 @@ mod tests {
     #[test]
     fn rows_out_of_range_or_pointing_outside_the_folder_are_refused() {
         assert_eq!(good_row().check(), Ok(()));
-        let bad: [fn(&mut SummaryRow); 9] = [
+        let bad: [fn(&mut SummaryRow); 10] = [
+            |r| r.triangle_tests_shadow = r.triangle_tests + 1,
             |r| r.time_median_s = f64::INFINITY,
             |r| r.time_max_s = 1e308,
             |r| r.ratio_vs_ref = 5e-324,
