@@ -274,8 +274,12 @@ pub enum SimdIsaArg {
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TriangleTestArg {
+    /// Möller–Trumbore (the paper's; default).
     Mt,
+    /// Woop, Benthin and Wald 2013.
     Watertight,
+    /// The textbook test of the paper's time: the plane, then three edge tests.
+    Geometric,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -354,6 +358,7 @@ impl From<TriangleTestArg> for TriangleTest {
         match t {
             TriangleTestArg::Mt => TriangleTest::MollerTrumbore,
             TriangleTestArg::Watertight => TriangleTest::Watertight,
+            TriangleTestArg::Geometric => TriangleTest::Geometric,
         }
     }
 }

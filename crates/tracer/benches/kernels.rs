@@ -17,7 +17,9 @@ use tracer::cull::{
 use tracer::procedural::uv_sphere;
 use tracer::rng::SplitMix64;
 use tracer::simd::{Avx2, Avx512, Isa, SimdBrute, SimdPredicate};
-use tracer::triangle::{MollerTrumbore, TriangleSoA, WatertightRay, intersect_triangle, intersect_watertight};
+use tracer::triangle::{
+    MollerTrumbore, TriangleSoA, WatertightRay, intersect_geometric, intersect_triangle, intersect_watertight,
+};
 use tracer::{Mesh, Ray};
 
 /// A 3,966-triangle sphere (the SunFlower's count) and rays from a camera-like origin at it.
@@ -63,6 +65,21 @@ fn per_test(c: &mut Criterion) {
                     let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
                     let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
                     hits += intersect_watertight(&wr, tris.v0(i), v1, v2, 0.0, f32::INFINITY).is_some() as u32;
+                }
+            }
+            black_box(hits)
+        })
+    });
+    g.bench_function("geometric", |b| {
+        b.iter(|| {
+            let mut hits = 0u32;
+            for r in &rays {
+                for i in 0..n {
+                    let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
+                    let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
+                    let nrm = Vec3::new(tris.nrm[0][i], tris.nrm[1][i], tris.nrm[2][i]);
+                    hits += intersect_geometric(r.origin, r.dir, tris.v0(i), v1, v2, tris.e1(i), nrm, 0.0, f32::INFINITY)
+                        .is_some() as u32;
                 }
             }
             black_box(hits)

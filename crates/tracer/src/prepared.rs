@@ -16,7 +16,7 @@ use crate::cull::{
 };
 use crate::mesh::Mesh;
 use crate::simd::{SimdBrute, SimdIsa, SimdPredicate};
-use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA, Watertight};
+use crate::triangle::{Geometric, MollerTrumbore, TriTest, TriangleSoA, Watertight};
 
 /// Which brute-force kernel runs: one triangle at a time (the paper's algorithm) or 16 (AVX-512)
 /// or 8 (AVX2) per step ([`crate::simd`]; the instruction set is `PreparedMesh::simd_isa`). Both
@@ -69,6 +69,8 @@ pub enum TriangleTest {
     MollerTrumbore,
     /// Woop, Benthin and Wald 2013.
     Watertight,
+    /// The textbook plane-then-edges test of the paper's time.
+    Geometric,
 }
 
 impl TriangleTest {
@@ -76,6 +78,7 @@ impl TriangleTest {
         match self {
             TriangleTest::MollerTrumbore => MollerTrumbore::NAME,
             TriangleTest::Watertight => Watertight::NAME,
+            TriangleTest::Geometric => Geometric::NAME,
         }
     }
 
@@ -83,6 +86,7 @@ impl TriangleTest {
         match s {
             "mt" | "moller-trumbore" => Some(TriangleTest::MollerTrumbore),
             "watertight" => Some(TriangleTest::Watertight),
+            "geometric" => Some(TriangleTest::Geometric),
             _ => None,
         }
     }
@@ -176,6 +180,7 @@ impl PreparedMesh {
         match self.test {
             TriangleTest::MollerTrumbore => self.with_accel_for::<MollerTrumbore, V>(mesh, v),
             TriangleTest::Watertight => self.with_accel_for::<Watertight, V>(mesh, v),
+            TriangleTest::Geometric => self.with_accel_for::<Geometric, V>(mesh, v),
         }
     }
 

@@ -16,6 +16,12 @@
 //!   opposite signs and no ray passes between them; an edge function of exactly 0 is recomputed in
 //!   double precision, as in the paper. It reads the vertices themselves (not `v0 + e1`, which
 //!   would round differently in each triangle), hence the `v1`/`v2` arrays.
+//! - [`Geometric`]: the textbook test of the paper's time (Glassner's *An Introduction to Ray
+//!   Tracing*, 1989; Shirley's *Fundamentals of Computer Graphics*): intersect the triangle's
+//!   plane (its normal stored with the triangle), then three inside-outside tests of the hit point
+//!   against the edges. It takes a division, the hit point and three cross products on every ray
+//!   that meets the plane in range, where Möller–Trumbore stops after `u` for most triangles: the
+//!   dearer full test a pre-test of that time was meant to skip.
 
 use glam::Vec3;
 
@@ -35,6 +41,8 @@ pub struct TriangleSoA {
     /// The second and third vertices themselves, per coordinate (`[x, y, z]`), for [`Watertight`].
     pub v1: [Vec<f32>; 3],
     pub v2: [Vec<f32>; 3],
+    /// The plane normal `e1 x e2` (not normalised), per coordinate, for [`Geometric`].
+    pub nrm: [Vec<f32>; 3],
 }
 
 impl TriangleSoA {
@@ -53,6 +61,7 @@ impl TriangleSoA {
             e2z: Vec::with_capacity(n),
             v1: [Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n)],
             v2: [Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n)],
+            nrm: [Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n)],
         };
         for tri in indices {
             let a = positions[tri[0] as usize];
@@ -69,9 +78,11 @@ impl TriangleSoA {
             s.e2x.push(e2.x);
             s.e2y.push(e2.y);
             s.e2z.push(e2.z);
+            let nrm = e1.cross(e2);
             for k in 0..3 {
                 s.v1[k].push(b[k]);
                 s.v2[k].push(c[k]);
+                s.nrm[k].push(nrm[k]);
             }
         }
         s
@@ -115,6 +126,8 @@ pub trait TriTest: Copy + Default + Send + Sync + 'static {
     type Ray: Copy;
     /// Whether this is [`Watertight`] (the SIMD kernel branches on it at compile time).
     const WATERTIGHT: bool;
+    /// Whether this is [`Geometric`] (likewise).
+    const GEOMETRIC: bool;
     const NAME: &'static str;
     fn prepare(origin: Vec3, dir: Vec3) -> Self::Ray;
     /// Triangle `i` of `tris` (whose first vertex `v0` the caller has loaded already).
@@ -138,6 +151,7 @@ pub struct MollerTrumbore;
 impl TriTest for MollerTrumbore {
     type Ray = ();
     const WATERTIGHT: bool = false;
+    const GEOMETRIC: bool = false;
     const NAME: &'static str = "mt";
     #[inline(always)]
     fn prepare(_: Vec3, _: Vec3) {}
@@ -163,6 +177,7 @@ pub struct Watertight;
 impl TriTest for Watertight {
     type Ray = WatertightRay;
     const WATERTIGHT: bool = true;
+    const GEOMETRIC: bool = false;
     const NAME: &'static str = "watertight";
     #[inline(always)]
     fn prepare(origin: Vec3, dir: Vec3) -> WatertightRay {
@@ -183,6 +198,73 @@ impl TriTest for Watertight {
         let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
         intersect_watertight(r, v0, v1, v2, t_min, t_max)
     }
+}
+
+/// The plane-then-edges test ([`intersect_geometric`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Geometric;
+
+impl TriTest for Geometric {
+    type Ray = ();
+    const WATERTIGHT: bool = false;
+    const GEOMETRIC: bool = true;
+    const NAME: &'static str = "geometric";
+    #[inline(always)]
+    fn prepare(_: Vec3, _: Vec3) {}
+    #[inline(always)]
+    fn test(
+        _: &(),
+        origin: Vec3,
+        dir: Vec3,
+        tris: &TriangleSoA,
+        i: usize,
+        v0: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)> {
+        let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
+        let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
+        let n = Vec3::new(tris.nrm[0][i], tris.nrm[1][i], tris.nrm[2][i]);
+        intersect_geometric(origin, dir, v0, v1, v2, tris.e1(i), n, t_min, t_max)
+    }
+}
+
+/// The textbook plane-then-edges test: `t` where the ray meets the plane of normal `n = e1 x e2`
+/// through `v0`, then the hit point `p` must lie on the inner side of each edge (`n . (edge x
+/// (p - start)) >= 0`, inclusive). Two-sided. Returns `(t, u, v)` with `p = v0 + u e1 + v e2`
+/// (`u`, `v` from the edge functions over `n . n`). A ray parallel to the plane (`n . dir == 0`)
+/// misses; NaNs from degenerate triangles fail every comparison and miss too. The SIMD kernel
+/// repeats these operations in this order (`simd::tritest`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn intersect_geometric(
+    origin: Vec3,
+    dir: Vec3,
+    v0: Vec3,
+    v1: Vec3,
+    v2: Vec3,
+    e1: Vec3,
+    n: Vec3,
+    t_min: f32,
+    t_max: f32,
+) -> Option<(f32, f32, f32)> {
+    let denom = n.dot(dir);
+    if denom == 0.0 {
+        return None;
+    }
+    let t = n.dot(v0 - origin) / denom;
+    if !(t > t_min && t < t_max) {
+        return None;
+    }
+    let p = origin + dir * t;
+    let w2 = n.dot(e1.cross(p - v0));
+    let w0 = n.dot((v2 - v1).cross(p - v1));
+    let w1 = n.dot((v0 - v2).cross(p - v2));
+    if !(w0 >= 0.0 && w1 >= 0.0 && w2 >= 0.0) {
+        return None;
+    }
+    let nn = n.dot(n);
+    Some((t, w1 / nn, w2 / nn))
 }
 
 /// The per-ray part of the watertight test: the axis the ray runs most along (`kz`), the other two
@@ -364,6 +446,38 @@ mod tests {
         // Beyond t_max, and at t exactly t_max (exclusive).
         assert!(intersect_triangle(Vec3::new(0.25, 0.25, 1.0), -Vec3::Z, v0, e1, e2, 0.0, 0.5).is_none());
         assert!(intersect_triangle(Vec3::new(0.25, 0.25, 1.0), -Vec3::Z, v0, e1, e2, 0.0, 1.0).is_none());
+    }
+
+    #[test]
+    fn geometric_agrees_with_moller_trumbore_inside_and_outside() {
+        let (a, b, c) = tri();
+        let (e1, e2) = (b - a, c - a);
+        let n = e1.cross(e2);
+        let geo = |o: Vec3, d: Vec3| intersect_geometric(o, d, a, b, c, e1, n, 0.0, f32::INFINITY);
+        let mt = |o: Vec3, d: Vec3| intersect_triangle(o, d, a, e1, e2, 0.0, f32::INFINITY);
+        let mut rng = crate::rng::SplitMix64::new(7);
+        let mut hits = 0;
+        for _ in 0..20_000 {
+            let o = Vec3::new(rng.next_f32() * 4.0 - 2.0, rng.next_f32() * 4.0 - 2.0, rng.next_f32() * 4.0 - 2.0);
+            let target = a + e1 * (rng.next_f32() * 1.6 - 0.3) + e2 * (rng.next_f32() * 1.6 - 0.3);
+            let d = (target - o).normalize();
+            match (geo(o, d), mt(o, d)) {
+                (Some((t, u, v)), Some((t2, u2, v2))) => {
+                    hits += 1;
+                    assert!((t - t2).abs() < 1e-4 && (u - u2).abs() < 1e-4 && (v - v2).abs() < 1e-4);
+                }
+                (None, None) => {}
+                (g, m) => {
+                    // They may disagree only on the edge itself.
+                    let (_, u, v) = g.or(m).unwrap();
+                    assert!(u.abs() < 1e-4 || v.abs() < 1e-4 || (u + v - 1.0).abs() < 1e-4, "{g:?} {m:?}");
+                }
+            }
+        }
+        assert!(hits > 3_000, "{hits}");
+        // Parallel and behind miss.
+        assert_eq!(geo(Vec3::new(0.2, 0.2, 1.0), Vec3::X), None);
+        assert_eq!(intersect_geometric(Vec3::new(0.2, 0.2, 1.0), Vec3::Z, a, b, c, e1, n, 0.0, 10.0), None);
     }
 
     #[test]

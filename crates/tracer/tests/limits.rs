@@ -101,9 +101,13 @@ fn meshes_far_from_unit_scale_render_as_at_unit_scale_within_the_stated_range() 
         r.render(&s, m, &prep, false)
     };
     let mesh_hits = |ids: &[u32]| ids.iter().filter(|&&i| i != NO_HIT_ID && i < 0xF000_0000).count();
-    for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight] {
+    // The plane-then-edges test multiplies up to four lengths (`n . (e x p)`, with `n = e1 x e2`),
+    // so in f32 it underflows below about 1e-9 and overflows above about 1e9: it is checked over
+    // 1e-6 to 1e6 only (it is a study of the paper's era, not a default).
+    for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight, TriangleTest::Geometric] {
         let unit = render(&scaled(base.clone(), 1.0), test);
-        for k in [-13, -11, -6, 6, 11, 12] {
+        let scales: &[i32] = if test == TriangleTest::Geometric { &[-6, 6] } else { &[-13, -11, -6, 6, 11, 12] };
+        for &k in scales {
             let m = scaled(base.clone(), 10f32.powi(k));
             let f = render(&m, test);
             assert_eq!(f.primary_ids, unit.primary_ids, "{test:?} at 1e{k}");

@@ -43,15 +43,23 @@ fn render(r: &Renderer, scene: &Scene, mesh: &Mesh, mode: CullMode, count: bool)
     r.render(scene, mesh, &PreparedMesh::new(mesh, mode), count)
 }
 
+fn render_with(r: &Renderer, scene: &Scene, mesh: &Mesh, mode: CullMode, test: TriangleTest) -> Frame {
+    r.render(scene, mesh, &PreparedMesh::with_options(mesh, mode, Kernel::Scalar, test).unwrap(), true)
+}
+
+/// For each full test, every conservative mode (the pre-tests and the BVH) gives `none`'s image
+/// with that test.
 #[test]
 fn conservative_modes_are_bit_identical_to_none() {
     let r = Renderer::new(2).unwrap();
     let mesh = torus_mesh();
-    for scene in [scene_for(&mesh), glass_scene_for(&mesh)] {
-        let none = render(&r, &scene, &mesh, CullMode::None, true);
+    let tests = [TriangleTest::MollerTrumbore, TriangleTest::Watertight, TriangleTest::Geometric];
+    for (scene, test) in [scene_for(&mesh), glass_scene_for(&mesh)].into_iter().flat_map(|s| tests.map(|t| (s.clone(), t))) {
+        let none = render_with(&r, &scene, &mesh, CullMode::None, test);
         let cn = none.counters.unwrap();
         for mode in [CullMode::Distance, CullMode::Sphere, CullMode::Bvh] {
-            let f = render(&r, &scene, &mesh, mode, true);
+            let f = render_with(&r, &scene, &mesh, mode, test);
+            let mode = (mode, test);
             assert_eq!(none.rgb, f.rgb, "{mode:?} changed {} pixels", differing_pixels(&none, &f));
             assert_eq!(none.primary_ids, f.primary_ids, "{mode:?}");
             let c = f.counters.unwrap();
@@ -63,7 +71,7 @@ fn conservative_modes_are_bit_identical_to_none() {
                 c.triangle_tests,
                 cn.triangle_tests
             );
-            assert_eq!(c.nodes_visited > 0, mode == CullMode::Bvh);
+            assert_eq!(c.nodes_visited > 0, mode.0 == CullMode::Bvh);
         }
     }
 }
@@ -110,7 +118,7 @@ fn one_and_two_threads_and_two_runs_give_identical_frames_and_counters() {
             if kernel == Kernel::Simd && mode.is_accelerator() {
                 continue;
             }
-            for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight] {
+            for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight, TriangleTest::Geometric] {
                 let what = format!("{mode:?} {kernel:?} {test:?}");
                 let prep = PreparedMesh::with_options(&mesh, mode, kernel, test).unwrap();
                 let a = r1.render(&scene, &mesh, &prep, true);

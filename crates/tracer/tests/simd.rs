@@ -132,7 +132,7 @@ fn simd_frames_equal_scalar_frames() {
         CullMode::Sphere,
         CullMode::Angle { angle_deg: 30.0, form: AngleForm::Cosine },
     ] {
-        for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight] {
+        for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight, TriangleTest::Geometric] {
             let prep = |k| PreparedMesh::with_options(&mesh, mode, k, test).unwrap();
             let a = r.render(&scene, &mesh, &prep(Kernel::Scalar), true);
             let a_timed = r.render(&scene, &mesh, &prep(Kernel::Scalar), false);

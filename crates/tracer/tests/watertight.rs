@@ -238,4 +238,5 @@ fn no_ray_slips_through_shared_edges_and_vertices() {
 #[ignore]
 fn moller_trumbore_leak_counts() {
     eprintln!("{}", leaks(TriangleTest::MollerTrumbore).0);
+    eprintln!("{}", leaks(TriangleTest::Geometric).0);
 }

@@ -201,7 +201,7 @@ impl Experiment {
         let triangle_test = match f.triangle_test.as_deref() {
             None => TriangleTest::MollerTrumbore,
             Some(t) => TriangleTest::parse(t)
-                .ok_or_else(|| anyhow!("{p}: key `triangle_test`: unknown test {t:?} (mt or watertight)"))?,
+                .ok_or_else(|| anyhow!("{p}: key `triangle_test`: unknown test {t:?} (mt, watertight or geometric)"))?,
         };
         let simd_isa = parse_simd_isa(path, f.simd_isa.as_deref(), &kernels)?;
         let (width, height, repetitions, warmup) = sizes(path, &f, quick)?;

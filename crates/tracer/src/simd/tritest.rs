@@ -1,5 +1,6 @@
-//! The full ray/triangle tests on lanes: Möller–Trumbore and the watertight test (Woop, Benthin
-//! and Wald 2013), and [`full_test`], which picks one at compile time from `T::WATERTIGHT`.
+//! The full ray/triangle tests on lanes: Möller–Trumbore, the watertight test (Woop, Benthin and
+//! Wald 2013) and the plane-then-edges test, and [`full_test`], which picks one at compile time
+//! from `T::WATERTIGHT` and `T::GEOMETRIC`.
 //!
 //! Hot-kernel rules for this file: `#[inline(always)]`, no allocation (lane buffers are on the
 //! stack), no `dyn`, `Result`, logging or locking. Each test repeats `crate::triangle`'s scalar
@@ -127,6 +128,45 @@ unsafe fn woop<L: Lanes, const TAIL: bool>(
     }
 }
 
+/// The plane-then-edges test on `W` lanes, in the operations and order of
+/// `triangle::intersect_geometric`: `(u, v, t, hit bits)` with `t_min < t < t_max`.
+#[inline(always)]
+unsafe fn geometric<L: Lanes, const TAIL: bool>(
+    ov: &V3<L>,
+    dv: &V3<L>,
+    tr: &TriangleSoA,
+    i: usize,
+    v0: &V3<L>,
+    t_min: f32,
+    t_max: f32,
+) -> (L::F, L::F, L::F, u32) {
+    unsafe {
+        let n = load3::<L, TAIL>(&tr.nrm[0], &tr.nrm[1], &tr.nrm[2], i);
+        let zero = L::zero();
+        let denom = dot(&n, dv);
+        let t = L::div(dot(&n, &sub3(v0, ov)), denom);
+        let mut m = L::ne(denom, zero);
+        m = L::and(m, L::gt(t, L::splat(t_min)));
+        m = L::and(m, L::lt(t, L::splat(t_max)));
+        // Early out as in `mt`: no lane meets the plane in range, so none can hit.
+        if L::bits(m) == 0 {
+            return (zero, zero, zero, 0);
+        }
+        let p = V3::<L> { x: L::add(ov.x, L::mul(dv.x, t)), y: L::add(ov.y, L::mul(dv.y, t)), z: L::add(ov.z, L::mul(dv.z, t)) };
+        let v1 = load3::<L, TAIL>(&tr.v1[0], &tr.v1[1], &tr.v1[2], i);
+        let v2 = load3::<L, TAIL>(&tr.v2[0], &tr.v2[1], &tr.v2[2], i);
+        let e1 = load3::<L, TAIL>(&tr.e1x, &tr.e1y, &tr.e1z, i);
+        let w2 = dot(&n, &cross(&e1, &sub3(&p, v0)));
+        let w0 = dot(&n, &cross(&sub3(&v2, &v1), &sub3(&p, &v1)));
+        let w1 = dot(&n, &cross(&sub3(v0, &v2), &sub3(&p, &v2)));
+        m = L::and(m, L::ge(w0, zero));
+        m = L::and(m, L::ge(w1, zero));
+        m = L::and(m, L::ge(w2, zero));
+        let nn = dot(&n, &n);
+        (L::div(w1, nn), L::div(w2, nn), t, L::bits(m))
+    }
+}
+
 /// The watertight test's per-ray set-up, computed only when `T` is that test (for
 /// Möller–Trumbore the value is never read, and the branch folds away at compile time).
 #[inline(always)]
@@ -151,6 +191,8 @@ pub(super) unsafe fn full_test<L: Lanes, T: TriTest, const TAIL: bool>(
     unsafe {
         if T::WATERTIGHT {
             woop::<L, TAIL>(wr, ov, tr, i, pass, v0, t_min, t_max)
+        } else if T::GEOMETRIC {
+            geometric::<L, TAIL>(ov, dv, tr, i, v0, t_min, t_max)
         } else {
             let e1 = load3::<L, TAIL>(&tr.e1x, &tr.e1y, &tr.e1z, i);
             let e2 = load3::<L, TAIL>(&tr.e2x, &tr.e2y, &tr.e2z, i);
