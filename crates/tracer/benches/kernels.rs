@@ -78,8 +78,9 @@ fn per_test(c: &mut Criterion) {
                     let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
                     let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
                     let nrm = Vec3::new(tris.nrm[0][i], tris.nrm[1][i], tris.nrm[2][i]);
-                    hits += intersect_geometric(r.origin, r.dir, tris.v0(i), v1, v2, tris.e1(i), nrm, 0.0, f32::INFINITY)
-                        .is_some() as u32;
+                    hits +=
+                        intersect_geometric(r.origin, r.dir, tris.v0(i), v1, v2, tris.e1(i), nrm, 0.0, f32::INFINITY)
+                            .is_some() as u32;
                 }
             }
             black_box(hits)

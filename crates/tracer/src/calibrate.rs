@@ -6,7 +6,8 @@
 //! `(c_pred x cull tests + c_full' x full tests) / (c_full x full tests of none)`, from the cell's
 //! exact counters and the costs measured here, on the scalar kernel's own loop
 //! (`BruteForce::intersect` over the camera's primary rays): `c_full` is the `none` kernel's time
-//! per (ray, triangle); `c_full'` is Möller–Trumbore timed alone on exactly the pairs a predicate
+//! per (ray, triangle); `c_full'` is the full test (the render's: Möller–Trumbore, watertight or
+//! geometric) timed alone on exactly the pairs a predicate
 //! passes; `c_pred` is the rest of that predicate's kernel time, per pair (loop and predicate).
 //! Two full-test costs are measured because they differ:
 //! Möller–Trumbore leaves most far-away triangles after its first barycentric test, so a test on a
@@ -22,8 +23,8 @@ use crate::cull::{
 };
 use crate::mesh::Mesh;
 use crate::ray::Ray;
-use crate::triangle::{TriangleSoA, intersect_triangle};
-use crate::{AngleForm, CullMode};
+use crate::triangle::{Geometric, MollerTrumbore, TriTest, TriangleSoA, Watertight};
+use crate::{AngleForm, CullMode, TriangleTest};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -66,9 +67,9 @@ fn time_pass(mut f: impl FnMut() -> u64) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// The pairs the predicate passes, and the brute-force kernel's time per pass with it (closest
-/// hit of every ray: the loop the renderer runs).
-fn pred_pass<P: Predicate>(tris: &TriangleSoA, rays: &[Ray], pred: P) -> (f64, Vec<(u32, u32)>) {
+/// The pairs the predicate passes, and the brute-force kernel's time per pass with it and full
+/// test `T` (closest hit of every ray: the loop the renderer runs).
+fn pred_pass<P: Predicate, T: TriTest>(tris: &TriangleSoA, rays: &[Ray], pred: P) -> (f64, Vec<(u32, u32)>) {
     let mut passed = Vec::new();
     for (k, r) in rays.iter().enumerate() {
         let rd = pred.ray_data(r);
@@ -78,7 +79,7 @@ fn pred_pass<P: Predicate>(tris: &TriangleSoA, rays: &[Ray], pred: P) -> (f64, V
             }
         }
     }
-    (kernel_time(&BruteForce::new(tris, pred), rays), passed)
+    (kernel_time(&BruteForce { tris, pred, test: T::default() }, rays), passed)
 }
 
 fn kernel_time<A: MeshAccel>(accel: &A, rays: &[Ray]) -> f64 {
@@ -87,22 +88,34 @@ fn kernel_time<A: MeshAccel>(accel: &A, rays: &[Ray]) -> f64 {
     })
 }
 
-/// Möller–Trumbore's time per pair over the given pairs (in their order: ray by ray).
-fn full_on_pairs(tris: &TriangleSoA, rays: &[Ray], pairs: &[(u32, u32)]) -> f64 {
+/// The full test `T`'s time per pair over the given pairs (in their order: ray by ray).
+fn full_on_pairs<T: TriTest>(tris: &TriangleSoA, rays: &[Ray], pairs: &[(u32, u32)]) -> f64 {
     time_pass(|| {
         let mut hits = 0;
+        let mut last = u32::MAX;
+        let mut tr = T::prepare(rays[0].origin, rays[0].dir);
         for &(k, i) in pairs {
             let (r, i) = (&rays[k as usize], i as usize);
-            hits += intersect_triangle(r.origin, r.dir, tris.v0(i), tris.e1(i), tris.e2(i), 0.0, f32::INFINITY)
-                .is_some() as u64;
+            if k != last {
+                (tr, last) = (T::prepare(r.origin, r.dir), k);
+            }
+            hits += T::test(&tr, r.origin, r.dir, tris, i, tris.v0(i), 0.0, f32::INFINITY).is_some() as u64;
         }
         hits
     }) / pairs.len() as f64
 }
 
 /// Measures the costs for `modes` (brute-force ones; others are skipped) on `mesh`, with the
-/// primary rays of `camera` on a grid of about `target_rays` pixels.
-pub fn measure(mesh: &Mesh, camera: &Camera, modes: &[CullMode], target_rays: usize) -> Costs {
+/// primary rays of `camera` on a grid of about `target_rays` pixels and the full test `test`.
+pub fn measure(mesh: &Mesh, camera: &Camera, modes: &[CullMode], target_rays: usize, test: TriangleTest) -> Costs {
+    match test {
+        TriangleTest::MollerTrumbore => measure_with::<MollerTrumbore>(mesh, camera, modes, target_rays),
+        TriangleTest::Watertight => measure_with::<Watertight>(mesh, camera, modes, target_rays),
+        TriangleTest::Geometric => measure_with::<Geometric>(mesh, camera, modes, target_rays),
+    }
+}
+
+fn measure_with<T: TriTest>(mesh: &Mesh, camera: &Camera, modes: &[CullMode], target_rays: usize) -> Costs {
     let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
     let basis = camera.basis();
     let (w, h) = (camera.width.max(1), camera.height.max(1));
@@ -113,7 +126,7 @@ pub fn measure(mesh: &Mesh, camera: &Camera, modes: &[CullMode], target_rays: us
         .map(|(x, y)| basis.ray(x, y))
         .collect();
     let pairs = (rays.len() * tris.len()) as f64;
-    let full_ns = 1e9 * kernel_time(&BruteForce::new(&tris, NoCull), &rays) / pairs;
+    let full_ns = 1e9 * kernel_time(&BruteForce { tris: &tris, pred: NoCull, test: T::default() }, &rays) / pairs;
     let reach = reach_sq(&mesh.positions, &mesh.indices);
     let ([cx, cy, cz], r) = bounding_spheres_soa(&mesh.positions, &mesh.indices);
     let mut out = Vec::new();
@@ -123,17 +136,19 @@ pub fn measure(mesh: &Mesh, camera: &Camera, modes: &[CullMode], target_rays: us
             continue;
         }
         let (kernel, passed) = match mode {
-            CullMode::Angle { angle_deg, form: AngleForm::Acos } => pred_pass(&tris, &rays, AngleAcos { angle_deg }),
-            CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
-                pred_pass(&tris, &rays, AngleCosine::new(angle_deg))
+            CullMode::Angle { angle_deg, form: AngleForm::Acos } => {
+                pred_pass::<_, T>(&tris, &rays, AngleAcos { angle_deg })
             }
-            CullMode::Distance => pred_pass(&tris, &rays, DistanceCull { reach_sq: &reach }),
-            CullMode::Sphere => pred_pass(&tris, &rays, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &r }),
+            CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
+                pred_pass::<_, T>(&tris, &rays, AngleCosine::new(angle_deg))
+            }
+            CullMode::Distance => pred_pass::<_, T>(&tris, &rays, DistanceCull { reach_sq: &reach }),
+            CullMode::Sphere => pred_pass::<_, T>(&tris, &rays, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &r }),
             CullMode::None | CullMode::Bvh | CullMode::Embree => continue,
         };
         // The full tests on exactly the passed pairs, timed alone (when there are enough of them);
         // the rest of the kernel's time is the predicate's.
-        let after_s = if passed.len() >= 1000 { full_on_pairs(&tris, &rays, &passed) } else { full_ns * 1e-9 };
+        let after_s = if passed.len() >= 1000 { full_on_pairs::<T>(&tris, &rays, &passed) } else { full_ns * 1e-9 };
         let pred_ns = 1e9 * ((kernel - after_s * passed.len() as f64) / pairs).max(0.0);
         out.push((mode, pred_ns, (passed.len() >= 1000).then_some(1e9 * after_s)));
     }

@@ -54,7 +54,9 @@ fn conservative_modes_are_bit_identical_to_none() {
     let r = Renderer::new(2).unwrap();
     let mesh = torus_mesh();
     let tests = [TriangleTest::MollerTrumbore, TriangleTest::Watertight, TriangleTest::Geometric];
-    for (scene, test) in [scene_for(&mesh), glass_scene_for(&mesh)].into_iter().flat_map(|s| tests.map(|t| (s.clone(), t))) {
+    for (scene, test) in
+        [scene_for(&mesh), glass_scene_for(&mesh)].into_iter().flat_map(|s| tests.map(|t| (s.clone(), t)))
+    {
         let none = render_with(&r, &scene, &mesh, CullMode::None, test);
         let cn = none.counters.unwrap();
         for mode in [CullMode::Distance, CullMode::Sphere, CullMode::Bvh] {

@@ -51,6 +51,11 @@ pub struct ExperimentFile {
     pub max_depth: Option<u32>,
     /// Scene file (relative to this file's folder); absent: the default scene.
     pub scene: Option<String>,
+    /// Variants of the scene every mesh runs under (a sensitivity study): each mesh becomes one
+    /// group per condition, named `<mesh>@<condition>`, with its own reference cells. A
+    /// condition's keys replace the experiment's `scene`, `max_depth` and `triangle_test`.
+    #[serde(default)]
+    pub conditions: Vec<ConditionSpec>,
     #[serde(default = "d_repetitions")]
     pub repetitions: i64,
     #[serde(default = "d_warmup")]
@@ -139,6 +144,26 @@ fn parse_precision(path: &Path, f: &ExperimentFile, repetitions: i64, quick: boo
     Ok((!quick).then_some(Precision { target, max_repetitions: max as u32, time_budget_s: f.time_budget_s }))
 }
 
+/// One entry of `conditions`, as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConditionSpec {
+    pub name: String,
+    pub scene: Option<String>,
+    pub max_depth: Option<u32>,
+    pub triangle_test: Option<String>,
+}
+
+/// What a group of cells runs under: a scene, a recursion limit, a full test. An experiment
+/// without `conditions` has one, named `""`, made of its own keys.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    pub name: String,
+    pub scene: Option<PathBuf>,
+    pub max_depth: Option<u32>,
+    pub triangle_test: TriangleTest,
+}
+
 /// A validated experiment with paths resolved.
 #[derive(Debug, Clone)]
 pub struct Experiment {
@@ -166,9 +191,16 @@ pub struct Experiment {
     pub precision: Option<Precision>,
     pub threads: usize,
     pub paper: Option<PathBuf>,
+    /// At least one (see [`Condition`]).
+    pub conditions: Vec<Condition>,
 }
 
 impl Experiment {
+    /// The groups of cells, mesh by mesh, each mesh under every condition: (mesh, condition).
+    pub fn groups(&self) -> Vec<(usize, usize)> {
+        (0..self.meshes.len()).flat_map(|m| (0..self.conditions.len()).map(move |c| (m, c))).collect()
+    }
+
     pub fn load(path: &Path, quick: bool) -> Result<Experiment> {
         let bytes = read_input(path, "experiment file", MAX_CONFIG_BYTES)?;
         Self::parse(path, &bytes, quick)
@@ -198,11 +230,12 @@ impl Experiment {
         let meshes = parse_meshes(path, &f.meshes, &resolve)?;
         let modes = parse_modes(path, &f.modes, &f.reference)?;
         let kernels = parse_kernels(path, f.kernels.as_deref())?;
-        let triangle_test = match f.triangle_test.as_deref() {
-            None => TriangleTest::MollerTrumbore,
+        let parse_test = |key: &str, t: Option<&str>| match t {
+            None => Ok(TriangleTest::MollerTrumbore),
             Some(t) => TriangleTest::parse(t)
-                .ok_or_else(|| anyhow!("{p}: key `triangle_test`: unknown test {t:?} (mt, watertight or geometric)"))?,
+                .ok_or_else(|| anyhow!("{p}: key `{key}`: unknown test {t:?} (mt, watertight or geometric)")),
         };
+        let triangle_test = parse_test("triangle_test", f.triangle_test.as_deref())?;
         let simd_isa = parse_simd_isa(path, f.simd_isa.as_deref(), &kernels)?;
         let (width, height, repetitions, warmup) = sizes(path, &f, quick)?;
         let precision = parse_precision(path, &f, repetitions, quick)?;
@@ -217,6 +250,7 @@ impl Experiment {
         {
             bail!("{p}: key `scene`: scene file {} does not exist", s.display());
         }
+        let conditions = parse_conditions(path, &f, &resolve, &scene, triangle_test, &parse_test)?;
         let paper = f.paper.as_deref().map(resolve);
         if let Some(s) = &paper
             && !s.is_file()
@@ -250,8 +284,66 @@ impl Experiment {
             precision,
             threads: f.threads,
             paper,
+            conditions,
         })
     }
+}
+
+/// `conditions`: names unique and folder-safe, scene files present, limits kept; none given: one,
+/// the experiment's own keys.
+fn parse_conditions(
+    path: &Path,
+    f: &ExperimentFile,
+    resolve: &dyn Fn(&str) -> PathBuf,
+    scene: &Option<PathBuf>,
+    test: TriangleTest,
+    parse_test: &dyn Fn(&str, Option<&str>) -> Result<TriangleTest>,
+) -> Result<Vec<Condition>> {
+    let p = path.display();
+    if f.conditions.is_empty() {
+        return Ok(vec![Condition {
+            name: String::new(),
+            scene: scene.clone(),
+            max_depth: f.max_depth,
+            triangle_test: test,
+        }]);
+    }
+    let mut out: Vec<Condition> = Vec::new();
+    for (i, c) in f.conditions.iter().enumerate() {
+        let key = format!("conditions[{i}]");
+        if c.name.is_empty() || !c.name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_') {
+            bail!("{p}: key `{key}.name`: {:?} must be letters, digits, - or _", c.name);
+        }
+        if out.iter().any(|o| o.name == c.name) {
+            bail!("{p}: key `{key}.name`: {:?} is used twice", c.name);
+        }
+        let cscene = match &c.scene {
+            Some(s) => {
+                let s = resolve(s);
+                if !s.is_file() {
+                    bail!("{p}: key `{key}.scene`: scene file {} does not exist", s.display());
+                }
+                Some(s)
+            }
+            None => scene.clone(),
+        };
+        if let Some(d) = c.max_depth
+            && d > tracer::scene::MAX_DEPTH
+        {
+            bail!("{p}: key `{key}.max_depth`: {d} is over the limit of {}", tracer::scene::MAX_DEPTH);
+        }
+        let triangle_test = match &c.triangle_test {
+            Some(t) => parse_test(&format!("{key}.triangle_test"), Some(t))?,
+            None => test,
+        };
+        out.push(Condition {
+            name: c.name.clone(),
+            scene: cscene,
+            max_depth: c.max_depth.or(f.max_depth),
+            triangle_test,
+        });
+    }
+    Ok(out)
 }
 
 /// `meshes`: each (spec as written, spec to load); files must exist, generated specs must parse.

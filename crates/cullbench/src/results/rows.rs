@@ -114,6 +114,12 @@ pub struct SummaryRow {
     pub cost_full_after_pass_ns: Option<f64>,
     #[serde(default)]
     pub predicted_ratio: Option<f64>,
+    /// The experiment's condition this cell ran under (`conditions`; empty without them) and its
+    /// full ray/triangle test (`mt`, `watertight`, `geometric`; empty in older runs).
+    #[serde(default)]
+    pub condition: String,
+    #[serde(default)]
+    pub triangle_test: String,
     /// The relative half-width of the 95 % interval of `ratio_vs_ref` the run reached (0.021:
     /// +-2.1 %); empty for a reference cell and in runs made before it existed.
     #[serde(default)]
@@ -298,7 +304,8 @@ impl SummaryRow {
             // Nanoseconds per test: 0 for a mode without a predicate.
             c.map_or(Ok(()), |c| check_time(name, c))?;
         }
-        let cull = self.cull_tests_primary + self.cull_tests_shadow + self.cull_tests_reflection + self.cull_tests_refraction;
+        let cull =
+            self.cull_tests_primary + self.cull_tests_shadow + self.cull_tests_reflection + self.cull_tests_refraction;
         let tri = self.triangle_tests_primary
             + self.triangle_tests_shadow
             + self.triangle_tests_reflection

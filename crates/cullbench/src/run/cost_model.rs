@@ -1,23 +1,19 @@
 //! The cost model's per-test costs (see `tracer::calibrate`), measured on a mesh after its timed
 //! rounds, and each cell's predicted ratio to `none`:
 //! `(c_pred x cull_tests + c_full' x triangle_tests) / (c_full x triangle_tests of none)`.
-//! Only scalar brute-force cells with the Möller–Trumbore test whose reference is `none`.
+//! Only scalar brute-force cells whose reference is `none`, with the group's full test.
 
 use super::measure::Group;
 use crate::results::SummaryRow;
-use tracer::TriangleTest;
 use tracer::{CullMode, Kernel};
 
 /// Adds the cost columns to a group's rows (`rows[k]` is cell `k` of the plan).
 pub fn add_costs(g: &Group, rows: &mut [SummaryRow]) {
-    let (exp, plan) = (g.exp, g.plan);
+    let plan = g.plan;
     let model_cells: Vec<usize> = (0..plan.cells.len())
         .filter(|&k| {
             let (mode, kernel) = plan.cells[k];
-            kernel == Kernel::Scalar
-                && exp.triangle_test == TriangleTest::MollerTrumbore
-                && !mode.is_accelerator()
-                && plan.cells[plan.ref_of[k]].0 == CullMode::None
+            kernel == Kernel::Scalar && !mode.is_accelerator() && plan.cells[plan.ref_of[k]].0 == CullMode::None
         })
         .collect();
     if model_cells.is_empty() {
@@ -27,7 +23,7 @@ pub fn add_costs(g: &Group, rows: &mut [SummaryRow]) {
     let modes: Vec<CullMode> = model_cells.iter().map(|&k| plan.cells[k].0).collect();
     // About 4 million (ray, triangle) pairs per timed pass.
     let target_rays = (4_000_000 / g.triangles.max(1)).max(64);
-    let costs = tracer::calibrate::measure(g.mesh, &g.scene.camera, &modes, target_rays);
+    let costs = tracer::calibrate::measure(g.mesh, &g.scene.camera, &modes, target_rays, g.condition.triangle_test);
     for &k in &model_cells {
         let ref_tests = rows[plan.ref_of[k]].triangle_tests as f64;
         let Some(&(_, pred, after)) = costs.modes.iter().find(|c| c.0 == plan.cells[k].0) else { continue };

@@ -27,6 +27,8 @@ pub struct Group<'a> {
     pub mesh: &'a Mesh,
     pub scene: &'a Scene,
     pub slug: &'a str,
+    /// The condition the group runs under (its full test; its name is the slug's `@` part).
+    pub condition: &'a crate::config::experiment::Condition,
     pub triangles: usize,
     pub progress: &'a Progress,
     /// How many meshes this run measures (each gets an even share of the time budget).
@@ -87,8 +89,8 @@ fn prepare_and_count(g: &Group) -> Result<(Preps, Vec<Frame>)> {
     for (k, (mode, kernel)) in plan.cells.iter().enumerate() {
         g.progress.detail(format!("{} {}: counting pass", g.slug, plan.labels[k]));
         let t0 = Instant::now();
-        let mut prep =
-            PreparedMesh::with_options(g.mesh, *mode, *kernel, exp.triangle_test).map_err(anyhow::Error::msg)?;
+        let mut prep = PreparedMesh::with_options(g.mesh, *mode, *kernel, g.condition.triangle_test)
+            .map_err(anyhow::Error::msg)?;
         if let (Kernel::Simd, Some(isa)) = (*kernel, exp.simd_isa) {
             prep.set_simd_isa(isa).map_err(anyhow::Error::msg)?;
         }

@@ -20,6 +20,7 @@ pub mod provenance;
 pub mod summarise;
 
 use crate::analysis::timing::noise_floor;
+use crate::config::experiment::Condition;
 use crate::config::experiment::Experiment;
 use crate::config::paper::PaperFigures;
 use crate::config::scene_file::{self, SceneFile};
@@ -52,22 +53,30 @@ pub struct RunOutcome {
 }
 
 /// Where the scene around each mesh comes from, as messages name it.
-fn scene_origin(exp: &Experiment) -> String {
-    exp.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "default scene".into())
+fn scene_origin(c: &Condition) -> String {
+    c.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "default scene".into())
+}
+
+/// Each condition's scene description (read once).
+fn scene_descs(exp: &Experiment) -> Result<Vec<Option<SceneFile>>> {
+    exp.conditions.iter().map(|c| c.scene.as_deref().map(scene_file::read).transpose()).collect()
 }
 
 /// Every mesh file this run will use is loaded once before any timing, and the scene built around
 /// it, so that a broken file late in the list fails the run now, not after an hour of finished
 /// cells. (Generated meshes were checked with the experiment file.)
-fn preflight(exp: &Experiment, todo: &[usize], scene_desc: Option<&SceneFile>) -> Result<()> {
-    for &mi in todo {
+fn preflight(exp: &Experiment, todo: &[usize], descs: &[Option<SceneFile>]) -> Result<()> {
+    let groups = exp.groups();
+    for &gi in todo {
+        let (mi, ci) = groups[gi];
         let (_, load_spec) = &exp.meshes[mi];
         if !load_spec.starts_with(source::GENERATED_PREFIX) {
             let key = || format!("{}: key `meshes[{mi}]`", exp.file.display());
             let mesh = source::load_mesh(load_spec).with_context(key)?;
             let (lo, hi) = mesh.bounds();
-            scene_file::build(scene_desc, &scene_origin(exp), lo, hi, exp.width, exp.height)
-                .with_context(|| format!("{}: key `scene`", exp.file.display()))?;
+            let c = &exp.conditions[ci];
+            scene_file::build(descs[ci].as_ref(), &scene_origin(c), lo, hi, exp.width, exp.height)
+                .with_context(|| format!("{}: key `scene` ({})", exp.file.display(), scene_origin(c)))?;
         }
     }
     Ok(())
@@ -85,10 +94,10 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let (mut rows, mut raw) = folder::resume(exp, opts, &mut manifest)?;
 
     let paper = exp.paper.as_deref().map(PaperFigures::load).transpose()?;
-    let scene_desc = exp.scene.as_deref().map(scene_file::read).transpose()?;
+    let descs = scene_descs(exp)?;
     let plan = Plan::new(exp);
     let todo = plan.todo(&rows, opts.shard);
-    preflight(exp, &todo, scene_desc.as_ref())?;
+    preflight(exp, &todo, &descs)?;
     manifest.write(out)?;
     if !opts.resume {
         write_csv::<SummaryRow>(&summary_path, &[])?;
@@ -101,9 +110,12 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         progress.warn("debug build: timings are meaningless; build with --release");
     }
 
-    for &mi in &todo {
+    let groups = exp.groups();
+    for &gi in &todo {
+        let (mi, ci) = groups[gi];
         let (spec, load_spec) = &exp.meshes[mi];
-        let slug = &plan.slugs[mi];
+        let condition = &exp.conditions[ci];
+        let slug = &plan.slugs[gi];
         // Drop any partial rows of this group (cannot happen with whole-group writes, but a
         // hand-edited folder must not produce duplicates).
         rows.retain(|r| &r.mesh != slug);
@@ -113,8 +125,8 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
             progress.warn(w);
         }
         let (lo, hi) = mesh.bounds();
-        let mut scene = scene_file::build(scene_desc.as_ref(), &scene_origin(exp), lo, hi, exp.width, exp.height)?;
-        if let Some(d) = exp.max_depth {
+        let mut scene = scene_file::build(descs[ci].as_ref(), &scene_origin(condition), lo, hi, exp.width, exp.height)?;
+        if let Some(d) = condition.max_depth {
             scene.max_depth = d;
         }
         let g = Group {
@@ -124,6 +136,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
             mesh: &mesh,
             scene: &scene,
             slug,
+            condition,
             triangles: props.triangles,
             progress: &progress,
             meshes_to_run: todo.len(),

@@ -61,11 +61,21 @@ impl Plan {
             .map(|&(_, k)| cells.iter().position(|&(m, k2)| m == exp.modes[0] && k2 == k).unwrap_or(0))
             .collect();
         let labels = cells.iter().map(|(m, k)| cell_label(m, *k)).collect();
-        let slugs = unique_slugs(&exp.meshes.iter().map(|(spec, _)| mesh_slug(spec)).collect::<Vec<_>>());
+        // One name per group (mesh x condition): the mesh's, unique, then `@condition` if any.
+        let mesh_names = unique_slugs(&exp.meshes.iter().map(|(spec, _)| mesh_slug(spec)).collect::<Vec<_>>());
+        let slugs = exp
+            .groups()
+            .iter()
+            .map(|&(m, c)| match exp.conditions[c].name.as_str() {
+                "" => mesh_names[m].clone(),
+                name => format!("{}@{name}", mesh_names[m]),
+            })
+            .collect();
         Plan { cells, ref_of, labels, slugs }
     }
 
-    /// The meshes (indices) still to run: this shard's, without those whose every cell is in `done`.
+    /// The groups (indices into `Experiment::groups`) still to run: this shard's, without those
+    /// whose every cell is in `done`.
     pub fn todo(&self, done: &[SummaryRow], shard: Option<(usize, usize)>) -> Vec<usize> {
         (0..self.slugs.len())
             .filter(|i| shard.is_none_or(|(k, n)| i % n == k - 1))

@@ -96,6 +96,8 @@ pub fn summarise(
             experiment: exp.name.clone(),
             mesh: slug.to_string(),
             mesh_spec: spec.to_string(),
+            condition: g.condition.name.clone(),
+            triangle_test: g.condition.triangle_test.name().to_string(),
             triangles: props.triangles as u64,
             vertices: props.vertices as u64,
             longest_side_avg: props.longest_side_avg,

@@ -152,7 +152,11 @@ unsafe fn geometric<L: Lanes, const TAIL: bool>(
         if L::bits(m) == 0 {
             return (zero, zero, zero, 0);
         }
-        let p = V3::<L> { x: L::add(ov.x, L::mul(dv.x, t)), y: L::add(ov.y, L::mul(dv.y, t)), z: L::add(ov.z, L::mul(dv.z, t)) };
+        let p = V3::<L> {
+            x: L::add(ov.x, L::mul(dv.x, t)),
+            y: L::add(ov.y, L::mul(dv.y, t)),
+            z: L::add(ov.z, L::mul(dv.z, t)),
+        };
         let v1 = load3::<L, TAIL>(&tr.v1[0], &tr.v1[1], &tr.v1[2], i);
         let v2 = load3::<L, TAIL>(&tr.v2[0], &tr.v2[1], &tr.v2[2], i);
         let e1 = load3::<L, TAIL>(&tr.e1x, &tr.e1y, &tr.e1z, i);
