@@ -33,13 +33,49 @@ use std::time::Instant;
 pub struct Costs {
     /// Möller–Trumbore on every triangle.
     pub full_ns: f64,
-    /// Per brute-force culling mode: the predicate's cost per triangle, and Möller–Trumbore's cost
+    /// Per brute-force culling mode: the predicate's cost per triangle, and the full test's cost
     /// per triangle that passed it, timed on exactly those pairs (`None` when fewer than 1,000
-    /// pairs passed; for `none`, `full_ns`).
-    pub modes: Vec<(CullMode, f64, Option<f64>)>,
+    /// pairs passed; for `none`, `full_ns`), first for primary rays, then for rays leaving the
+    /// mesh's surface ([`surface_rays`]: what secondary and shadow rays see).
+    pub modes: Vec<ModeCost>,
     /// Rays and triangles per timed pass.
     pub rays: usize,
     pub triangles: usize,
+}
+
+/// One mode's costs (see [`Costs::modes`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModeCost {
+    pub mode: CullMode,
+    pub pred_ns: f64,
+    pub after_pass_ns: Option<f64>,
+    pub after_pass_surface_ns: Option<f64>,
+}
+
+/// Rays leaving the mesh's surface, as reflection, refraction and shadow rays from the mesh do:
+/// from the centroid of evenly spaced triangles, just off the surface, in a direction drawn
+/// (seeded, so the same every time) from the hemisphere on the normal's side; about `n` of them.
+pub fn surface_rays(mesh: &Mesh, n: usize) -> Vec<Ray> {
+    let tris = mesh.triangle_count();
+    if tris == 0 {
+        return Vec::new();
+    }
+    let (lo, hi) = mesh.bounds();
+    let eps = 1e-4 * (hi - lo).length().max(f32::MIN_POSITIVE);
+    let mut rng = crate::rng::SplitMix64::new(0x5eed);
+    let step = (tris / n.max(1)).max(1);
+    (0..tris)
+        .step_by(step)
+        .map(|i| {
+            let [a, b, c] = mesh.indices[i].map(|k| mesh.positions[k as usize]);
+            let nrm = mesh.geometric_normal(i);
+            let mut d = rng.unit_vec3();
+            if d.dot(nrm) < 0.0 {
+                d = -d;
+            }
+            Ray::new((a + b + c) / 3.0 + nrm * eps, d)
+        })
+        .collect()
 }
 
 /// Times `f` (one pass over all rays and triangles): the fastest of 5 runs, each repeated until it
@@ -69,7 +105,12 @@ fn time_pass(mut f: impl FnMut() -> u64) -> f64 {
 
 /// The pairs the predicate passes, and the brute-force kernel's time per pass with it and full
 /// test `T` (closest hit of every ray: the loop the renderer runs).
-fn pred_pass<P: Predicate, T: TriTest>(tris: &TriangleSoA, rays: &[Ray], pred: P) -> (f64, Vec<(u32, u32)>) {
+fn pred_pass<P: Predicate, T: TriTest>(
+    tris: &TriangleSoA,
+    rays: &[Ray],
+    pred: P,
+    time: bool,
+) -> (f64, Vec<(u32, u32)>) {
     let mut passed = Vec::new();
     for (k, r) in rays.iter().enumerate() {
         let rd = pred.ray_data(r);
@@ -79,7 +120,8 @@ fn pred_pass<P: Predicate, T: TriTest>(tris: &TriangleSoA, rays: &[Ray], pred: P
             }
         }
     }
-    (kernel_time(&BruteForce { tris, pred, test: T::default() }, rays), passed)
+    let t = if time { kernel_time(&BruteForce { tris, pred, test: T::default() }, rays) } else { 0.0 };
+    (t, passed)
 }
 
 fn kernel_time<A: MeshAccel>(accel: &A, rays: &[Ray]) -> f64 {
@@ -129,28 +171,43 @@ fn measure_with<T: TriTest>(mesh: &Mesh, camera: &Camera, modes: &[CullMode], ta
     let full_ns = 1e9 * kernel_time(&BruteForce { tris: &tris, pred: NoCull, test: T::default() }, &rays) / pairs;
     let reach = reach_sq(&mesh.positions, &mesh.indices);
     let ([cx, cy, cz], r) = bounding_spheres_soa(&mesh.positions, &mesh.indices);
+    let surface = surface_rays(mesh, rays.len());
     let mut out = Vec::new();
     for &mode in modes {
         if mode == CullMode::None {
-            out.push((mode, 0.0, Some(full_ns)));
+            let none =
+                ModeCost { mode, pred_ns: 0.0, after_pass_ns: Some(full_ns), after_pass_surface_ns: Some(full_ns) };
+            out.push(none);
             continue;
         }
-        let (kernel, passed) = match mode {
+        // The kernel's time on the primary rays, and the pairs passed by primary and surface rays.
+        let run = |rays: &[Ray], time: bool| match mode {
             CullMode::Angle { angle_deg, form: AngleForm::Acos } => {
-                pred_pass::<_, T>(&tris, &rays, AngleAcos { angle_deg })
+                pred_pass::<_, T>(&tris, rays, AngleAcos { angle_deg }, time)
             }
             CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
-                pred_pass::<_, T>(&tris, &rays, AngleCosine::new(angle_deg))
+                pred_pass::<_, T>(&tris, rays, AngleCosine::new(angle_deg), time)
             }
-            CullMode::Distance => pred_pass::<_, T>(&tris, &rays, DistanceCull { reach_sq: &reach }),
-            CullMode::Sphere => pred_pass::<_, T>(&tris, &rays, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &r }),
-            CullMode::None | CullMode::Bvh | CullMode::Embree => continue,
+            CullMode::Distance => pred_pass::<_, T>(&tris, rays, DistanceCull { reach_sq: &reach }, time),
+            CullMode::Sphere => pred_pass::<_, T>(&tris, rays, SphereCull { cx: &cx, cy: &cy, cz: &cz, r: &r }, time),
+            CullMode::None | CullMode::Bvh | CullMode::Embree => (0.0, Vec::new()),
         };
+        if matches!(mode, CullMode::Bvh | CullMode::Embree) {
+            continue;
+        }
+        let (kernel, passed) = run(&rays, true);
+        let (_, passed_surface) = run(&surface, false);
         // The full tests on exactly the passed pairs, timed alone (when there are enough of them);
         // the rest of the kernel's time is the predicate's.
         let after_s = if passed.len() >= 1000 { full_on_pairs::<T>(&tris, &rays, &passed) } else { full_ns * 1e-9 };
+        let surface_s = (passed_surface.len() >= 1000).then(|| full_on_pairs::<T>(&tris, &surface, &passed_surface));
         let pred_ns = 1e9 * ((kernel - after_s * passed.len() as f64) / pairs).max(0.0);
-        out.push((mode, pred_ns, (passed.len() >= 1000).then_some(1e9 * after_s)));
+        out.push(ModeCost {
+            mode,
+            pred_ns,
+            after_pass_ns: (passed.len() >= 1000).then_some(1e9 * after_s),
+            after_pass_surface_ns: surface_s.map(|x| 1e9 * x),
+        });
     }
     Costs { full_ns, modes: out, rays: rays.len(), triangles: tris.len() }
 }

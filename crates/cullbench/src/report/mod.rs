@@ -11,6 +11,7 @@ pub mod figure;
 pub mod grammar;
 pub mod html;
 pub mod plots;
+pub mod sensitivity;
 pub mod tables;
 pub mod zoom;
 
@@ -263,12 +264,34 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
                     experiment and mesh in this folder (whiskers: fastest to slowest repetition).";
         let _ = writeln!(report, "## Triangle tests against time\n\n{}", caps.figure("tests_vs_time", what));
     }
+    let study = sensitivity::Study::of(&all);
+    if let Some(st) = &study {
+        let (rows, _, vals) = sensitivity::map_cells(st);
+        let groups: Vec<&str> = sensitivity::Variant::ALL.iter().map(|v| v.name()).collect();
+        let fig = if plots::sensitivity_map(&plots_dir, "sensitivity_map", &rows, &groups, &sensitivity::ANGLES, &vals)?
+        {
+            caps.figure(
+                "sensitivity_map",
+                "Where the angle test wins, breaks even and loses: its time over `none`'s (mean over the meshes) per \
+                 condition, form, kernel and angle, with the paper's own ratios in the first row.",
+            )
+        } else {
+            String::new()
+        };
+        report.push_str(&sensitivity::section_md(st, &fig));
+        report.push('\n');
+    }
     let cond = claims::Conditions {
         quick: manifests.iter().any(|m| m.quick),
         unstable: manifests.iter().any(|m| m.noise_floor.is_some_and(|n| !n.stable)),
         noise: manifests.iter().filter_map(|m| m.noise_floor).map(|n| n.half_width_pct() / 100.0).reduce(f64::max),
     };
-    write_atomic(&dir.join("claims.md"), claims::claims_md(&all, &cond).as_bytes())?;
+    let mut claims_text = claims::claims_md(&all, &cond);
+    if let Some(st) = &study {
+        claims_text.push_str("\n## Under which conditions (the sensitivity study)\n\n");
+        claims_text.push_str(&sensitivity::verdict_md(st).replacen("### ", "#### ", 1));
+    }
+    write_atomic(&dir.join("claims.md"), claims_text.as_bytes())?;
     claims_and_warnings(&all, &cond, &mut report);
     write_atomic(&dir.join("REPORT.md"), report.as_bytes())?;
     write_atomic(&dir.join("REPORT.html"), html::markdown_page(dir, title, &report).as_bytes())?;

@@ -685,3 +685,98 @@ pub fn colour_scales(dir: &Path, stem: &str) -> Result<bool> {
     })?;
     Ok(true)
 }
+
+/// The colour of a time ratio on the win / break-even / lose map: green below 0.95 (the test
+/// wins), grey within 5 % of 1, red above 1.05, deeper with the distance from 1 (log scale, full
+/// at 2x either way).
+fn verdict_colour(r: f64) -> RGBColor {
+    let t = (r.ln().abs() / 2f64.ln()).min(1.0);
+    let mix = |a: [u8; 3], b: [u8; 3]| {
+        let m = |k: usize| (a[k] as f64 + (b[k] as f64 - a[k] as f64) * (0.25 + 0.75 * t)).round() as u8;
+        RGBColor(m(0), m(1), m(2))
+    };
+    if (r - 1.0).abs() <= 0.05 {
+        RGBColor(225, 225, 225)
+    } else if r < 1.0 {
+        mix([235, 245, 235], [27, 120, 55])
+    } else {
+        mix([250, 235, 230], [178, 24, 43])
+    }
+}
+
+/// The sensitivity map: rows (the paper, then each condition) by columns (variant x angle), each
+/// cell coloured by whether the angle test wins, breaks even or loses, with its ratio written in.
+pub fn sensitivity_map(
+    dir: &Path,
+    stem: &str,
+    rows: &[String],
+    groups: &[&str],
+    angles: &[f32],
+    vals: &[Vec<Option<f64>>],
+) -> Result<bool> {
+    if rows.is_empty() || groups.is_empty() {
+        return Ok(false);
+    }
+    let ncols = groups.len() * angles.len();
+    let (row_h, head) = (0.17, 0.42);
+    let total = head + row_h * rows.len() as f64 + 0.3;
+    figure!(dir, stem, (PAGE_IN, total), |root| {
+        root.fill(&WHITE).map_err(err)?;
+        let (w, _) = root.dim_in_pixel();
+        let label_w = pt(92.0);
+        let col_w = (w as f64 - label_w - pt(6.0)) / ncols as f64;
+        let (rh, top) = (row_h * super::figure::DPI, head * super::figure::DPI);
+        let text = |s: &str, x: f64, y: f64, pos: Pos, size: f64, c: RGBColor| {
+            root.draw_text(s, &font(size).color(&c).pos(pos), (x as i32, y as i32)).map_err(err)
+        };
+        for (gi, g) in groups.iter().enumerate() {
+            let x0 = label_w + col_w * (gi * angles.len()) as f64;
+            text(g, x0 + col_w * angles.len() as f64 / 2.0, pt(4.0), Pos::new(HPos::Center, VPos::Top), 7.0, BLACK)?;
+            for (ai, a) in angles.iter().enumerate() {
+                let x = x0 + col_w * (ai as f64 + 0.5);
+                text(&format!("{a:.0}°"), x, top - pt(3.0), Pos::new(HPos::Center, VPos::Bottom), 6.5, BLACK)?;
+            }
+        }
+        for (ri, (name, vs)) in rows.iter().zip(vals).enumerate() {
+            let y = top + rh * ri as f64;
+            text(name, label_w - pt(4.0), y + rh / 2.0, Pos::new(HPos::Right, VPos::Center), 6.5, BLACK)?;
+            for (ci, v) in vs.iter().enumerate().take(ncols) {
+                let x = label_w + col_w * ci as f64;
+                let Some(r) = v else { continue };
+                let c = verdict_colour(*r);
+                root.draw(&Rectangle::new(
+                    [(x as i32 + 1, y as i32 + 1), ((x + col_w) as i32 - 1, (y + rh) as i32 - 1)],
+                    c.filled(),
+                ))
+                .map_err(err)?;
+                let ink = if (c.0 as u32 + c.1 as u32 + c.2 as u32) < 330 { WHITE } else { BLACK };
+                text(
+                    &format!("{r:.2}"),
+                    x + col_w / 2.0,
+                    y + rh / 2.0,
+                    Pos::new(HPos::Center, VPos::Center),
+                    6.0,
+                    ink,
+                )?;
+            }
+        }
+        let y = top + rh * rows.len() as f64 + pt(5.0);
+        let legend = [
+            ("wins (below 0.95)", verdict_colour(0.6)),
+            ("breaks even (within 5 %)", verdict_colour(1.0)),
+            ("loses (above 1.05)", verdict_colour(1.6)),
+        ];
+        let mut x = label_w;
+        for (label, c) in legend {
+            root.draw(&Rectangle::new(
+                [(x as i32, y as i32), ((x + pt(12.0)) as i32, (y + pt(7.0)) as i32)],
+                c.filled(),
+            ))
+            .map_err(err)?;
+            text(label, x + pt(15.0), y + pt(3.5), Pos::new(HPos::Left, VPos::Center), 7.0, BLACK)?;
+            x += pt(15.0) + super::figure::text_width_px(label, 7.0) + pt(14.0);
+        }
+        Ok(())
+    })?;
+    Ok(true)
+}

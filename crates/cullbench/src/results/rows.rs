@@ -114,6 +114,10 @@ pub struct SummaryRow {
     pub cost_full_after_pass_ns: Option<f64>,
     #[serde(default)]
     pub predicted_ratio: Option<f64>,
+    /// The full test's cost on a triangle that passed the predicate for rays leaving the mesh's
+    /// surface (`tracer::calibrate::surface_rays`): the kept tests of secondary and shadow rays.
+    #[serde(default)]
+    pub cost_full_after_pass_surface_ns: Option<f64>,
     /// The experiment's condition this cell ran under (`conditions`; empty without them) and its
     /// full ray/triangle test (`mt`, `watertight`, `geometric`; empty in older runs).
     #[serde(default)]

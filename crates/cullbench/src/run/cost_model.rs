@@ -26,13 +26,20 @@ pub fn add_costs(g: &Group, rows: &mut [SummaryRow]) {
     let costs = tracer::calibrate::measure(g.mesh, &g.scene.camera, &modes, target_rays, g.condition.triangle_test);
     for &k in &model_cells {
         let ref_tests = rows[plan.ref_of[k]].triangle_tests as f64;
-        let Some(&(_, pred, after)) = costs.modes.iter().find(|c| c.0 == plan.cells[k].0) else { continue };
-        let after = after.unwrap_or(costs.full_ns);
+        let Some(c) = costs.modes.iter().find(|c| c.mode == plan.cells[k].0) else { continue };
+        let (pred, after) = (c.pred_ns, c.after_pass_ns.unwrap_or(costs.full_ns));
+        let surface = c.after_pass_surface_ns.unwrap_or(after);
         let r = &mut rows[k];
+        // By ray kind: primary rays' kept tests cost what the camera's rays' do, the other kinds'
+        // (which leave a surface) what rays leaving the mesh's surface pay; a run without the
+        // counters by kind counts every kept test as a primary one.
+        let primary = if r.has_by_kind() { r.triangle_tests_primary } else { r.triangle_tests } as f64;
+        let secondary = r.triangle_tests as f64 - primary;
         r.predicted_ratio =
-            Some((pred * r.cull_tests as f64 + after * r.triangle_tests as f64) / (costs.full_ns * ref_tests));
+            Some((pred * r.cull_tests as f64 + after * primary + surface * secondary) / (costs.full_ns * ref_tests));
         r.cost_pred_ns = Some(pred);
         r.cost_full_ns = Some(costs.full_ns);
         r.cost_full_after_pass_ns = Some(after);
+        r.cost_full_after_pass_surface_ns = c.after_pass_surface_ns;
     }
 }
