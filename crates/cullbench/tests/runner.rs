@@ -330,6 +330,46 @@ fn expect_error(text: &str, must_mention: &[&str]) {
     assert!(err.starts_with("cullbench: error: "), "{err}");
 }
 
+/// A sensitivity study in miniature: each mesh runs under each condition as its own group with its
+/// own reference; summary.csv names the condition and full test of every cell; the report has the
+/// Sensitivity section and the map; the conservative mode matches `none` under each full test.
+#[test]
+fn conditions_run_each_mesh_as_groups_with_their_own_reference() {
+    let d = tmpdir("conditions");
+    let exp = d.join("cond.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "meshes = [\"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}, \
+             {{ mode = \"angle\", angle_deg = [30, 45, 60] }}]\nwidth = 32\nheight = 24\nrepetitions = 2\nwarmup = 0\n\
+             paper = \"{}\"\nconditions = [{{ name = \"plain\" }}, {{ name = \"geo\", triangle_test = \"geometric\", \
+             max_depth = 1 }}]\n",
+            repo().join("meshes/mesh-1344.obj").display(),
+            repo().join("results/paper/table1_angle.csv").display()
+        ),
+    )
+    .unwrap();
+    let out = d.join("out");
+    run(&["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let rows = read_rows(&out.join("summary.csv"));
+    assert_eq!(rows.len(), 2 * 5, "two groups of five cells");
+    for (group, cond, test) in [("mesh-1344@plain", "plain", "mt"), ("mesh-1344@geo", "geo", "geometric")] {
+        let g: Vec<&Row> = rows.iter().filter(|r| r["mesh"] == group).collect();
+        assert_eq!(g.len(), 5, "{group}");
+        assert!(g.iter().all(|r| r["condition"] == cond && r["triangle_test"] == test && r["reference"] == "none"));
+        assert_eq!(cell(&rows, group, "none")["ratio_vs_ref"], "1.0");
+        assert_eq!(cell(&rows, group, "distance")["pixels_differing"], "0", "{group}");
+    }
+    // Depth 1 under `geo`: fewer secondary rays than under `plain`.
+    let rays = |g: &str| cell(&rows, g, "none")["rays_reflection"].parse::<u64>().unwrap();
+    assert!(rays("mesh-1344@geo") < rays("mesh-1344@plain"));
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    assert!(report.contains("## Sensitivity") && report.contains("plots/sensitivity_map.png"), "{report}");
+    assert!(out.join("plots/sensitivity_map.svg").is_file());
+    let claims = std::fs::read_to_string(out.join("claims.md")).unwrap();
+    assert!(claims.contains("Under which conditions"), "{claims}");
+}
+
 #[test]
 fn experiment_file_errors_name_the_file_and_the_key() {
     let mesh = repo().join("meshes/dolphin.obj");
@@ -338,6 +378,12 @@ fn experiment_file_errors_name_the_file_and_the_key() {
     expect_error(&format!("{ok}width = 0\n"), &["width"]);
     expect_error(&format!("{ok}repetitions = -2\n"), &["repetitions"]);
     expect_error(&format!("{ok}width = \"wide\"\n"), &["width"]);
+    let cond = |c: &str| format!("{ok}conditions = [{c}]\n");
+    expect_error(&cond("{ name = \"a\" }, { name = \"a\" }"), &["conditions[1].name", "twice"]);
+    expect_error(&cond("{ name = \"a b\" }"), &["conditions[0].name"]);
+    expect_error(&cond("{ name = \"a\", triangle_test = \"exact\" }"), &["conditions[0].triangle_test", "exact"]);
+    expect_error(&cond("{ name = \"a\", scene = \"nowhere.toml\" }"), &["conditions[0].scene", "nowhere.toml"]);
+    expect_error(&cond("{ name = \"a\", depth = 2 }"), &["depth"]);
     expect_error(
         &format!("meshes = [\"{}\"]\nmodes = [{{ mode = \"sideways\" }}]\n", mesh.display()),
         &["modes[0].mode", "sideways"],

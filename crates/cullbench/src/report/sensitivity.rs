@@ -232,7 +232,10 @@ pub fn section_md(st: &Study, figure: &str) -> String {
          `none`'s (same kernel, same condition); *max off* is the largest distance from the paper's ratio over \
          the three angles and meshes, and a variant **matches** when that is at most 0.1.\n\n",
     );
-    s.push_str("### What each ray kind keeps\n\nPercent of `none`'s full tests, by the ray kind that made them, and the share the angle test keeps at 30 / 45 / 60 degrees (the same decisions in both forms and kernels).\n\n");
+    s.push_str(
+        "### What each ray kind keeps\n\nPercent of `none`'s full tests, by the ray kind that made them, and the \
+         share the angle test keeps at 30 / 45 / 60 degrees (the same decisions in both forms and kernels).\n\n",
+    );
     s.push_str(&kept_table(st));
     s.push_str("\n### Measured ratios\n\nTime over `none`'s at 30 / 45 / 60 degrees.\n\n");
     s.push_str(&ratio_table(st));
@@ -274,15 +277,40 @@ pub fn verdict_md(st: &Study) -> String {
          three mean ratios against each condition's kept shares gives `a`, what the predicate would have to cost, \
          and `b`, what each kept full test would have to cost, both in full tests of `none`. Ours, measured: the acos \
          predicate costs `c_pred / c_full` and a kept test `c_full' / c_full` (claims.md, Cost model).\n\n\
-         | condition | kept share 30 / 45 / 60 (%) | needed a | needed b |\n|---|---|---|---|\n",
+         The last two columns hold the cost per kept test to its measured value (`c_full' / c_full`, the \
+         calibration's, mean over the meshes) and ask how much the kept share would then have to rise from 30 to 60 \
+         degrees to give the paper's rise of the ratio, against the rise measured.\n\n\
+         | condition | kept share 30 / 45 / 60 (%) | needed a | needed b | measured c_full' / c_full | kept share rise \
+         needed, 30 to 60 | measured |\n|---|---|---|---|---|---|---|\n",
     );
+    let paper_rise = st.paper(60.0).zip(st.paper(30.0)).map(|(a, b)| a - b);
+    let scalar = Variant { cosine: false, simd: false };
+    let mut rises = Vec::new();
     for c in &st.conditions {
-        let kept: Vec<String> = ANGLES
-            .iter()
-            .map(|&a| pct(st.mean(c, Variant { cosine: false, simd: false }, a, |x, _| Some(x.tests_ratio_vs_ref))))
-            .collect();
+        let kept_at = |a: f32| st.mean(c, scalar, a, |x, _| Some(x.tests_ratio_vs_ref));
+        let kept: Vec<String> = ANGLES.iter().map(|&a| pct(kept_at(a))).collect();
         let (a, b) = needed(st, c).map_or(("-".into(), "-".into()), |(a, b)| (format!("{a:.2}"), format!("{b:.2}")));
-        let _ = writeln!(s, "| {c} | {} | {a} | {b} |", kept.join(" / "));
+        let cost = st.mean(c, scalar, 45.0, |x, _| Some(x.cost_full_after_pass_ns? / x.cost_full_ns?));
+        let need = paper_rise.zip(cost).map(|(r, f)| r / f);
+        let rise = kept_at(60.0).zip(kept_at(30.0)).map(|(x, y)| x - y);
+        let _ = writeln!(s, "| {c} | {} | {a} | {b} | {} | {} | {} |", kept.join(" / "), f2(cost), f2(need), f2(rise));
+        rises.extend(need.zip(rise));
+    }
+    if !rises.is_empty() {
+        let span = |f: fn(&(f64, f64)) -> f64| {
+            rises.iter().map(f).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+        };
+        let ((nlo, nhi), (rlo, rhi)) = (span(|x| x.0), span(|x| x.1));
+        let _ = writeln!(
+            s,
+            "\nThe kept shares are exact counts, so this part does not depend on the timing noise: from 30 to 60 \
+             degrees the kept share rises by {rlo:.2} to {rhi:.2} over the conditions, while the paper's rise of the \
+             ratio ({}) would need {nlo:.2} to {nhi:.2} at the measured cost per kept test. No scene explored here \
+             makes the cone keep that many more triangles at wide angles; nor can a dearer full test alone give the \
+             paper's progression, since it scales the kept tests' cost and the reference's alike (the geometric and \
+             watertight conditions keep the same shares as `default`).",
+            f2(paper_rise)
+        );
     }
     s
 }

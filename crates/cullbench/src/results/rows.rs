@@ -316,7 +316,8 @@ impl SummaryRow {
             + self.triangle_tests_refraction;
         if self.has_by_kind() && (cull != self.cull_tests || tri != self.triangle_tests) {
             return Err(format!(
-                "the tests by ray kind ({cull} cull, {tri} full) do not sum to `cull_tests` = {} and `triangle_tests` = {}",
+                "the tests by ray kind ({cull} cull, {tri} full) do not sum to `cull_tests` = {} and \
+                 `triangle_tests` = {}",
                 self.cull_tests, self.triangle_tests
             ));
         }
