@@ -62,9 +62,8 @@ fn per_test(c: &mut Criterion) {
             for r in &rays {
                 let wr = WatertightRay::new(r.origin, r.dir);
                 for i in 0..n {
-                    let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
-                    let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
-                    hits += intersect_watertight(&wr, tris.v0(i), v1, v2, 0.0, f32::INFINITY).is_some() as u32;
+                    hits += intersect_watertight(&wr, tris.v0(i), tris.v1(i), tris.v2(i), 0.0, f32::INFINITY).is_some()
+                        as u32;
                 }
             }
             black_box(hits)
@@ -75,12 +74,9 @@ fn per_test(c: &mut Criterion) {
             let mut hits = 0u32;
             for r in &rays {
                 for i in 0..n {
-                    let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
-                    let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
-                    let nrm = Vec3::new(tris.nrm[0][i], tris.nrm[1][i], tris.nrm[2][i]);
+                    let (v0, v1, v2, e1, nrm) = (tris.v0(i), tris.v1(i), tris.v2(i), tris.e1(i), tris.nrm(i));
                     hits +=
-                        intersect_geometric(r.origin, r.dir, tris.v0(i), v1, v2, tris.e1(i), nrm, 0.0, f32::INFINITY)
-                            .is_some() as u32;
+                        intersect_geometric(r.origin, r.dir, v0, v1, v2, e1, nrm, 0.0, f32::INFINITY).is_some() as u32;
                 }
             }
             black_box(hits)

@@ -103,6 +103,24 @@ impl TriangleSoA {
         Vec3::new(self.v0x[i], self.v0y[i], self.v0z[i])
     }
 
+    /// The second vertex itself (not `v0 + e1`).
+    #[inline(always)]
+    pub fn v1(&self, i: usize) -> Vec3 {
+        Vec3::new(self.v1[0][i], self.v1[1][i], self.v1[2][i])
+    }
+
+    /// The third vertex itself (not `v0 + e2`).
+    #[inline(always)]
+    pub fn v2(&self, i: usize) -> Vec3 {
+        Vec3::new(self.v2[0][i], self.v2[1][i], self.v2[2][i])
+    }
+
+    /// The plane normal `e1 x e2` (not normalised).
+    #[inline(always)]
+    pub fn nrm(&self, i: usize) -> Vec3 {
+        Vec3::new(self.nrm[0][i], self.nrm[1][i], self.nrm[2][i])
+    }
+
     #[inline(always)]
     pub fn e1(&self, i: usize) -> Vec3 {
         Vec3::new(self.e1x[i], self.e1y[i], self.e1z[i])
@@ -194,9 +212,7 @@ impl TriTest for Watertight {
         t_min: f32,
         t_max: f32,
     ) -> Option<(f32, f32, f32)> {
-        let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
-        let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
-        intersect_watertight(r, v0, v1, v2, t_min, t_max)
+        intersect_watertight(r, v0, tris.v1(i), tris.v2(i), t_min, t_max)
     }
 }
 
@@ -222,10 +238,7 @@ impl TriTest for Geometric {
         t_min: f32,
         t_max: f32,
     ) -> Option<(f32, f32, f32)> {
-        let v1 = Vec3::new(tris.v1[0][i], tris.v1[1][i], tris.v1[2][i]);
-        let v2 = Vec3::new(tris.v2[0][i], tris.v2[1][i], tris.v2[2][i]);
-        let n = Vec3::new(tris.nrm[0][i], tris.nrm[1][i], tris.nrm[2][i]);
-        intersect_geometric(origin, dir, v0, v1, v2, tris.e1(i), n, t_min, t_max)
+        intersect_geometric(origin, dir, v0, tris.v1(i), tris.v2(i), tris.e1(i), tris.nrm(i), t_min, t_max)
     }
 }
 

@@ -113,10 +113,7 @@ unsafe fn woop<L: Lanes, const TAIL: bool>(
             let l = redo.trailing_zeros() as usize;
             redo &= redo - 1;
             let j = i + l;
-            let p0 = Vec3::new(tr.v0x[j], tr.v0y[j], tr.v0z[j]);
-            let p1 = Vec3::new(tr.v1[0][j], tr.v1[1][j], tr.v1[2][j]);
-            let p2 = Vec3::new(tr.v2[0][j], tr.v2[1][j], tr.v2[2][j]);
-            match intersect_watertight(wr, p0, p1, p2, t_min, t_max) {
+            match intersect_watertight(wr, tr.v0(j), tr.v1(j), tr.v2(j), t_min, t_max) {
                 Some((tt, uu, vv)) => {
                     hit |= 1 << l;
                     (ta[l], ua[l], va[l]) = (tt, uu, vv);
