@@ -11,7 +11,7 @@ use super::grammar::{self, Family, KernelMark, color, variant, variant_title, va
 use crate::results::SummaryRow;
 use anyhow::Result;
 use plotters::coord::Shift;
-use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
@@ -316,6 +316,33 @@ pub fn times(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<bool> {
     dot_figure(dir, stem, &figure_rows, &grammar::legend(&all, &marks, false))
 }
 
+/// The axes of every scatter and line panel: descriptions, short numbers, a faint grid.
+fn axes<DB: DrawingBackend, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_labels(6)
+        .y_labels(6)
+        .x_label_formatter(&fmt_axis)
+        .y_label_formatter(&fmt_axis)
+        .max_light_lines(1)
+        .label_style(font(6.5))
+        .axis_desc_style(font(7.0))
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(220, 220, 220))
+        .draw()
+        .map_err(err)
+}
+
 /// Draws points (with optional vertical intervals) on any chart.
 fn scatter<DB: DrawingBackend, CT>(chart: &mut ChartContext<'_, DB, CT>, pts: &[Pt]) -> Result<()>
 where
@@ -370,21 +397,7 @@ fn scatter_figure(
                 .y_label_area_size(pt(30.0) as i32)
                 .build_cartesian_2d($xs, $ys)
                 .map_err(err)?;
-            chart
-                .configure_mesh()
-                .x_desc(x_desc)
-                .y_desc(y_desc)
-                .x_labels(6)
-                .y_labels(6)
-                .x_label_formatter(&fmt_axis)
-                .y_label_formatter(&fmt_axis)
-                .max_light_lines(1)
-                .label_style(font(6.5))
-                .axis_desc_style(font(7.0))
-                .light_line_style(RGBColor(238, 238, 238))
-                .bold_line_style(RGBColor(220, 220, 220))
-                .draw()
-                .map_err(err)?;
+            axes(&mut chart, x_desc, y_desc)?;
             if diagonal {
                 chart
                     .draw_series(std::iter::once(PathElement::new(
@@ -477,21 +490,7 @@ where
         .y_label_area_size(pt(30.0) as i32)
         .build_cartesian_2d(xs, ys)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .x_labels(6)
-        .y_labels(6)
-        .x_label_formatter(&fmt_axis)
-        .y_label_formatter(&fmt_axis)
-        .max_light_lines(1)
-        .label_style(font(6.5))
-        .axis_desc_style(font(7.0))
-        .light_line_style(RGBColor(238, 238, 238))
-        .bold_line_style(RGBColor(220, 220, 220))
-        .draw()
-        .map_err(err)?;
+    axes(&mut chart, x_desc, y_desc)?;
     if let Some((x0, x1, y)) = hline {
         let st = RGBColor(130, 130, 130).stroke_width(ptu(0.6));
         chart.draw_series(std::iter::once(PathElement::new(vec![(x0, y), (x1, y)], st))).map_err(err)?;
