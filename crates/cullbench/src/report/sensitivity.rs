@@ -17,15 +17,6 @@ pub const MATCH: f64 = 0.1;
 /// The paper's Table 1 angles.
 pub const ANGLES: [f32; 3] = [30.0, 45.0, 60.0];
 
-fn kind_tests(r: &SummaryRow, k: usize) -> (u64, u64) {
-    match k {
-        0 => (r.cull_tests_primary, r.triangle_tests_primary),
-        1 => (r.cull_tests_shadow, r.triangle_tests_shadow),
-        2 => (r.cull_tests_reflection, r.triangle_tests_reflection),
-        _ => (r.cull_tests_refraction, r.triangle_tests_refraction),
-    }
-}
-
 /// A cell variant of the study: the angle form and the kernel.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub struct Variant {
@@ -89,8 +80,8 @@ impl<'a> Study<'a> {
     pub fn kept(&self, cond: &str, k: usize, a: f32) -> Option<f64> {
         let v = Variant { cosine: false, simd: false };
         self.mean(cond, v, a, |c, r| {
-            let (_, kept) = kind_tests(c, k);
-            let (_, all) = kind_tests(r, k);
+            let (_, kept) = c.tests_of_kind(k);
+            let (_, all) = r.tests_of_kind(k);
             (all > 0).then(|| kept as f64 / all as f64)
         })
     }
@@ -142,7 +133,7 @@ fn kept_table(st: &Study) -> String {
     for c in &st.conditions {
         let share = |k: usize| {
             st.mean(c, Variant { cosine: false, simd: false }, 30.0, |_, r| {
-                (r.triangle_tests > 0).then(|| kind_tests(r, k).1 as f64 / r.triangle_tests as f64)
+                (r.triangle_tests > 0).then(|| r.tests_of_kind(k).1 as f64 / r.triangle_tests as f64)
             })
         };
         let shares: Vec<String> = (0..4).map(|k| pct(share(k))).collect();

@@ -190,17 +190,24 @@ pub const BY_KIND: [&str; 8] = [
 ];
 
 impl SummaryRow {
+    /// Ray kind `k`'s (cull tests, full tests): 0 primary, 1 shadow, 2 reflection, 3 refraction.
+    pub fn tests_of_kind(&self, k: usize) -> (u64, u64) {
+        match k {
+            0 => (self.cull_tests_primary, self.triangle_tests_primary),
+            1 => (self.cull_tests_shadow, self.triangle_tests_shadow),
+            2 => (self.cull_tests_reflection, self.triangle_tests_reflection),
+            _ => (self.cull_tests_refraction, self.triangle_tests_refraction),
+        }
+    }
+
+    /// The tests by ray kind, summed: (cull tests, full tests).
+    fn by_kind_sums(&self) -> (u64, u64) {
+        (0..4).map(|k| self.tests_of_kind(k)).fold((0, 0), |(a, b), (c, t)| (a + c, b + t))
+    }
+
     /// Whether the row records its tests by ray kind (runs made before that have the columns 0).
     pub fn has_by_kind(&self) -> bool {
-        self.cull_tests_primary
-            + self.cull_tests_shadow
-            + self.cull_tests_reflection
-            + self.cull_tests_refraction
-            + self.triangle_tests_primary
-            + self.triangle_tests_shadow
-            + self.triangle_tests_reflection
-            + self.triangle_tests_refraction
-            > 0
+        self.by_kind_sums() != (0, 0)
     }
 
     /// Whether the cell ran the SIMD brute-force kernel.
@@ -308,13 +315,8 @@ impl SummaryRow {
             // Nanoseconds per test: 0 for a mode without a predicate.
             c.map_or(Ok(()), |c| check_time(name, c))?;
         }
-        let cull =
-            self.cull_tests_primary + self.cull_tests_shadow + self.cull_tests_reflection + self.cull_tests_refraction;
-        let tri = self.triangle_tests_primary
-            + self.triangle_tests_shadow
-            + self.triangle_tests_reflection
-            + self.triangle_tests_refraction;
-        if self.has_by_kind() && (cull != self.cull_tests || tri != self.triangle_tests) {
+        let (cull, tri) = self.by_kind_sums();
+        if (cull, tri) != (0, 0) && (cull != self.cull_tests || tri != self.triangle_tests) {
             return Err(format!(
                 "the tests by ray kind ({cull} cull, {tri} full) do not sum to `cull_tests` = {} and \
                  `triangle_tests` = {}",
