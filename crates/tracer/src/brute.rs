@@ -29,6 +29,16 @@ pub trait MeshAccel: Sync {
             *o = self.intersect(ray, t_min, tm, &mut NoStats);
         }
     }
+
+    /// Any-hit answers of a block of rays, `out[k]` for `rays[k]` in `(t_min, t_max[k])`, each
+    /// what [`MeshAccel::occluded`] answers; nothing is counted. The renderer calls it for the
+    /// shadow rays of a row in timed renders; kernels that gain from blocking override it. The
+    /// slices have one length.
+    fn occluded_many(&self, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]) {
+        for ((ray, &tm), o) in rays.iter().zip(t_max).zip(out.iter_mut()) {
+            *o = self.occluded(ray, t_min, tm, &mut NoStats);
+        }
+    }
 }
 
 /// Brute force over all triangles with predicate `P` and full test `T`.
