@@ -15,6 +15,7 @@
 use crate::brute::{MeshAccel, TriHit};
 use crate::camera::CameraBasis;
 use crate::counters::{Counters, NoStats, Stats};
+use crate::material::{Light, Material};
 use crate::mesh::Mesh;
 use crate::prepared::{AccelVisitor, PreparedMesh};
 use crate::ray::{Hit, NO_HIT_ID, ObjectId, Ray, RayKind};
@@ -22,6 +23,8 @@ use crate::scene::{MAX_DEPTH, Scene};
 use crate::shapes::{intersect_plane, intersect_sphere};
 use glam::Vec3;
 use rayon::prelude::*;
+
+mod wavefront;
 
 /// The most reflection and refraction rays one primary ray may spawn, all depths together; once
 /// they are spent, a surface adds no further reflected or refracted light. The full tree at depth
@@ -172,10 +175,12 @@ impl<A: MeshAccel> Tracer<'_, A> {
                 ids.push(id);
                 tests.push((stats.triangle_tests_so_far() - before).min(u32::MAX as u64) as u32);
             }
+        } else if self.scene.max_depth.min(MAX_DEPTH) <= wavefront::MAX_WAVE_DEPTH {
+            // Timed renders: every ray kind meets the mesh in blocks (`wavefront.rs`).
+            (rgb, ids) = self.row_wavefront(basis, y, w);
         } else {
-            // Timed renders: the row's primary rays meet the mesh as one block
-            // (`MeshAccel::intersect_many`, which the SIMD kernel tiles), then each pixel is
-            // shaded. Every hit is the one `trace_primary` finds (tests/render.rs compares the
+            // Timed renders deeper than the wavefront serves: the row's primary rays meet the mesh
+            // as one block (`MeshAccel::intersect_many`), then each pixel is shaded recursively. Every hit is the one `trace_primary` finds (tests/render.rs compares the
             // images of timed and counting renders).
             let rays: Vec<Ray> = (0..w).map(|x| basis.ray(x, y)).collect();
             let mut hits = Vec::with_capacity(rays.len());
@@ -252,6 +257,11 @@ impl<A: MeshAccel> Tracer<'_, A> {
 
     /// Whether anything lies on the ray in `(0, t_max)`: the cheap objects first, then the mesh.
     fn occluded<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> bool {
+        self.objects_occlude_counted(ray, t_max, stats) || self.accel.occluded(ray, 0.0, t_max, stats)
+    }
+
+    /// Whether a primitive object (not the mesh) lies on the ray in `(0, t_max)`.
+    fn objects_occlude_counted<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> bool {
         for s in &self.scene.spheres {
             stats.object_test();
             if intersect_sphere(ray, s.center, s.radius, 0.0, t_max).is_some() {
@@ -264,7 +274,12 @@ impl<A: MeshAccel> Tracer<'_, A> {
                 return true;
             }
         }
-        self.accel.occluded(ray, 0.0, t_max, stats)
+        false
+    }
+
+    /// As [`Tracer::objects_occlude_counted`], uncounted (timed renders).
+    fn objects_occlude(&self, ray: &Ray, t_max: f32) -> bool {
+        self.objects_occlude_counted(ray, t_max, &mut NoStats)
     }
 
     /// Geometric normal, shading normal and material index at a hit.
@@ -298,74 +313,114 @@ impl<A: MeshAccel> Tracer<'_, A> {
         }
     }
 
-    fn shade<S: Stats>(&self, ray: &Ray, hit: &Hit, depth: u32, budget: &mut u32, stats: &mut S) -> Vec3 {
-        let scene = self.scene;
+    /// The surface point of a hit as shading sees it (normals facing the ray).
+    pub(crate) fn surface_point(&self, ray: &Ray, hit: &Hit) -> Surface {
         let p = ray.at(hit.t);
-        let (ng, ns, mi) = self.surface(hit, p);
-        let mat = &scene.materials[mi as usize];
+        let (ng, ns, mat) = self.surface(hit, p);
         // Face the normals towards the ray; `front` says whether the ray enters the surface.
         let front = ray.dir.dot(ng) < 0.0;
         let (ng, mut ns) = if front { (ng, ns) } else { (-ng, -ns) };
         if ns.dot(ng) <= 0.0 {
             ns = ng;
         }
-        let eps = scene.epsilon;
-        let p_out = p + eps * ng;
+        let p_out = p + self.scene.epsilon * ng;
+        Surface { p, p_out, ng, ns, front, mat }
+    }
 
+    fn shade<S: Stats>(&self, ray: &Ray, hit: &Hit, depth: u32, budget: &mut u32, stats: &mut S) -> Vec3 {
+        let scene = self.scene;
+        let s = self.surface_point(ray, hit);
+        let mat = &scene.materials[s.mat as usize];
         let mut local = scene.ambient_light * mat.ambient;
-        let view = -ray.dir;
         for light in &scene.lights {
-            let to_light = light.position - p_out;
-            let dist = to_light.length();
-            if dist == 0.0 {
-                continue;
-            }
-            let l = to_light / dist;
-            let n_dot_l = ns.dot(l);
-            if n_dot_l <= 0.0 {
-                continue;
-            }
+            let Some((shadow, dist, n_dot_l)) = light_ray(&s, light) else { continue };
             stats.ray(RayKind::Shadow);
-            if self.occluded(&Ray::new(p_out, l), dist, stats) {
+            if self.occluded(&shadow, dist, stats) {
                 continue;
             }
-            let lc = light.color * light.intensity;
-            local += mat.diffuse * lc * n_dot_l;
-            let r = reflect(-l, ns);
-            let spec = r.dot(view).max(0.0).powf(mat.shininess);
-            local += mat.specular * lc * spec;
+            add_light(&mut local, mat, light, shadow.dir, n_dot_l, s.ns, -ray.dir);
         }
-
         let (kr, kt) = (mat.reflectivity, mat.transparency);
         let mut color = local * (1.0 - kr - kt).max(0.0);
         // `MAX_DEPTH` here too, so that a scene that skipped `Scene::validate` cannot overflow the
         // stack.
         if depth < scene.max_depth.min(MAX_DEPTH) {
             if kr > 0.0 && spend(budget) {
-                let mut dir = reflect(ray.dir, ns);
-                if dir.dot(ng) <= 0.0 {
-                    dir = reflect(ray.dir, ng);
-                }
-                let r = Ray::new(p_out, dir.normalize());
+                let r = reflection_ray(ray, &s);
                 color += kr * self.trace(&r, depth + 1, RayKind::Reflection, budget, stats);
             }
             if kt > 0.0 && spend(budget) {
-                let eta = if front { 1.0 / mat.ior } else { mat.ior };
-                let cos_i = (-ray.dir.dot(ns)).min(1.0);
-                let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
-                if k < 0.0 {
-                    // Total internal reflection: the transmitted share is reflected.
-                    let dir = reflect(ray.dir, ns);
-                    let r = Ray::new(p_out, dir.normalize());
-                    color += kt * self.trace(&r, depth + 1, RayKind::Reflection, budget, stats);
-                } else {
-                    let dir = eta * ray.dir + (eta * cos_i - k.sqrt()) * ns;
-                    let p_in = p - eps * ng;
-                    let r = Ray::new(p_in, dir.normalize());
-                    color += kt * self.trace(&r, depth + 1, RayKind::Refraction, budget, stats);
-                }
+                let (r, kind) = transmission_ray(ray, &s, mat, scene.epsilon);
+                color += kt * self.trace(&r, depth + 1, kind, budget, stats);
             }
         }
         color
+    }
+}
+
+/// A hit point as shading sees it: the point, the point lifted off the surface along the
+/// geometric normal (where shadow and reflection rays start), the normals facing the incoming
+/// ray, whether the ray enters the surface, and the material index.
+pub(crate) struct Surface {
+    pub p: Vec3,
+    pub p_out: Vec3,
+    pub ng: Vec3,
+    pub ns: Vec3,
+    pub front: bool,
+    pub mat: u32,
+}
+
+/// The shadow ray towards `light` with its length and `n . l`, or `None` when the light sits on
+/// the point or behind the surface (no shadow ray is sent then).
+#[inline]
+pub(crate) fn light_ray(s: &Surface, light: &Light) -> Option<(Ray, f32, f32)> {
+    let to_light = light.position - s.p_out;
+    let dist = to_light.length();
+    if dist == 0.0 {
+        return None;
+    }
+    let l = to_light / dist;
+    let n_dot_l = s.ns.dot(l);
+    if n_dot_l <= 0.0 {
+        return None;
+    }
+    Some((Ray::new(s.p_out, l), dist, n_dot_l))
+}
+
+/// Adds an unblocked light's diffuse and Phong specular terms to `local`.
+#[inline]
+pub(crate) fn add_light(local: &mut Vec3, mat: &Material, light: &Light, l: Vec3, n_dot_l: f32, ns: Vec3, view: Vec3) {
+    let lc = light.color * light.intensity;
+    *local += mat.diffuse * lc * n_dot_l;
+    let r = reflect(-l, ns);
+    let spec = r.dot(view).max(0.0).powf(mat.shininess);
+    *local += mat.specular * lc * spec;
+}
+
+/// The mirror ray of a surface (about the shading normal, or the geometric one when that would
+/// point into the surface).
+#[inline]
+pub(crate) fn reflection_ray(ray: &Ray, s: &Surface) -> Ray {
+    let mut dir = reflect(ray.dir, s.ns);
+    if dir.dot(s.ng) <= 0.0 {
+        dir = reflect(ray.dir, s.ng);
+    }
+    Ray::new(s.p_out, dir.normalize())
+}
+
+/// The transmitted ray of a surface and its kind: refracted, or reflected on total internal
+/// reflection (the transmitted share is reflected).
+#[inline]
+pub(crate) fn transmission_ray(ray: &Ray, s: &Surface, mat: &Material, eps: f32) -> (Ray, RayKind) {
+    let eta = if s.front { 1.0 / mat.ior } else { mat.ior };
+    let cos_i = (-ray.dir.dot(s.ns)).min(1.0);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    if k < 0.0 {
+        let dir = reflect(ray.dir, s.ns);
+        (Ray::new(s.p_out, dir.normalize()), RayKind::Reflection)
+    } else {
+        let dir = eta * ray.dir + (eta * cos_i - k.sqrt()) * s.ns;
+        let p_in = s.p - eps * s.ng;
+        (Ray::new(p_in, dir.normalize()), RayKind::Refraction)
     }
 }

@@ -55,6 +55,23 @@ fn the_deepest_glass_scene_renders_within_the_ray_budget() {
     }
 }
 
+/// Timed renders trace breadth first up to depth 10 and recursively beyond it; at both sides of
+/// that line they draw the counting render's (recursive) picture.
+#[test]
+fn timed_renders_of_deep_glass_draw_the_counting_picture() {
+    let mesh = uv_sphere(Vec3::ZERO, 1.0, 16, 8);
+    let r = Renderer::new(2).unwrap();
+    for depth in [10, 11, MAX_DEPTH] {
+        let mut s = all_glass(common::scene_for(&mesh, 16, 12));
+        s.max_depth = depth;
+        for mode in [CullMode::None, CullMode::Bvh] {
+            let prep = PreparedMesh::new(&mesh, mode);
+            let (counted, timed) = (r.render(&s, &mesh, &prep, true), r.render(&s, &mesh, &prep, false));
+            assert_eq!((&counted.rgb, &counted.primary_ids), (&timed.rgb, &timed.primary_ids), "{mode:?} {depth}");
+        }
+    }
+}
+
 #[test]
 fn a_camera_up_along_the_view_is_refused() {
     let mesh = uv_sphere(Vec3::ZERO, 1.0, 12, 6);

@@ -86,6 +86,14 @@ fn compare_with<P: SimdPredicate + Copy, T: TriTest, I: Isa>(
                     c * block + k
                 );
             }
+            // The blocked any-hit query gives the one-ray answer (it starts from `true`, so a
+            // block that wrote nothing fails).
+            let mut blocked = vec![true; rc.len()];
+            b.occluded_many(rc, 0.0, tc, &mut blocked);
+            for (k, (r, t)) in rc.iter().zip(tc).enumerate() {
+                let one = a.occluded(r, 0.0, *t, &mut Counters::default());
+                assert_eq!(blocked[k], one, "{what}: occluded_many, block {block}, ray {}", c * block + k);
+            }
         }
     }
 }

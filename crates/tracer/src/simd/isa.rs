@@ -14,7 +14,7 @@ use crate::ray::Ray;
 use crate::triangle::TriTest;
 // Used by the entry points, which exist on x86_64 only.
 #[cfg(target_arch = "x86_64")]
-use super::scan::{intersect, intersect_many, occluded};
+use super::scan::{intersect, intersect_many, occluded, occluded_many};
 #[cfg(target_arch = "x86_64")]
 use crate::triangle::TriangleSoA;
 
@@ -50,6 +50,15 @@ pub unsafe trait Isa: Lanes + Default + Send + Sync + 'static {
         t_min: f32,
         t_max: &[f32],
         out: &mut [Option<TriHit>],
+    );
+    /// # Safety
+    /// As [`Isa::intersect`].
+    unsafe fn occluded_many<P: SimdPredicate, T: TriTest>(
+        k: &SimdBrute<'_, P, T, Self>,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: &[f32],
+        out: &mut [bool],
     );
 }
 
@@ -123,6 +132,26 @@ macro_rules! isa_entry_points {
                     out: &mut [Option<TriHit>],
                 ) {
                     unsafe { intersect_many::<$t, P, T>(pred, tr, rays, t_min, t_max, out) }
+                }
+                unsafe { entry::<P, T>(&k.pred, k.tris, rays, t_min, t_max, out) }
+            }
+            unsafe fn occluded_many<P: SimdPredicate, T: TriTest>(
+                k: &SimdBrute<'_, P, T, Self>,
+                rays: &[Ray],
+                t_min: f32,
+                t_max: &[f32],
+                out: &mut [bool],
+            ) {
+                #[target_feature(enable = $feature)]
+                unsafe fn entry<P: SimdPredicate, T: TriTest>(
+                    pred: &P,
+                    tr: &TriangleSoA,
+                    rays: &[Ray],
+                    t_min: f32,
+                    t_max: &[f32],
+                    out: &mut [bool],
+                ) {
+                    unsafe { occluded_many::<$t, P, T>(pred, tr, rays, t_min, t_max, out) }
                 }
                 unsafe { entry::<P, T>(&k.pred, k.tris, rays, t_min, t_max, out) }
             }

@@ -20,10 +20,11 @@
 //! [`crate::cull::acos`] polynomial in both kernels, so its lanes compute the scalar numbers too.
 //! Tests in `tests/simd.rs` check all of it for both instruction sets.
 //!
-//! Ray blocking: [`MeshAccel::intersect_many`] (the renderer's primary rays in timed renders) walks
-//! the triangles in chunks of [`CHUNK`] and runs every ray of the block over one chunk before the
-//! next, so the chunk's arrays stay in L1 while they are reused. Each ray still sees the triangles
-//! in index order with its own running `t_best`, so its closest hit is the one-ray kernel's.
+//! Ray blocking: [`MeshAccel::intersect_many`] and [`MeshAccel::occluded_many`] (the renderer's
+//! blocks of rays of every kind in timed renders) walk the triangles in chunks of [`CHUNK`] and
+//! run every ray of the block over one chunk before the next, so the chunk's arrays stay in L1
+//! while they are reused. Each ray still sees the triangles in index order with its own running
+//! `t_best`, so its closest hit is the one-ray kernel's; a blocked ray skips the later chunks.
 //!
 //! The files, one concern each (every one a hot file with its own `//!` rules):
 //! - `lanes.rs`: the [`Lanes`] operations and [`V3`], with glam's `cross` and `dot` orders;
@@ -163,5 +164,11 @@ impl<P: SimdPredicate, T: TriTest, I: Isa> MeshAccel for SimdBrute<'_, P, T, I> 
         assert!(rays.len() == t_max.len() && rays.len() == out.len(), "intersect_many: slices of different lengths");
         // SAFETY: as above.
         unsafe { I::intersect_many(self, rays, t_min, t_max, out) }
+    }
+
+    fn occluded_many(&self, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]) {
+        assert!(rays.len() == t_max.len() && rays.len() == out.len(), "occluded_many: slices of different lengths");
+        // SAFETY: as above.
+        unsafe { I::occluded_many(self, rays, t_min, t_max, out) }
     }
 }

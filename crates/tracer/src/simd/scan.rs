@@ -1,5 +1,5 @@
 //! The loops of the SIMD kernel: one ray over the triangles ([`intersect`], [`occluded`]) and a
-//! block of rays over chunks of [`CHUNK`] triangles ([`intersect_many`]), generic over the lanes,
+//! block of rays over chunks of [`CHUNK`] triangles ([`intersect_many`], [`occluded_many`]), generic over the lanes,
 //! the predicate, the full test and the statistics sink.
 //!
 //! Hot-kernel rules for this file: `#[inline(always)]`, no allocation, no `dyn`, `Result`, logging
@@ -167,6 +167,35 @@ unsafe fn occluded_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const 
     false
 }
 
+/// Whether a triangle of `i0..i1` blocks the ray (`i0` a multiple of `W`, `i1 <= n`): full
+/// steps with unchecked loads, then at most one padded step at the end; stops at the first hit.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
+    pred: &P,
+    tr: &TriangleSoA,
+    ray: &Ray,
+    i0: usize,
+    i1: usize,
+    t_min: f32,
+    t_max: f32,
+    stats: &mut S,
+) -> bool {
+    let (o, d) = (ray.origin, ray.dir);
+    let rd = pred.ray_data(ray);
+    let (ov, dv) = unsafe { (splat3::<L>(o), splat3::<L>(d)) };
+    let wr = watertight_ray::<T>(o, d);
+    let full_end = i0 + (i1 - i0) / L::W * L::W;
+    let mut i = i0;
+    while i < full_end {
+        if unsafe { occluded_step::<L, P, T, S, false>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_max, stats) } {
+            return true;
+        }
+        i += L::W;
+    }
+    i < i1 && unsafe { occluded_step::<L, P, T, S, true>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_max, stats) }
+}
+
 #[inline(always)]
 pub(super) unsafe fn occluded<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
@@ -176,18 +205,32 @@ pub(super) unsafe fn occluded<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     t_max: f32,
     stats: &mut S,
 ) -> bool {
+    unsafe { occluded_scan::<L, P, T, S>(pred, tr, ray, 0, tr.len(), t_min, t_max, stats) }
+}
+
+/// Any-hit answers for a block of rays in chunks of [`CHUNK`] triangles, as
+/// [`intersect_many`] does for closest hits: every ray still unblocked runs over one chunk
+/// before the next. Whether a ray is blocked does not depend on the order the triangles are
+/// met in, so each answer is [`occluded`]'s.
+#[inline(always)]
+pub(super) unsafe fn occluded_many<L: Lanes, P: SimdPredicate, T: TriTest>(
+    pred: &P,
+    tr: &TriangleSoA,
+    rays: &[Ray],
+    t_min: f32,
+    t_max: &[f32],
+    out: &mut [bool],
+) {
+    out.fill(false);
     let n = tr.len();
-    let (o, d) = (ray.origin, ray.dir);
-    let rd = pred.ray_data(ray);
-    let (ov, dv) = unsafe { (splat3::<L>(o), splat3::<L>(d)) };
-    let wr = watertight_ray::<T>(o, d);
-    let full_end = n / L::W * L::W;
-    let mut i = 0;
-    while i < full_end {
-        if unsafe { occluded_step::<L, P, T, S, false>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_max, stats) } {
-            return true;
+    let mut c0 = 0;
+    while c0 < n {
+        let c1 = (c0 + CHUNK).min(n);
+        for ((ray, &tm), blocked) in rays.iter().zip(t_max).zip(out.iter_mut()) {
+            if !*blocked {
+                *blocked = unsafe { occluded_scan::<L, P, T, NoStats>(pred, tr, ray, c0, c1, t_min, tm, &mut NoStats) };
+            }
         }
-        i += L::W;
+        c0 = c1;
     }
-    i < n && unsafe { occluded_step::<L, P, T, S, true>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_max, stats) }
 }
