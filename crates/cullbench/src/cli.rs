@@ -263,6 +263,9 @@ pub enum ModeArg {
 pub enum KernelArg {
     Scalar,
     Simd,
+    /// The SIMD kernel with fused multiply-adds and a division-free Möller–Trumbore (faster; not
+    /// bit-identical with the scalar kernel)
+    Fma,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -349,6 +352,7 @@ impl From<KernelArg> for Kernel {
         match k {
             KernelArg::Scalar => Kernel::Scalar,
             KernelArg::Simd => Kernel::Simd,
+            KernelArg::Fma => Kernel::Fma,
         }
     }
 }

@@ -19,13 +19,18 @@ use crate::simd::{SimdBrute, SimdIsa, SimdPredicate};
 use crate::triangle::{Geometric, MollerTrumbore, TriTest, TriangleSoA, Watertight};
 
 /// Which brute-force kernel runs: one triangle at a time (the paper's algorithm) or 16 (AVX-512)
-/// or 8 (AVX2) per step ([`crate::simd`]; the instruction set is `PreparedMesh::simd_isa`). Both
-/// give the same closest hits, decisions and counters. The BVH has one kernel and ignores this.
+/// or 8 (AVX2) per step ([`crate::simd`]; the instruction set is `PreparedMesh::simd_isa`). Those
+/// two give the same closest hits, decisions and counters. `Fma` is the SIMD kernel in its
+/// fastest form (fused multiply-adds, Möller–Trumbore without a division until a lane hits, and
+/// the acos angle form computed as the cosine form): the same tests in exact arithmetic, rounded
+/// differently, so its images can differ from the scalar kernel's in edge pixels (the runner's
+/// diff reports them). The BVH has one kernel and ignores this.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Kernel {
     #[default]
     Scalar,
     Simd,
+    Fma,
 }
 
 impl Kernel {
@@ -33,7 +38,13 @@ impl Kernel {
         match self {
             Kernel::Scalar => "scalar",
             Kernel::Simd => "simd",
+            Kernel::Fma => "fma",
         }
+    }
+
+    /// Whether the kernel runs on SIMD lanes (and so has an instruction set).
+    pub fn is_simd(self) -> bool {
+        matches!(self, Kernel::Simd | Kernel::Fma)
     }
 }
 
@@ -135,8 +146,8 @@ impl PreparedMesh {
         kernel: Kernel,
         test: TriangleTest,
     ) -> Result<PreparedMesh, String> {
-        if kernel == Kernel::Simd && !crate::simd::simd_available() {
-            return Err("the simd kernel needs AVX2, which this CPU does not have".into());
+        if kernel.is_simd() && !crate::simd::simd_available() {
+            return Err(format!("the {} kernel needs AVX2 and FMA, which this CPU does not have", kernel.name()));
         }
         if mode == CullMode::Embree && !cfg!(feature = "embree") {
             return Err("mode embree needs a build with the `embree` cargo feature (and libembree-dev)".into());
@@ -144,7 +155,7 @@ impl PreparedMesh {
         let mut p = PreparedMesh::new(mesh, mode);
         p.kernel = kernel;
         p.test = test;
-        if kernel == Kernel::Simd {
+        if kernel.is_simd() {
             p.simd_isa = crate::simd::best_isa();
         }
         #[cfg(feature = "embree")]
@@ -163,8 +174,8 @@ impl PreparedMesh {
     /// Runs the SIMD kernel with instruction set `isa` instead of the widest one; an error when
     /// this CPU lacks it or the kernel is not `simd`.
     pub fn set_simd_isa(&mut self, isa: SimdIsa) -> Result<(), String> {
-        if self.kernel != Kernel::Simd {
-            return Err(format!("a SIMD instruction set ({}) needs the simd kernel", isa.name()));
+        if !self.kernel.is_simd() {
+            return Err(format!("a SIMD instruction set ({}) needs the simd or fma kernel", isa.name()));
         }
         if !isa.available() {
             return Err(format!("this CPU does not have {}", isa.name()));
@@ -190,6 +201,10 @@ impl PreparedMesh {
         let test = T::default();
         match self.mode {
             CullMode::None => self.brute_visit(NoCull, test, v),
+            // The fma kernel computes the acos form as the cosine form (see `Kernel`).
+            CullMode::Angle { angle_deg, form: AngleForm::Acos } if self.kernel == Kernel::Fma => {
+                self.brute_visit(AngleCosine::new(angle_deg), test, v)
+            }
             CullMode::Angle { angle_deg, form: AngleForm::Acos } => self.brute_visit(AngleAcos { angle_deg }, test, v),
             CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
                 self.brute_visit(AngleCosine::new(angle_deg), test, v)
@@ -220,27 +235,35 @@ impl PreparedMesh {
         let tris = &self.tris;
         match self.kernel {
             Kernel::Scalar => v.visit(&BruteForce { tris, pred, test }),
-            Kernel::Simd => {
+            Kernel::Simd | Kernel::Fma => {
                 let isa = self.simd_isa.expect("PreparedMesh::with_options sets the SIMD instruction set");
-                simd_visit(tris, pred, test, isa, v)
+                simd_visit(tris, pred, test, isa, self.kernel == Kernel::Fma, v)
             }
         }
     }
 }
 
-/// The SIMD kernel for predicate `P` and test `T` on instruction set `isa`, matched once.
+/// The SIMD kernel for predicate `P` and test `T` on instruction set `isa` (its `fma` form when
+/// `fma`), matched once.
 fn simd_visit<P: SimdPredicate, T: TriTest, V: AccelVisitor>(
     tris: &TriangleSoA,
     pred: P,
     test: T,
     isa: SimdIsa,
+    fma: bool,
     v: V,
 ) -> V::Output {
     assert!(isa.available(), "PreparedMesh checks the instruction set when it is chosen");
     #[cfg(target_arch = "x86_64")]
-    match isa {
-        SimdIsa::Avx2 => v.visit(&SimdBrute::new(tris, pred, test, crate::simd::Avx2).expect("checked above")),
-        SimdIsa::Avx512 => v.visit(&SimdBrute::new(tris, pred, test, crate::simd::Avx512).expect("checked above")),
+    {
+        use crate::simd::{Avx2, Avx512, Fma};
+        let none = "the instruction set was checked above";
+        match (isa, fma) {
+            (SimdIsa::Avx2, false) => v.visit(&SimdBrute::new(tris, pred, test, Avx2).expect(none)),
+            (SimdIsa::Avx512, false) => v.visit(&SimdBrute::new(tris, pred, test, Avx512).expect(none)),
+            (SimdIsa::Avx2, true) => v.visit(&SimdBrute::new(tris, pred, test, Fma(Avx2)).expect(none)),
+            (SimdIsa::Avx512, true) => v.visit(&SimdBrute::new(tris, pred, test, Fma(Avx512)).expect(none)),
+        }
     }
     #[cfg(not(target_arch = "x86_64"))]
     unreachable!("no SIMD instruction set on this architecture")

@@ -113,11 +113,12 @@ fn one_and_two_threads_and_two_runs_give_identical_frames_and_counters() {
     let mut kernels = vec![Kernel::Scalar];
     if tracer::simd::simd_available() {
         kernels.push(Kernel::Simd);
+        kernels.push(Kernel::Fma);
     }
     let mut checked = 0;
     for mode in modes {
         for &kernel in &kernels {
-            if kernel == Kernel::Simd && mode.is_accelerator() {
+            if kernel.is_simd() && mode.is_accelerator() {
                 continue;
             }
             for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight, TriangleTest::Geometric] {

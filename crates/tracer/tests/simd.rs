@@ -6,7 +6,7 @@ mod common;
 use common::{centre_and_size, hit_bits, random_triangle, ray_from_outside, scene_for};
 use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
-use tracer::counters::Counters;
+use tracer::counters::{Counters, NoStats};
 use tracer::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, SphereCull, bounding_spheres_soa, reach_sq};
 use tracer::procedural::torus;
 use tracer::rng::SplitMix64;
@@ -166,5 +166,65 @@ fn simd_frames_equal_scalar_frames() {
                 );
             }
         }
+    }
+}
+
+/// The fma kernel rounds differently, so it is compared with the scalar kernel up to rounding:
+/// the same hit or miss on all but a few rays (rays through shared edges and vertices), the
+/// same distance within 1e-4 where both hit (from 1e-4 along the ray), and its own blocked queries equal its one-ray ones
+/// bit for bit (the same operations in the same order).
+#[test]
+fn fma_kernel_agrees_with_scalar_up_to_rounding() {
+    if !simd_available() {
+        eprintln!("no AVX2 on this CPU: the SIMD kernel is not available, nothing to compare");
+        return;
+    }
+    let mesh = torus(Vec3::ZERO, 1.0, 0.4, 27, 28);
+    let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let reach = reach_sq(&mesh.positions, &mesh.indices);
+    if SimdIsa::Avx2.available() {
+        fma_against_scalar(&mesh, &tris, NoCull, tracer::simd::Fma(Avx2), "none avx2");
+        fma_against_scalar(&mesh, &tris, DistanceCull { reach_sq: &reach }, tracer::simd::Fma(Avx2), "distance avx2");
+    }
+    if SimdIsa::Avx512.available() {
+        fma_against_scalar(&mesh, &tris, NoCull, tracer::simd::Fma(Avx512), "none avx512");
+        let d = DistanceCull { reach_sq: &reach };
+        fma_against_scalar(&mesh, &tris, d, tracer::simd::Fma(Avx512), "distance avx512");
+        fma_against_scalar(&mesh, &tris, AngleCosine::new(30.0), tracer::simd::Fma(Avx512), "cosine avx512");
+    }
+}
+
+fn fma_against_scalar<P: SimdPredicate + Copy, I: Isa>(mesh: &Mesh, tris: &TriangleSoA, pred: P, isa: I, what: &str) {
+    let a = BruteForce { tris, pred, test: MollerTrumbore };
+    let b = SimdBrute::new(tris, pred, MollerTrumbore, isa).expect("the instruction set was checked");
+    // Half the rays start on a triangle: at t = 0 the two roundings can disagree about
+    // hitting it (the renderer lifts its origins off the surface), so both start a little out.
+    const T_MIN: f32 = 1e-4;
+    let rays = rays(mesh, 3000, 5);
+    let (mut differ, mut hits) = (0, 0);
+    for (k, (r, t_max)) in rays.iter().enumerate() {
+        let (ha, hb) =
+            (a.intersect(r, T_MIN, *t_max, &mut Counters::default()), b.intersect(r, T_MIN, *t_max, &mut NoStats));
+        match (ha, hb) {
+            (Some(x), Some(y)) => {
+                hits += 1;
+                assert!((x.0 - y.0).abs() <= 1e-4 * x.0.abs().max(1.0), "{what}: ray {k}: t {} against {}", x.0, y.0);
+            }
+            (None, None) => {}
+            _ => differ += 1,
+        }
+        let occ = a.occluded(r, T_MIN, *t_max, &mut Counters::default()) != b.occluded(r, T_MIN, *t_max, &mut NoStats);
+        differ += occ as usize;
+    }
+    assert!(hits > 300, "{what}: only {hits} hits");
+    assert!(differ <= rays.len() / 200, "{what}: {differ} of {} rays disagree", rays.len());
+    let (rs, tm): (Vec<Ray>, Vec<f32>) = rays.iter().copied().unzip();
+    let mut out = vec![None; rs.len()];
+    b.intersect_many(&rs, 0.0, &tm, &mut out);
+    let mut blocked = vec![true; rs.len()];
+    b.occluded_many(&rs, 0.0, &tm, &mut blocked);
+    for (k, (r, t)) in rs.iter().zip(&tm).enumerate() {
+        assert_eq!(hit_bits(out[k]), hit_bits(b.intersect(r, 0.0, *t, &mut NoStats)), "{what}: intersect_many {k}");
+        assert_eq!(blocked[k], b.occluded(r, 0.0, *t, &mut NoStats), "{what}: occluded_many {k}");
     }
 }

@@ -448,12 +448,12 @@ fn parse_kernels(path: &Path, names: Option<&[String]>) -> Result<Vec<Kernel>> {
     let default = [String::from("scalar")];
     for (i, k) in names.unwrap_or(&default).iter().enumerate() {
         let kernel = labels::parse_kernel(k)
-            .ok_or_else(|| anyhow!("{p}: key `kernels[{i}]`: unknown kernel {k:?} (scalar or simd)"))?;
+            .ok_or_else(|| anyhow!("{p}: key `kernels[{i}]`: unknown kernel {k:?} (scalar, simd or fma)"))?;
         if kernels.contains(&kernel) {
             bail!("{p}: key `kernels`: {k} is listed twice");
         }
-        if kernel == Kernel::Simd && !tracer::simd::simd_available() {
-            bail!("{p}: key `kernels[{i}]`: the simd kernel needs AVX2, which this CPU does not have");
+        if kernel.is_simd() && !tracer::simd::simd_available() {
+            bail!("{p}: key `kernels[{i}]`: the {k} kernel needs AVX2 and FMA, which this CPU does not have");
         }
         kernels.push(kernel);
     }
@@ -471,8 +471,8 @@ fn parse_simd_isa(path: &Path, s: Option<&str>, kernels: &[Kernel]) -> Result<Op
         Some(s) => {
             let isa = SimdIsa::parse(s)
                 .ok_or_else(|| anyhow!("{p}: key `simd_isa`: unknown instruction set {s:?} (auto, avx2 or avx512)"))?;
-            if !kernels.contains(&Kernel::Simd) {
-                bail!("{p}: key `simd_isa`: no cell runs the simd kernel (add \"simd\" to `kernels`)");
+            if !kernels.iter().any(|k| k.is_simd()) {
+                bail!("{p}: key `simd_isa`: no cell runs a SIMD kernel (add \"simd\" or \"fma\" to `kernels`)");
             }
             if !isa.available() {
                 bail!("{p}: key `simd_isa`: this CPU does not have {s}");

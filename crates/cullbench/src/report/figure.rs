@@ -211,6 +211,8 @@ pub enum Shape {
     Square,
     /// Hollow: the paper's own figures.
     Diamond,
+    /// An x: the fma kernel.
+    Cross,
 }
 
 /// Draws markers (data point, shape, colour) `r` pixels in radius on a chart, one series per shape.
@@ -241,7 +243,14 @@ pub fn draw_marks<DB: DrawingBackend, CT: plotters::coord::CoordTranslate<From =
             EmptyElement::at(*c) + PathElement::new(vec![(0, -d), (d, 0), (0, d), (-d, 0), (0, -d)], k.stroke_width(w))
         }))
         .map_err(err)?;
+    chart.draw_series(of(Shape::Cross).map(|(c, _, k)| EmptyElement::at(*c) + cross(r, k, w))).map_err(err)?;
     Ok(())
+}
+
+/// An x marker `r` pixels in half-width: two strokes, drawn as one closed path through the centre.
+fn cross(r: i32, k: &RGBColor, w: u32) -> PathElement<(i32, i32)> {
+    let pts = vec![(-r, -r), (r, r), (0, 0), (r, -r), (-r, r)];
+    PathElement::new(pts, k.stroke_width(w + 1))
 }
 
 /// Draws one marker at pixel `(x, y)` of a plain area (a legend).
@@ -263,6 +272,7 @@ fn area_mark<DB: DrawingBackend>(
                 &(at + PathElement::new(vec![(0, -d), (d, 0), (0, d), (-d, 0), (0, -d)], k.stroke_width(ptu(0.8)))),
             )
         }
+        Shape::Cross => area.draw(&(at + cross(r, &k, ptu(0.8)))),
     }
     .map_err(err)
 }

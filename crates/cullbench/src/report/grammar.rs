@@ -71,6 +71,8 @@ pub fn color(r: &SummaryRow) -> RGBColor {
 pub enum KernelMark {
     Scalar,
     Simd,
+    /// The SIMD kernel's fused multiply-add form (not bit-identical with the scalar kernel).
+    Fma,
     /// A hierarchy (bvh, embree): no brute-force kernel.
     Hierarchy,
     Paper,
@@ -81,6 +83,7 @@ impl KernelMark {
         match Family::of(r) {
             Family::Bvh | Family::Embree => KernelMark::Hierarchy,
             _ if r.is_simd() => KernelMark::Simd,
+            _ if r.is_fma() => KernelMark::Fma,
             _ => KernelMark::Scalar,
         }
     }
@@ -88,17 +91,19 @@ impl KernelMark {
         match self {
             KernelMark::Scalar => Shape::Circle,
             KernelMark::Simd => Shape::Triangle,
+            KernelMark::Fma => Shape::Cross,
             KernelMark::Hierarchy => Shape::Square,
             KernelMark::Paper => Shape::Diamond,
         }
     }
     pub fn dashed(self) -> bool {
-        self == KernelMark::Simd
+        matches!(self, KernelMark::Simd | KernelMark::Fma)
     }
     fn label(self) -> &'static str {
         match self {
             KernelMark::Scalar => "scalar kernel",
             KernelMark::Simd => "SIMD kernel",
+            KernelMark::Fma => "SIMD kernel, fma form",
             KernelMark::Hierarchy => "hierarchy (no kernel)",
             KernelMark::Paper => "the paper",
         }
@@ -107,7 +112,12 @@ impl KernelMark {
 
 /// A cell's variant: its mode without the kernel (`angle-30-simd` -> `angle-30`).
 pub fn variant(r: &SummaryRow) -> String {
-    r.mode.strip_suffix("-simd").unwrap_or(&r.mode).to_string()
+    strip_kernel(&r.mode).to_string()
+}
+
+/// A label without its kernel suffix (`-simd`, `-fma`).
+fn strip_kernel(label: &str) -> &str {
+    label.strip_suffix("-simd").or_else(|| label.strip_suffix("-fma")).unwrap_or(label)
 }
 
 /// A variant's name in a figure.
@@ -160,7 +170,10 @@ pub fn legend(rows: &[&SummaryRow], marks: &[KernelMark], lines: bool) -> Vec<En
 /// The kernel marks of `rows`, in a fixed order.
 pub fn marks_of(rows: &[&SummaryRow]) -> Vec<KernelMark> {
     let present: Vec<KernelMark> = rows.iter().map(|r| KernelMark::of(r)).collect();
-    [KernelMark::Scalar, KernelMark::Simd, KernelMark::Hierarchy].into_iter().filter(|m| present.contains(m)).collect()
+    [KernelMark::Scalar, KernelMark::Simd, KernelMark::Fma, KernelMark::Hierarchy]
+        .into_iter()
+        .filter(|m| present.contains(m))
+        .collect()
 }
 
 /// Whether values spanning `lo..hi` get a logarithmic axis (more than 10x).
@@ -176,7 +189,7 @@ pub fn is_paper_mode(r: &SummaryRow) -> bool {
 /// The colour of a cell named by its label (`angle-45-cosine-simd`) as `#rrggbb`: the family
 /// and shade the figures give it, for pages that have labels rather than rows (the dashboard).
 pub fn hex_of_label(mode: &str) -> String {
-    let m = mode.strip_suffix("-simd").unwrap_or(mode);
+    let m = strip_kernel(mode);
     let mut parts = m.split('-');
     let family = match parts.next() {
         Some("angle") if m.ends_with("-cosine") => Family::AngleSqrtFree,

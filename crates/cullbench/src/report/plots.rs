@@ -526,18 +526,19 @@ pub fn angle_sweep(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<bool> 
     if meshes.is_empty() {
         return Ok(false);
     }
-    let lines = distinct(cells.iter().map(|r| (Family::of(r), KernelMark::of(r) == KernelMark::Simd)));
+    let lines = distinct(cells.iter().map(|r| (Family::of(r), KernelMark::of(r))));
     let curves = |mesh: &str, y: &dyn Fn(&SummaryRow) -> WithInterval| -> Vec<Curve> {
         lines
             .iter()
-            .map(|(fam, simd)| {
-                let mut these: Vec<&&SummaryRow> =
-                    cells.iter().filter(|r| r.mesh == mesh && Family::of(r) == *fam && r.is_simd() == *simd).collect();
+            .map(|(fam, mark)| {
+                let mut these: Vec<&&SummaryRow> = cells
+                    .iter()
+                    .filter(|r| r.mesh == mesh && Family::of(r) == *fam && KernelMark::of(r) == *mark)
+                    .collect();
                 these.sort_by(|a, b| a.angle_deg.unwrap_or(0.0).total_cmp(&b.angle_deg.unwrap_or(0.0)));
                 let pts = these.iter().map(|r| (r.angle_deg.unwrap_or(0.0) as f64, y(r).0, color(r))).collect();
                 let intervals = these.iter().map(|r| y(r).1).collect();
-                let mark = if *simd { KernelMark::Simd } else { KernelMark::Scalar };
-                Curve { pts, intervals, color: grammar::color_of(*fam, Some(50.0)), mark }
+                Curve { pts, intervals, color: grammar::color_of(*fam, Some(50.0)), mark: *mark }
             })
             .collect()
     };
@@ -547,10 +548,10 @@ pub fn angle_sweep(dir: &Path, stem: &str, rows: &[SummaryRow]) -> Result<bool> 
     let (rl, rh) = bounds(cells.iter().flat_map(|r| [r.ratio_ci_low, r.ratio_ci_high]).chain([1.0]));
     let (_, lh) = bounds(cells.iter().map(|r| lost(r).0));
     let mut entries = Vec::new();
-    for (fam, simd) in &lines {
-        let r = cells.iter().find(|r| Family::of(r) == *fam && r.is_simd() == *simd).expect("line has cells");
+    for (fam, mark) in &lines {
+        let r = cells.iter().find(|r| Family::of(r) == *fam && KernelMark::of(r) == *mark).expect("line has cells");
         let form = if *fam == Family::AngleSqrtFree { "sqrt-free" } else { "acos" };
-        let mark = if *simd { KernelMark::Simd } else { KernelMark::Scalar };
+        let mark = *mark;
         entries.push(Entry {
             label: format!("angle ({form}), {} kernel; darker = wider angle", r.kernel),
             color: grammar::color_of(*fam, Some(50.0)),

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 
 fn mode_title(r: &SummaryRow) -> String {
     let base = mode_title_scalar(r);
-    if r.is_simd() { format!("{base} [simd kernel]") } else { base }
+    if r.is_simd() || r.is_fma() { format!("{base} [{} kernel]", r.kernel) } else { base }
 }
 
 fn mode_title_scalar(r: &SummaryRow) -> String {

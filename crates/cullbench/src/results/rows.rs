@@ -215,6 +215,11 @@ impl SummaryRow {
         self.kernel == Kernel::Simd.name()
     }
 
+    /// Whether the cell ran the SIMD kernel's fma form.
+    pub fn is_fma(&self) -> bool {
+        self.kernel == Kernel::Fma.name()
+    }
+
     /// Whether the cell ran the scalar kernel (the paper's algorithm; the BVH reports as scalar).
     pub fn is_scalar(&self) -> bool {
         self.kernel == Kernel::Scalar.name()

@@ -6,7 +6,6 @@ use crate::config::experiment::Experiment;
 use crate::results::folders::{read_raw, read_summary};
 use crate::results::{Manifest, RawRow, SummaryRow};
 use anyhow::{Context, Result, bail};
-use tracer::Kernel;
 
 /// The manifest a run starts with (`finished` is set at the end).
 pub fn start_manifest(exp: &Experiment, opts: &RunOptions, threads: usize) -> Manifest {
@@ -20,7 +19,7 @@ pub fn start_manifest(exp: &Experiment, opts: &RunOptions, threads: usize) -> Ma
     manifest.repetitions = exp.repetitions;
     manifest.warmup = exp.warmup;
     manifest.triangle_test = exp.triangle_test.name().into();
-    if exp.kernels.contains(&Kernel::Simd) {
+    if exp.kernels.iter().any(|k| k.is_simd()) {
         manifest.simd = exp.simd_isa.map_or_else(|| "none".into(), |i| i.describe());
     }
     manifest.quick = opts.quick;
@@ -68,7 +67,7 @@ pub fn resume(exp: &Experiment, opts: &RunOptions, manifest: &mut Manifest) -> R
             out.display()
         );
     }
-    if exp.kernels.contains(&Kernel::Simd) && !old.simd.is_empty() && old.simd != manifest.simd {
+    if exp.kernels.iter().any(|k| k.is_simd()) && !old.simd.is_empty() && old.simd != manifest.simd {
         bail!(
             "{}: cannot resume: its simd cells ran on {}, this run would use {}; use another --out",
             out.display(),

@@ -17,7 +17,7 @@ use crate::config::experiment::Experiment;
 use crate::results::RawRow;
 use anyhow::{Result, bail};
 use std::time::Instant;
-use tracer::{Frame, Kernel, Mesh, PreparedMesh, Renderer, Scene};
+use tracer::{Frame, Mesh, PreparedMesh, Renderer, Scene};
 
 /// What one mesh's group is measured with.
 pub struct Group<'a> {
@@ -91,7 +91,7 @@ fn prepare_and_count(g: &Group) -> Result<(Preps, Vec<Frame>)> {
         let t0 = Instant::now();
         let mut prep = PreparedMesh::with_options(g.mesh, *mode, *kernel, g.condition.triangle_test)
             .map_err(anyhow::Error::msg)?;
-        if let (Kernel::Simd, Some(isa)) = (*kernel, exp.simd_isa) {
+        if let (true, Some(isa)) = (kernel.is_simd(), exp.simd_isa) {
             prep.set_simd_isa(isa).map_err(anyhow::Error::msg)?;
         }
         let pre_s = t0.elapsed().as_secs_f64();

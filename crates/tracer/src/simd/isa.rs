@@ -70,6 +70,55 @@ pub struct Avx2;
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Avx512;
 
+/// The `fma` kernel on instruction set `I`: the same lanes with [`Lanes::FMA`] set, so the
+/// predicates and Möller–Trumbore take their fused multiply-add, division-free forms (see
+/// [`super`]). Not bit-identical with the scalar kernel; a kernel of its own.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Fma<I>(pub I);
+
+/// `Lanes` for `Fma<$t>`: every operation is `$t`'s.
+macro_rules! fma_lanes {
+    ($t:ty) => {
+        unsafe impl Lanes for Fma<$t> {
+            const W: usize = <$t as Lanes>::W;
+            type F = <$t as Lanes>::F;
+            type M = <$t as Lanes>::M;
+            const FULL: u32 = <$t as Lanes>::FULL;
+            const FMA: bool = true;
+            fma_lanes!(@f $t, splat(x: f32) -> Self::F);
+            fma_lanes!(@f $t, zero() -> Self::F);
+            fma_lanes!(@f $t, load(p: *const f32) -> Self::F);
+            fma_lanes!(@f $t, store(p: *mut f32, v: Self::F) -> ());
+            fma_lanes!(@f $t, add(a: Self::F, b: Self::F) -> Self::F);
+            fma_lanes!(@f $t, sub(a: Self::F, b: Self::F) -> Self::F);
+            fma_lanes!(@f $t, mul(a: Self::F, b: Self::F) -> Self::F);
+            fma_lanes!(@f $t, div(a: Self::F, b: Self::F) -> Self::F);
+            fma_lanes!(@f $t, sqrt(a: Self::F) -> Self::F);
+            fma_lanes!(@f $t, abs(a: Self::F) -> Self::F);
+            fma_lanes!(@f $t, select(m: Self::M, a: Self::F, b: Self::F) -> Self::F);
+            fma_lanes!(@f $t, ge(a: Self::F, b: Self::F) -> Self::M);
+            fma_lanes!(@f $t, le(a: Self::F, b: Self::F) -> Self::M);
+            fma_lanes!(@f $t, gt(a: Self::F, b: Self::F) -> Self::M);
+            fma_lanes!(@f $t, lt(a: Self::F, b: Self::F) -> Self::M);
+            fma_lanes!(@f $t, eq(a: Self::F, b: Self::F) -> Self::M);
+            fma_lanes!(@f $t, ne(a: Self::F, b: Self::F) -> Self::M);
+            fma_lanes!(@f $t, and(a: Self::M, b: Self::M) -> Self::M);
+            fma_lanes!(@f $t, or(a: Self::M, b: Self::M) -> Self::M);
+            fma_lanes!(@f $t, andnot(a: Self::M, b: Self::M) -> Self::M);
+            fma_lanes!(@f $t, bits(m: Self::M) -> u32);
+            fma_lanes!(@f $t, flip_sign(a: Self::F, s: Self::F) -> Self::F);
+            fma_lanes!(@f $t, fmadd(a: Self::F, b: Self::F, c: Self::F) -> Self::F);
+            fma_lanes!(@f $t, fmsub(a: Self::F, b: Self::F, c: Self::F) -> Self::F);
+        }
+    };
+    (@f $t:ty, $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+        #[inline(always)]
+        unsafe fn $name($($arg: $ty),*) -> $ret {
+            unsafe { <$t as Lanes>::$name($($arg),*) }
+        }
+    };
+}
+
 /// Implements [`Isa`] for `$t` with entry points compiled for `$feature`.
 macro_rules! isa_entry_points {
     ($t:ty, $isa:expr, $feature:literal) => {
@@ -159,7 +208,18 @@ macro_rules! isa_entry_points {
     };
 }
 
+// AVX2 with FMA: every AVX2 CPU this kernel has met has FMA too, and `SimdIsa::available`
+// asks for both. The exact kernel never calls `fmadd`/`fmsub` (LLVM does not contract a
+// multiplication and an addition into one on its own), so enabling `fma` changes no rounding.
 #[cfg(target_arch = "x86_64")]
-isa_entry_points!(Avx2, SimdIsa::Avx2, "avx2");
+isa_entry_points!(Avx2, SimdIsa::Avx2, "avx2,fma");
 #[cfg(target_arch = "x86_64")]
 isa_entry_points!(Avx512, SimdIsa::Avx512, "avx512f");
+#[cfg(target_arch = "x86_64")]
+fma_lanes!(Avx2);
+#[cfg(target_arch = "x86_64")]
+fma_lanes!(Avx512);
+#[cfg(target_arch = "x86_64")]
+isa_entry_points!(Fma<Avx2>, SimdIsa::Avx2, "avx2,fma");
+#[cfg(target_arch = "x86_64")]
+isa_entry_points!(Fma<Avx512>, SimdIsa::Avx512, "avx512f");

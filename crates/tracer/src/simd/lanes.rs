@@ -23,6 +23,11 @@ pub unsafe trait Lanes: Copy {
     type M: Copy;
     /// All `W` bits set.
     const FULL: u32;
+    /// Whether the kernel compiled for these lanes uses its fused multiply-add forms (the `fma`
+    /// kernel, [`super::Fma`]): the predicates and Möller–Trumbore then round differently from
+    /// the scalar kernel. `false` for [`Avx2`](super::Avx2) and [`Avx512`](super::Avx512), whose
+    /// kernel is bit-identical to the scalar one.
+    const FMA: bool = false;
     unsafe fn splat(x: f32) -> Self::F;
     unsafe fn zero() -> Self::F;
     /// `W` floats from `p` (unaligned).
@@ -53,6 +58,12 @@ pub unsafe trait Lanes: Copy {
     unsafe fn andnot(a: Self::M, b: Self::M) -> Self::M;
     /// One bit per lane, lane 0 lowest.
     unsafe fn bits(m: Self::M) -> u32;
+    /// `a` with its sign flipped in the lanes where `s` has its sign bit set (exact).
+    unsafe fn flip_sign(a: Self::F, s: Self::F) -> Self::F;
+    /// `a b + c` rounded once (only the `fma` kernel's forms call it).
+    unsafe fn fmadd(a: Self::F, b: Self::F, c: Self::F) -> Self::F;
+    /// `a b - c` rounded once (only the `fma` kernel's forms call it).
+    unsafe fn fmsub(a: Self::F, b: Self::F, c: Self::F) -> Self::F;
 }
 
 /// Three vectors: lane `l` holds point or direction `l`.
@@ -110,6 +121,25 @@ pub(super) unsafe fn cross<L: Lanes>(a: &V3<L>, b: &V3<L>) -> V3<L> {
 #[inline(always)]
 pub(super) unsafe fn dot<L: Lanes>(a: &V3<L>, b: &V3<L>) -> L::F {
     unsafe { L::add(L::add(L::mul(a.x, b.x), L::mul(a.y, b.y)), L::mul(a.z, b.z)) }
+}
+
+/// `a x b` with fused multiply-adds (the `fma` kernel): `a.y b.z - a.z b.y` etc., one rounding
+/// less per component than [`cross`].
+#[inline(always)]
+pub(super) unsafe fn cross_fma<L: Lanes>(a: &V3<L>, b: &V3<L>) -> V3<L> {
+    unsafe {
+        V3 {
+            x: L::fmsub(a.y, b.z, L::mul(a.z, b.y)),
+            y: L::fmsub(a.z, b.x, L::mul(a.x, b.z)),
+            z: L::fmsub(a.x, b.y, L::mul(a.y, b.x)),
+        }
+    }
+}
+
+/// `a . b` with fused multiply-adds (the `fma` kernel): `a.x b.x + (a.y b.y + a.z b.z)`.
+#[inline(always)]
+pub(super) unsafe fn dot_fma<L: Lanes>(a: &V3<L>, b: &V3<L>) -> L::F {
+    unsafe { L::fmadd(a.x, b.x, L::fmadd(a.y, b.y, L::mul(a.z, b.z))) }
 }
 
 /// Mask of the lanes `i..i+W` that are below `n`.

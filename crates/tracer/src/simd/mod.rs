@@ -42,7 +42,7 @@ mod tritest;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
-pub use isa::{Avx2, Avx512, Isa};
+pub use isa::{Avx2, Avx512, Fma, Isa};
 pub use lanes::{Lanes, V3};
 pub use predicate::SimdPredicate;
 
@@ -94,7 +94,9 @@ impl SimdIsa {
         #[cfg(target_arch = "x86_64")]
         {
             match self {
-                SimdIsa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+                SimdIsa::Avx2 => {
+                    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+                }
                 SimdIsa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
             }
         }

@@ -4,9 +4,12 @@
 //! Hot-kernel rules for this file: `bits` is `#[inline(always)]`, allocates nothing and has no
 //! `dyn`, `Result`, logging or locking. Each implementation repeats its scalar predicate's
 //! operations in the same order on the same per-ray data ([`Predicate::ray_data`]), so every lane
-//! makes the scalar decision (tests/simd.rs).
+//! makes the scalar decision (tests/simd.rs). The `fma` kernel's lanes ([`Lanes::FMA`]) take the
+//! same formulas with fused multiply-adds instead (its decisions may differ from the scalar ones
+//! for a vertex within a rounding of the threshold); the acos form has no such variant: the
+//! `fma` kernel runs the acos cells with the cosine form's predicate (`crate::prepared`).
 
-use super::lanes::{Lanes, V3, cross, dot, load1, load3, splat3, sub3};
+use super::lanes::{Lanes, V3, cross, cross_fma, dot, dot_fma, load1, load3, splat3, sub3};
 use crate::cull::{ACOS_COEFFS, AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull};
 use crate::triangle::TriangleSoA;
 use glam::Vec3;
@@ -108,8 +111,8 @@ impl SimdPredicate for AngleCosine {
     ) -> u32 {
         unsafe {
             let a = sub3(v0, ov);
-            let dt = dot(dv, &a);
-            let rhs = L::mul(L::splat(rd.2), dot(&a, &a));
+            let (dt, aa) = if L::FMA { (dot_fma(dv, &a), dot_fma(&a, &a)) } else { (dot(dv, &a), dot(&a, &a)) };
+            let rhs = L::mul(L::splat(rd.2), aa);
             let zero = L::zero();
             let dd = L::mul(dt, dt);
             let m = if self.k >= 0.0 {
@@ -138,8 +141,13 @@ impl SimdPredicate for DistanceCull<'_> {
     ) -> u32 {
         unsafe {
             let a = sub3(v0, ov);
-            let c = cross(dv, &a);
-            let lhs = dot(&c, &c);
+            let lhs = if L::FMA {
+                let c = cross_fma(dv, &a);
+                dot_fma(&c, &c)
+            } else {
+                let c = cross(dv, &a);
+                dot(&c, &c)
+            };
             let rhs = L::mul(load1::<L, TAIL>(self.reach_sq, i), L::splat(rd.2));
             L::bits(L::le(lhs, rhs))
         }
@@ -164,11 +172,16 @@ impl SimdPredicate for SphereCull<'_> {
             let cv = load3::<L, TAIL>(self.cx, self.cy, self.cz, i);
             let rv = load1::<L, TAIL>(self.r, i);
             let a = sub3(&cv, ov);
-            let c = cross(dv, &a);
-            let lhs = dot(&c, &c);
+            let (lhs, da) = if L::FMA {
+                let c = cross_fma(dv, &a);
+                (dot_fma(&c, &c), dot_fma(dv, &a))
+            } else {
+                let c = cross(dv, &a);
+                (dot(&c, &c), dot(dv, &a))
+            };
             let rhs = L::mul(L::mul(rv, rv), L::splat(rd.2));
             let neg_r = L::sub(L::zero(), rv);
-            let ahead = L::ge(dot(dv, &a), L::mul(neg_r, L::splat(rd.3)));
+            let ahead = L::ge(da, L::mul(neg_r, L::splat(rd.3)));
             L::bits(L::and(L::le(lhs, rhs), ahead))
         }
     }

@@ -7,7 +7,7 @@
 //! operations in the same order; an early out may only skip work whose lanes are masked off, and
 //! the watertight lanes the scalar test decides in double precision are redone by it.
 
-use super::lanes::{Lanes, V3, cross, dot, load3, sub3};
+use super::lanes::{Lanes, V3, cross, cross_fma, dot, dot_fma, load3, sub3};
 use crate::triangle::{TriTest, TriangleSoA, WatertightRay, intersect_watertight};
 use glam::Vec3;
 
@@ -50,6 +50,47 @@ unsafe fn mt<L: Lanes>(
         m = L::and(m, L::gt(t, L::splat(t_min)));
         m = L::and(m, L::lt(t, L::splat(t_max)));
         (u, v, t, L::bits(m))
+    }
+}
+
+/// Möller–Trumbore for the `fma` kernel ([`Lanes::FMA`]): fused multiply-adds and no division
+/// until a lane hits. `u`, `v` and `t` are compared unnormalised, against `|det|` (with `det`'s
+/// sign moved onto them): `u >= 0`, `v >= 0`, `u + v <= |det|`, `t_min |det| < t < t_max |det|`;
+/// the hit lanes are then divided by `|det|`. The same test as [`mt`] in exact arithmetic; its
+/// roundings differ, so a ray through an edge or a vertex can go to the neighbouring triangle.
+#[inline(always)]
+unsafe fn mt_fma<L: Lanes>(
+    ov: &V3<L>,
+    dv: &V3<L>,
+    v0: &V3<L>,
+    e1: &V3<L>,
+    e2: &V3<L>,
+    t_min: f32,
+    t_max: f32,
+) -> (L::F, L::F, L::F, u32) {
+    unsafe {
+        let p = cross_fma(dv, e2);
+        let det = dot_fma(e1, &p);
+        let ad = L::abs(det);
+        let s = sub3(ov, v0);
+        let u = L::flip_sign(dot_fma(&s, &p), det);
+        let zero = L::zero();
+        let mut m = L::gt(ad, zero);
+        m = L::and(m, L::ge(u, zero));
+        m = L::and(m, L::le(u, ad));
+        let q = cross_fma(&s, e1);
+        let v = L::flip_sign(dot_fma(dv, &q), det);
+        let t = L::flip_sign(dot_fma(e2, &q), det);
+        m = L::and(m, L::ge(v, zero));
+        m = L::and(m, L::le(L::add(u, v), ad));
+        m = L::and(m, L::gt(t, L::mul(L::splat(t_min), ad)));
+        m = L::and(m, L::lt(t, L::mul(L::splat(t_max), ad)));
+        let bits = L::bits(m);
+        if bits == 0 {
+            return (zero, zero, zero, 0);
+        }
+        let inv = L::div(L::splat(1.0), ad);
+        (L::mul(u, inv), L::mul(v, inv), L::mul(t, inv), bits)
     }
 }
 
@@ -197,7 +238,11 @@ pub(super) unsafe fn full_test<L: Lanes, T: TriTest, const TAIL: bool>(
         } else {
             let e1 = load3::<L, TAIL>(&tr.e1x, &tr.e1y, &tr.e1z, i);
             let e2 = load3::<L, TAIL>(&tr.e2x, &tr.e2y, &tr.e2z, i);
-            mt::<L>(ov, dv, v0, &e1, &e2, t_min, t_max)
+            if L::FMA {
+                mt_fma::<L>(ov, dv, v0, &e1, &e2, t_min, t_max)
+            } else {
+                mt::<L>(ov, dv, v0, &e1, &e2, t_min, t_max)
+            }
         }
     }
 }

@@ -1,8 +1,9 @@
 //! The AVX2 (8 lanes) and AVX-512 (16 lanes) intrinsics behind [`Lanes`] (x86_64 only).
 //!
 //! Hot-kernel rules for this file: each method is one intrinsic (or a mask operation), correctly
-//! rounded like its scalar counterpart (no fused multiply-add, exact division and square root),
-//! ordered comparisons; `#[inline(always)]`, no allocation, `dyn`, `Result`, logging or locking.
+//! rounded like its scalar counterpart (exact division and square root; fused multiply-add only
+//! in `fmadd` and `fmsub`, which only the `fma` kernel calls), ordered comparisons;
+//! `#[inline(always)]`, no allocation, `dyn`, `Result`, logging or locking.
 
 use super::isa::{Avx2, Avx512};
 use super::lanes::Lanes;
@@ -101,6 +102,18 @@ unsafe impl Lanes for Avx2 {
     unsafe fn bits(m: __m256) -> u32 {
         unsafe { _mm256_movemask_ps(m) as u32 }
     }
+    #[inline(always)]
+    unsafe fn flip_sign(a: __m256, s: __m256) -> __m256 {
+        unsafe { _mm256_xor_ps(a, _mm256_and_ps(s, _mm256_set1_ps(-0.0))) }
+    }
+    #[inline(always)]
+    unsafe fn fmadd(a: __m256, b: __m256, c: __m256) -> __m256 {
+        unsafe { _mm256_fmadd_ps(a, b, c) }
+    }
+    #[inline(always)]
+    unsafe fn fmsub(a: __m256, b: __m256, c: __m256) -> __m256 {
+        unsafe { _mm256_fmsub_ps(a, b, c) }
+    }
 }
 
 unsafe impl Lanes for Avx512 {
@@ -191,5 +204,20 @@ unsafe impl Lanes for Avx512 {
     #[inline(always)]
     unsafe fn bits(m: __mmask16) -> u32 {
         m as u32
+    }
+    #[inline(always)]
+    unsafe fn flip_sign(a: __m512, s: __m512) -> __m512 {
+        unsafe {
+            let sign = _mm512_and_si512(_mm512_castps_si512(s), _mm512_set1_epi32(i32::MIN));
+            _mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(a), sign))
+        }
+    }
+    #[inline(always)]
+    unsafe fn fmadd(a: __m512, b: __m512, c: __m512) -> __m512 {
+        unsafe { _mm512_fmadd_ps(a, b, c) }
+    }
+    #[inline(always)]
+    unsafe fn fmsub(a: __m512, b: __m512, c: __m512) -> __m512 {
+        unsafe { _mm512_fmsub_ps(a, b, c) }
     }
 }
