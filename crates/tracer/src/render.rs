@@ -392,6 +392,12 @@ pub(crate) fn light_ray(s: &Surface, light: &Light) -> Option<(Ray, f32, f32)> {
 pub(crate) fn add_light(local: &mut Vec3, mat: &Material, light: &Light, l: Vec3, n_dot_l: f32, ns: Vec3, view: Vec3) {
     let lc = light.color * light.intensity;
     *local += mat.diffuse * lc * n_dot_l;
+    // Without a specular colour the term adds zeros (`spec` is finite: a base in [0, 1 + 1e-6]
+    // to a power in [0, 1e6]), which leave every byte of the image as it is; skipped, with its
+    // `powf`.
+    if mat.specular == Vec3::ZERO && (0.0..=1e6).contains(&mat.shininess) {
+        return;
+    }
     let r = reflect(-l, ns);
     let spec = r.dot(view).max(0.0).powf(mat.shininess);
     *local += mat.specular * lc * spec;

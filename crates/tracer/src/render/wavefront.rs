@@ -18,9 +18,12 @@
 //!
 //! Cold enough to allocate: a few vectors per row and level, none per ray.
 
-use super::{MAX_SECONDARY_RAYS, Surface, Tracer, add_light, light_ray, reflection_ray, to_rgb8, transmission_ray};
-use crate::brute::MeshAccel;
+use super::{
+    MAX_SECONDARY_RAYS, Surface, Tracer, add_light, light_ray, reflection_ray, to_rgb8, transmission_ray, with_mesh_hit,
+};
+use crate::brute::{MeshAccel, TriHit};
 use crate::camera::CameraBasis;
+use crate::counters::NoStats;
 use crate::ray::{Hit, NO_HIT_ID, Ray};
 use crate::scene::MAX_DEPTH;
 use glam::Vec3;
@@ -32,23 +35,30 @@ const _: () = assert!((1u32 << (MAX_WAVE_DEPTH + 1)) - 2 <= MAX_SECONDARY_RAYS);
 /// No child ray.
 const NONE: u32 = u32::MAX;
 
-/// A ray of the row's tree: its closest hit, its children (reflection, transmission) with their
-/// weights, and its colour (the local part until the children are added).
-struct Node {
-    ray: Ray,
-    hit: Option<Hit>,
-    children: [u32; 2],
-    weights: [f32; 2],
-    color: Vec3,
+/// The row's tree of rays, one entry per ray in structure-of-arrays form (the rays are handed
+/// to the mesh as slices): closest hit, children (reflection, transmission) with their weights,
+/// and colour (the local part until the children are added).
+#[derive(Default)]
+struct Tree {
+    rays: Vec<Ray>,
+    hits: Vec<Option<Hit>>,
+    children: Vec<[u32; 2]>,
+    weights: Vec<[f32; 2]>,
+    color: Vec<Vec3>,
 }
 
-impl Node {
-    fn new(ray: Ray) -> Node {
-        Node { ray, hit: None, children: [NONE; 2], weights: [0.0; 2], color: Vec3::ZERO }
+impl Tree {
+    fn push(&mut self, ray: Ray) -> u32 {
+        self.rays.push(ray);
+        self.hits.push(None);
+        self.children.push([NONE; 2]);
+        self.weights.push([0.0; 2]);
+        self.color.push(Vec3::ZERO);
+        (self.rays.len() - 1) as u32
     }
 }
 
-/// A shadow ray of the level: the node and light it belongs to, and the scene query's answer.
+/// A shadow ray of the level: the ray it belongs to, its light, and the scene query's answer.
 struct Shadow {
     node: u32,
     light: u32,
@@ -57,118 +67,136 @@ struct Shadow {
     blocked: bool,
 }
 
+/// Buffers a row reuses from level to level.
+#[derive(Default)]
+struct Scratch {
+    t_max: Vec<f32>,
+    mesh_hits: Vec<Option<TriHit>>,
+    surfaces: Vec<(u32, Surface)>,
+    shadows: Vec<Shadow>,
+    shadow_rays: Vec<Ray>,
+    shadow_dists: Vec<f32>,
+    blocked: Vec<bool>,
+}
+
 impl<A: MeshAccel> Tracer<'_, A> {
     /// Row `y` of a timed render (no counters): its RGB8 pixels and primary IDs.
     pub(super) fn row_wavefront(&self, basis: &CameraBasis, y: u32, w: u32) -> (Vec<u8>, Vec<u32>) {
         let scene = self.scene;
         let max_depth = scene.max_depth.min(MAX_DEPTH);
         debug_assert!(max_depth <= MAX_WAVE_DEPTH);
-        let mut nodes: Vec<Node> = (0..w).map(|x| Node::new(basis.ray(x, y))).collect();
-        let mut level = 0..nodes.len();
+        let mut tree = Tree::default();
+        for x in 0..w {
+            tree.push(basis.ray(x, y));
+        }
+        let mut sc = Scratch::default();
+        let mut level = 0..tree.rays.len();
         let mut depth = 0;
         while !level.is_empty() {
-            self.closest_hits(&mut nodes[level.clone()]);
-            let surfaces: Vec<(u32, Surface)> = level
-                .clone()
-                .filter_map(|i| nodes[i].hit.map(|h| (i as u32, self.surface_point(&nodes[i].ray, &h))))
-                .collect();
-            let shadows = self.shadow_block(&surfaces);
-            let next = nodes.len();
+            self.closest_hits(&mut tree, level.clone(), &mut sc);
+            sc.surfaces.clear();
+            for i in level.clone() {
+                if let Some(h) = tree.hits[i] {
+                    sc.surfaces.push((i as u32, self.surface_point(&tree.rays[i], &h)));
+                }
+            }
+            self.shadow_block(&mut sc);
+            let next = tree.rays.len();
             let mut k = 0;
-            for (i, s) in &surfaces {
+            for (i, s) in &sc.surfaces {
                 let i = *i as usize;
                 let mat = &scene.materials[s.mat as usize];
-                let view = -nodes[i].ray.dir;
+                let view = -tree.rays[i].dir;
                 let mut local = scene.ambient_light * mat.ambient;
-                while k < shadows.len() && shadows[k].node as usize == i {
-                    let sh = &shadows[k];
+                while k < sc.shadows.len() && sc.shadows[k].node as usize == i {
+                    let sh = &sc.shadows[k];
                     k += 1;
                     if !sh.blocked {
                         add_light(&mut local, mat, &scene.lights[sh.light as usize], sh.l, sh.n_dot_l, s.ns, view);
                     }
                 }
                 let (kr, kt) = (mat.reflectivity, mat.transparency);
-                nodes[i].color = local * (1.0 - kr - kt).max(0.0);
+                tree.color[i] = local * (1.0 - kr - kt).max(0.0);
                 if depth < max_depth {
-                    let ray = nodes[i].ray;
+                    let ray = tree.rays[i];
                     if kr > 0.0 {
-                        nodes[i].children[0] = nodes.len() as u32;
-                        nodes[i].weights[0] = kr;
-                        nodes.push(Node::new(reflection_ray(&ray, s)));
+                        tree.children[i][0] = tree.push(reflection_ray(&ray, s));
+                        tree.weights[i][0] = kr;
                     }
                     if kt > 0.0 {
-                        nodes[i].children[1] = nodes.len() as u32;
-                        nodes[i].weights[1] = kt;
-                        nodes.push(Node::new(transmission_ray(&ray, s, mat, scene.epsilon).0));
+                        tree.children[i][1] = tree.push(transmission_ray(&ray, s, mat, scene.epsilon).0);
+                        tree.weights[i][1] = kt;
                     }
                 }
             }
-            level = next..nodes.len();
+            level = next..tree.rays.len();
             depth += 1;
         }
         // Children come after their parents: walking back, every child is final before its parent.
-        for i in (0..nodes.len()).rev() {
-            if nodes[i].hit.is_none() {
-                nodes[i].color = scene.background;
+        for i in (0..tree.rays.len()).rev() {
+            if tree.hits[i].is_none() {
+                tree.color[i] = scene.background;
                 continue;
             }
-            let mut color = nodes[i].color;
+            let mut color = tree.color[i];
             for c in 0..2 {
-                let child = nodes[i].children[c];
+                let child = tree.children[i][c];
                 if child != NONE {
-                    color += nodes[i].weights[c] * nodes[child as usize].color;
+                    color += tree.weights[i][c] * tree.color[child as usize];
                 }
             }
-            nodes[i].color = color;
+            tree.color[i] = color;
         }
-        let mut rgb = Vec::with_capacity(3 * w as usize);
-        let mut ids = Vec::with_capacity(w as usize);
-        for n in &nodes[..w as usize] {
-            rgb.extend_from_slice(&to_rgb8(n.color));
-            ids.push(n.hit.map_or(NO_HIT_ID, |h| h.object.to_id()));
+        let w = w as usize;
+        let mut rgb = Vec::with_capacity(3 * w);
+        for c in &tree.color[..w] {
+            rgb.extend_from_slice(&to_rgb8(*c));
         }
+        let ids = tree.hits[..w].iter().map(|h| h.map_or(NO_HIT_ID, |h| h.object.to_id())).collect();
         (rgb, ids)
     }
 
     /// Closest hits of a level's rays: the primitive objects ray by ray, then the mesh as one
     /// block within each ray's nearest object.
-    fn closest_hits(&self, nodes: &mut [Node]) {
-        let rays: Vec<Ray> = nodes.iter().map(|n| n.ray).collect();
-        let mut t_max = Vec::with_capacity(rays.len());
-        for n in nodes.iter_mut() {
-            n.hit = self.intersect_objects(&n.ray, f32::INFINITY, &mut crate::counters::NoStats);
-            t_max.push(n.hit.map_or(f32::INFINITY, |h| h.t));
+    fn closest_hits(&self, tree: &mut Tree, level: std::ops::Range<usize>, sc: &mut Scratch) {
+        sc.t_max.clear();
+        for i in level.clone() {
+            let hit = self.intersect_objects(&tree.rays[i], f32::INFINITY, &mut NoStats);
+            tree.hits[i] = hit;
+            sc.t_max.push(hit.map_or(f32::INFINITY, |h| h.t));
         }
-        let mut mesh_hits = vec![None; rays.len()];
-        self.accel.intersect_many(&rays, 0.0, &t_max, &mut mesh_hits);
-        for (n, m) in nodes.iter_mut().zip(mesh_hits) {
-            n.hit = super::with_mesh_hit(n.hit, m);
+        sc.mesh_hits.clear();
+        sc.mesh_hits.resize(level.len(), None);
+        self.accel.intersect_many(&tree.rays[level.clone()], 0.0, &sc.t_max, &mut sc.mesh_hits);
+        for (h, m) in tree.hits[level].iter_mut().zip(&sc.mesh_hits) {
+            *h = with_mesh_hit(*h, *m);
         }
     }
 
-    /// The level's shadow rays, node by node and light by light, answered as one block: the
+    /// The level's shadow rays, ray by ray and light by light, answered as one block: the
     /// primitive objects ray by ray, then the mesh for the rays they do not block.
-    fn shadow_block(&self, surfaces: &[(u32, Surface)]) -> Vec<Shadow> {
-        let mut shadows = Vec::new();
-        let (mut rays, mut dists) = (Vec::new(), Vec::new());
-        for (i, s) in surfaces {
+    fn shadow_block(&self, sc: &mut Scratch) {
+        sc.shadows.clear();
+        sc.shadow_rays.clear();
+        sc.shadow_dists.clear();
+        for (i, s) in &sc.surfaces {
             for (li, light) in self.scene.lights.iter().enumerate() {
                 if let Some((ray, dist, n_dot_l)) = light_ray(s, light) {
                     let blocked = self.objects_occlude(&ray, dist);
-                    shadows.push(Shadow { node: *i, light: li as u32, l: ray.dir, n_dot_l, blocked });
+                    sc.shadows.push(Shadow { node: *i, light: li as u32, l: ray.dir, n_dot_l, blocked });
                     if !blocked {
-                        rays.push(ray);
-                        dists.push(dist);
+                        sc.shadow_rays.push(ray);
+                        sc.shadow_dists.push(dist);
                     }
                 }
             }
         }
-        let mut blocked = vec![false; rays.len()];
-        self.accel.occluded_many(&rays, 0.0, &dists, &mut blocked);
-        let mut it = blocked.into_iter();
-        for sh in shadows.iter_mut().filter(|sh| !sh.blocked) {
-            sh.blocked = it.next().expect("one answer per mesh query");
+        sc.blocked.clear();
+        sc.blocked.resize(sc.shadow_rays.len(), false);
+        self.accel.occluded_many(&sc.shadow_rays, 0.0, &sc.shadow_dists, &mut sc.blocked);
+        let mut it = sc.blocked.iter();
+        for sh in sc.shadows.iter_mut().filter(|sh| !sh.blocked) {
+            sh.blocked = *it.next().expect("one answer per mesh query");
         }
-        shadows
     }
 }
