@@ -10,7 +10,7 @@
 
 use crate::brute::{BruteForce, MeshAccel};
 use crate::bvh::Bvh;
-use crate::bvh::traverse::BvhWith;
+use crate::bvh::wide_traverse::{Avx2x8, Scalar8, WideBvhWith, WideIsa};
 use crate::cull::{
     AngleAcos, AngleCosine, AngleForm, CullMode, DistanceCull, NoCull, SphereCull, bounding_spheres_soa, reach_sq,
 };
@@ -200,8 +200,8 @@ impl PreparedMesh {
                 self.brute_visit(SphereCull { cx, cy, cz, r: &self.sphere_r }, test, v)
             }
             CullMode::Bvh => match &self.bvh {
-                Some(bvh) => v.visit(&BvhWith { bvh, test }),
-                None => v.visit(&BvhWith { bvh: &Bvh::build(&mesh.positions, &mesh.indices), test }),
+                Some(bvh) => wide_visit(bvh, test, v),
+                None => wide_visit(&Bvh::build(&mesh.positions, &mesh.indices), test, v),
             },
             #[cfg(feature = "embree")]
             CullMode::Embree => match &self.embree {
@@ -244,6 +244,15 @@ fn simd_visit<P: SimdPredicate, T: TriTest, V: AccelVisitor>(
     }
     #[cfg(not(target_arch = "x86_64"))]
     unreachable!("no SIMD instruction set on this architecture")
+}
+
+/// The wide BVH with test `T`, its boxes tested with AVX2 when this CPU has it (matched once).
+fn wide_visit<T: TriTest, V: AccelVisitor>(bvh: &Bvh, test: T, v: V) -> V::Output {
+    if Avx2x8::available() {
+        v.visit(&WideBvhWith::new(bvh, test, Avx2x8).expect("checked above"))
+    } else {
+        v.visit(&WideBvhWith::new(bvh, test, Scalar8).expect("any CPU"))
+    }
 }
 
 /// What [`PreparedMesh::with_accel`] calls with the concrete kernel (a generic closure, which

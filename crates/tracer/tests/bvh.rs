@@ -8,11 +8,13 @@ use common::{centre_and_size, hit_bits, random_triangle, ray_from_outside};
 use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
 use tracer::bvh::Bvh;
+use tracer::bvh::wide::{WIDTH, WideNode};
+use tracer::bvh::wide_traverse::{Avx2x8, Scalar8, WideBvhWith, WideIsa};
 use tracer::counters::NoStats;
 use tracer::cull::NoCull;
 use tracer::procedural::{torus, uv_sphere};
 use tracer::rng::SplitMix64;
-use tracer::triangle::TriangleSoA;
+use tracer::triangle::{MollerTrumbore, TriangleSoA};
 use tracer::{Mesh, Ray};
 
 fn soup(n: usize, seed: u64) -> Mesh {
@@ -29,6 +31,19 @@ fn soup(n: usize, seed: u64) -> Mesh {
         indices.push([b, b + 1, b + 2]);
     }
     Mesh::from_parts("soup", positions, None, indices).unwrap()
+}
+
+/// The wide traversal must give the binary traversal's answers bit for bit (both visit every
+/// triangle that can win; the tie rule makes the order irrelevant), on each instruction set.
+fn check_wide(bvh: &Bvh, ray: &Ray, t_max: f32, hit: Option<(f32, f32, f32, u32)>, occ: bool, k: usize) {
+    let scalar = WideBvhWith::new(bvh, MollerTrumbore, Scalar8).unwrap();
+    assert_eq!(hit_bits(hit), hit_bits(scalar.intersect(ray, 0.0, t_max, &mut NoStats)), "wide scalar, ray {k}");
+    assert_eq!(occ, scalar.occluded(ray, 0.0, t_max, &mut NoStats), "wide scalar occluded, ray {k}");
+    if Avx2x8::available() {
+        let avx = WideBvhWith::new(bvh, MollerTrumbore, Avx2x8).unwrap();
+        assert_eq!(hit_bits(hit), hit_bits(avx.intersect(ray, 0.0, t_max, &mut NoStats)), "wide avx2, ray {k}");
+        assert_eq!(occ, avx.occluded(ray, 0.0, t_max, &mut NoStats), "wide avx2 occluded, ray {k}");
+    }
 }
 
 /// Compares every ray; returns (hits, occluded). Exact agreement is required except on grazing
@@ -78,6 +93,7 @@ fn check(mesh: &Mesh, rays: usize, seed: u64) -> (usize, usize) {
         }
         let oa = brute.occluded(&ray, 0.0, t_max, &mut NoStats);
         assert_eq!(oa, bvh.occluded(&ray, 0.0, t_max, &mut NoStats), "occluded, ray {k}");
+        check_wide(&bvh, &ray, t_max, b, oa, k);
         hits += a.is_some() as usize;
         occluded += oa as usize;
     }
@@ -161,4 +177,42 @@ fn parallel_build_is_deterministic_and_well_formed() {
     assert!(seen.iter().all(|&s| s == 1), "every triangle in exactly one leaf");
     assert!(leaves > 1000);
     check(&mesh, 4_000, 6);
+}
+
+/// The collapse keeps every triangle in exactly one wide leaf, every used slot's box inside the
+/// binary root's, and each wide node reached once.
+#[test]
+fn wide_collapse_keeps_every_triangle_once() {
+    for mesh in [soup(40_000, 7), soup(3000, 8), torus(Vec3::ZERO, 1.0, 0.35, 48, 24)] {
+        let bvh = Bvh::build(&mesh.positions, &mesh.indices);
+        let mut seen = vec![0u32; mesh.triangle_count()];
+        let mut reached = vec![0u32; bvh.wide.len()];
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            reached[i] += 1;
+            let n: &WideNode = &bvh.wide[i];
+            for k in 0..WIDTH {
+                if !n.used(k) {
+                    assert_eq!(n.count[k], 0);
+                    continue;
+                }
+                if n.count[k] == 0 {
+                    stack.push(n.child[k] as usize);
+                } else {
+                    for t in n.child[k]..n.child[k] + n.count[k] {
+                        seen[bvh.tri_ids[t as usize] as usize] += 1;
+                        let tri = mesh.triangle(bvh.tri_ids[t as usize] as usize);
+                        for p in tri {
+                            for ax in 0..3 {
+                                assert!(n.b[ax][k] <= p[ax] && p[ax] <= n.b[3 + ax][k], "leaf box misses a vertex");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s == 1), "every triangle in exactly one wide leaf");
+        assert!(reached.iter().all(|&r| r == 1), "every wide node reached once");
+        assert!(bvh.wide.len() * 4 < bvh.nodes.len(), "{} wide nodes for {} binary", bvh.wide.len(), bvh.nodes.len());
+    }
 }

@@ -15,6 +15,8 @@
 //! fixed order, so the tree and its layout are the same on any number of threads (tests/bvh.rs).
 
 pub mod traverse;
+pub mod wide;
+pub mod wide_traverse;
 
 use crate::triangle::TriangleSoA;
 use glam::Vec3;
@@ -37,6 +39,8 @@ pub struct Bvh {
     pub tris: TriangleSoA,
     /// Original (file-order) index of each leaf-order triangle.
     pub tri_ids: Vec<u32>,
+    /// The same tree collapsed to 8-wide nodes ([`wide`]), over the same leaves.
+    pub wide: Vec<wide::WideNode>,
 }
 
 const BINS: usize = 16;
@@ -226,7 +230,9 @@ impl Bvh {
         let nodes = subtree(&mut prims, 0, 0, pad);
         let order: Vec<u32> = prims.iter().map(|p| p.id).collect();
         let reordered: Vec<[u32; 3]> = order.iter().map(|&t| indices[t as usize]).collect();
-        Bvh { nodes, tris: TriangleSoA::new(positions, &reordered), tri_ids: order }
+        let mut bvh = Bvh { nodes, tris: TriangleSoA::new(positions, &reordered), tri_ids: order, wide: Vec::new() };
+        bvh.wide = wide::collapse(&bvh);
+        bvh
     }
 
     pub fn depth(&self) -> usize {

@@ -34,7 +34,7 @@ pub struct BvhWith<'a, T> {
 pub const PRUNE_SLACK: f32 = 1.0 + 1e-4;
 
 /// `1 + 2 gamma(3)` with `gamma(n) = n eps / (1 - n eps)`, `eps = 2^-24` (pbrt-v4, 6.8.2).
-const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+pub const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 /// Entry distance of the ray into the node's box, if it enters within `(t_min, t_max)`.
 ///

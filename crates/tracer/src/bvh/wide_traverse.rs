@@ -1,0 +1,332 @@
+//! Wide BVH traversal: closest hit and any hit over the 8-wide nodes of [`super::wide`], all 8
+//! child boxes of a node tested in one step (AVX2, or a scalar loop where the CPU lacks it).
+//!
+//! Hot-kernel rules for this file: no allocation, no `dyn`, no `Result`, no logging or locking per
+//! ray; the stack is a fixed array of [`STACK`] entries. The instruction set is a type parameter
+//! ([`WideIsa`]), chosen once when the accelerator is made ([`WideBvhWith::new`] checks the CPU);
+//! the whole traversal is `#[inline(always)]` into one `#[target_feature]` entry point per query.
+//!
+//! Same answers as brute force, by the binary traversal's rules ([`super::traverse`]): the slab
+//! test is the same conservative one (padded boxes, exit distance times `EXIT_SCALE`, best distance
+//! times `PRUNE_SLACK` when pruning), leaves call the same `T::test` with the same inclusive limit,
+//! and among equal distances the lowest file index wins, so the order in which leaves are visited
+//! (near child first here, by entry distance) cannot change the closest hit. The slab test picks
+//! each axis's near and far plane by the sign of the ray direction (equal to `min`/`max` of the
+//! two plane distances whenever neither is NaN), so an empty slot's box (min `+inf`, max `-inf`)
+//! is never entered; a NaN plane distance (origin exactly on a plane the ray is parallel to) is
+//! ignored by `max`/`min` (the running bound is the second operand), which only keeps more boxes.
+
+use super::traverse::{EXIT_SCALE, PRUNE_SLACK};
+use super::wide::{WIDTH, WideNode};
+use super::{Bvh, MAX_DEPTH};
+use crate::brute::{MeshAccel, TriHit};
+use crate::counters::Stats;
+use crate::ray::Ray;
+use crate::triangle::TriTest;
+
+/// Stack entries: a node pushes at most `WIDTH` children and the tree is at most [`MAX_DEPTH`]
+/// wide nodes deep (each wide level descends at least one binary level).
+pub const STACK: usize = WIDTH * MAX_DEPTH + WIDTH;
+
+/// A child waiting on the stack: node index or leaf start, leaf count (0: interior), entry distance.
+#[derive(Clone, Copy)]
+struct Entry {
+    r: u32,
+    n: u32,
+    t: f32,
+}
+
+/// An instruction set for the 8-box test, and the query entry points compiled for it.
+///
+/// # Safety
+/// `available` must say whether the CPU runs the entry points.
+pub unsafe trait WideIsa: Copy + Default + Send + Sync + 'static {
+    /// Per-ray data of the box test.
+    type R: Copy;
+    fn available() -> bool;
+    /// # Safety
+    /// The CPU must have the instruction set.
+    unsafe fn prepare(ray: &Ray) -> Self::R;
+    /// Entry distances of the 8 child boxes into `enter` and the mask of boxes the ray enters in
+    /// `(t_min, t_max)` (conservatively).
+    /// # Safety
+    /// As [`WideIsa::prepare`].
+    unsafe fn boxes(n: &WideNode, r: &Self::R, t_min: f32, t_max: f32, enter: &mut [f32; WIDTH]) -> u32;
+    /// # Safety
+    /// As [`WideIsa::prepare`].
+    unsafe fn intersect<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> Option<TriHit>;
+    /// # Safety
+    /// As [`WideIsa::prepare`].
+    unsafe fn occluded<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> bool;
+}
+
+/// The 8 boxes one at a time (any CPU).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Scalar8;
+
+/// Per-ray slab data: origin, reciprocal direction, and per axis the index in [`WideNode::b`] of
+/// the near and the far plane.
+#[derive(Clone, Copy)]
+pub struct SlabRay {
+    o: [f32; 3],
+    inv: [f32; 3],
+    near: [usize; 3],
+    far: [usize; 3],
+}
+
+#[inline(always)]
+fn slab_ray(ray: &Ray) -> SlabRay {
+    let inv = ray.dir.recip().to_array();
+    let neg = inv.map(|x| x.is_sign_negative() as usize);
+    SlabRay {
+        o: ray.origin.to_array(),
+        inv,
+        near: [3 * neg[0], 1 + 3 * neg[1], 2 + 3 * neg[2]],
+        far: [3 - 3 * neg[0], 4 - 3 * neg[1], 5 - 3 * neg[2]],
+    }
+}
+
+unsafe impl WideIsa for Scalar8 {
+    type R = SlabRay;
+    fn available() -> bool {
+        true
+    }
+    #[inline(always)]
+    unsafe fn prepare(ray: &Ray) -> SlabRay {
+        slab_ray(ray)
+    }
+    #[inline(always)]
+    unsafe fn boxes(n: &WideNode, r: &SlabRay, t_min: f32, t_max: f32, enter: &mut [f32; WIDTH]) -> u32 {
+        let mut mask = 0;
+        for k in 0..WIDTH {
+            let (mut e, mut x) = (t_min, t_max);
+            for a in 0..3 {
+                e = ((n.b[r.near[a]][k] - r.o[a]) * r.inv[a]).max(e);
+                x = ((n.b[r.far[a]][k] - r.o[a]) * r.inv[a]).min(x);
+            }
+            enter[k] = e;
+            mask |= ((e <= x * EXIT_SCALE) as u32) << k;
+        }
+        mask
+    }
+    unsafe fn intersect<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> Option<TriHit> {
+        unsafe { closest::<Self, T, S>(b, ray, t_min, t_max, s) }
+    }
+    unsafe fn occluded<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> bool {
+        unsafe { any::<Self, T, S>(b, ray, t_min, t_max, s) }
+    }
+}
+
+/// The 8 boxes in one AVX2 step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Avx2x8;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// Per-ray AVX2 data: origin and reciprocal direction splatted, near and far plane indices.
+    #[derive(Clone, Copy)]
+    pub struct Avx2Ray {
+        o: [__m256; 3],
+        inv: [__m256; 3],
+        near: [usize; 3],
+        far: [usize; 3],
+    }
+
+    unsafe impl WideIsa for Avx2x8 {
+        type R = Avx2Ray;
+        fn available() -> bool {
+            std::arch::is_x86_feature_detected!("avx2")
+        }
+        #[inline(always)]
+        unsafe fn prepare(ray: &Ray) -> Avx2Ray {
+            let s = slab_ray(ray);
+            unsafe {
+                Avx2Ray {
+                    o: s.o.map(|x| _mm256_set1_ps(x)),
+                    inv: s.inv.map(|x| _mm256_set1_ps(x)),
+                    near: s.near,
+                    far: s.far,
+                }
+            }
+        }
+        #[inline(always)]
+        unsafe fn boxes(n: &WideNode, r: &Avx2Ray, t_min: f32, t_max: f32, enter: &mut [f32; WIDTH]) -> u32 {
+            unsafe {
+                let (mut e, mut x) = (_mm256_set1_ps(t_min), _mm256_set1_ps(t_max));
+                for a in 0..3 {
+                    let lo = _mm256_load_ps(n.b[r.near[a]].as_ptr());
+                    let hi = _mm256_load_ps(n.b[r.far[a]].as_ptr());
+                    // `max`/`min` return the second operand when one is NaN: the running bound.
+                    e = _mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(lo, r.o[a]), r.inv[a]), e);
+                    x = _mm256_min_ps(_mm256_mul_ps(_mm256_sub_ps(hi, r.o[a]), r.inv[a]), x);
+                }
+                x = _mm256_mul_ps(x, _mm256_set1_ps(EXIT_SCALE));
+                _mm256_storeu_ps(enter.as_mut_ptr(), e);
+                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(e, x)) as u32
+            }
+        }
+        unsafe fn intersect<T: TriTest, S: Stats>(
+            b: &Bvh,
+            ray: &Ray,
+            t_min: f32,
+            t_max: f32,
+            s: &mut S,
+        ) -> Option<TriHit> {
+            #[target_feature(enable = "avx2")]
+            unsafe fn entry<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> Option<TriHit> {
+                unsafe { closest::<Avx2x8, T, S>(b, ray, t_min, t_max, s) }
+            }
+            unsafe { entry::<T, S>(b, ray, t_min, t_max, s) }
+        }
+        unsafe fn occluded<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> bool {
+            #[target_feature(enable = "avx2")]
+            unsafe fn entry<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> bool {
+                unsafe { any::<Avx2x8, T, S>(b, ray, t_min, t_max, s) }
+            }
+            unsafe { entry::<T, S>(b, ray, t_min, t_max, s) }
+        }
+    }
+}
+
+/// The wide BVH with full test `T`, its boxes tested on instruction set `I`.
+pub struct WideBvhWith<'a, T, I> {
+    pub bvh: &'a Bvh,
+    pub test: T,
+    isa: I,
+}
+
+impl<'a, T: TriTest, I: WideIsa> WideBvhWith<'a, T, I> {
+    /// `None` when this CPU lacks `I`.
+    pub fn new(bvh: &'a Bvh, test: T, isa: I) -> Option<Self> {
+        I::available().then_some(WideBvhWith { bvh, test, isa })
+    }
+}
+
+impl<T: TriTest, I: WideIsa> MeshAccel for WideBvhWith<'_, T, I> {
+    #[inline]
+    fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
+        let _ = self.isa;
+        // SAFETY: `new` checked that the CPU has the instruction set.
+        unsafe { I::intersect::<T, S>(self.bvh, ray, t_min, t_max, stats) }
+    }
+    #[inline]
+    fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
+        // SAFETY: as above.
+        unsafe { I::occluded::<T, S>(self.bvh, ray, t_min, t_max, stats) }
+    }
+}
+
+/// Closest hit: children near to far by entry distance, popped ones skipped once the best hit is
+/// nearer than their entry.
+#[inline(always)]
+unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
+    bvh: &Bvh,
+    ray: &Ray,
+    t_min: f32,
+    t_max: f32,
+    stats: &mut S,
+) -> Option<TriHit> {
+    let wide = &bvh.wide[..];
+    let tr = T::prepare(ray.origin, ray.dir);
+    let (o, d) = (ray.origin, ray.dir);
+    let rb = unsafe { I::prepare(ray) };
+    let mut stack = [Entry { r: 0, n: 0, t: 0.0 }; STACK];
+    let mut sp = 0usize;
+    let mut node = 0usize;
+    let mut best: Option<TriHit> = None;
+    let mut t_best = t_max;
+    let mut enter = [0f32; WIDTH];
+    loop {
+        stats.node_visit();
+        let n = &wide[node];
+        let mut mask = unsafe { I::boxes(n, &rb, t_min, t_best * PRUNE_SLACK, &mut enter) };
+        // Push the children entered, the farthest deepest (insertion by entry distance).
+        let base = sp;
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let e = Entry { r: n.child[k], n: n.count[k], t: enter[k] };
+            let mut j = sp;
+            while j > base && stack[j - 1].t < e.t {
+                stack[j] = stack[j - 1];
+                j -= 1;
+            }
+            stack[j] = e;
+            sp += 1;
+        }
+        // Pop until an interior node the ray still reaches within the best distance; test leaves.
+        loop {
+            if sp == 0 {
+                return best;
+            }
+            sp -= 1;
+            let e = stack[sp];
+            // Entered before the best hit so far (its exit was clipped to a larger best distance).
+            if !(e.t <= t_best * PRUNE_SLACK * EXIT_SCALE) {
+                continue;
+            }
+            if e.n == 0 {
+                node = e.r as usize;
+                break;
+            }
+            stats.node_visit();
+            for k in e.r as usize..(e.r + e.n) as usize {
+                stats.triangle_test();
+                let id = bvh.tri_ids[k];
+                // Inclusive at the current best distance, so a tie can go to the lower index.
+                let limit = if best.is_some() { t_best.next_up() } else { t_best };
+                if let Some((t, u, v)) = T::test(&tr, o, d, &bvh.tris, k, bvh.tris.v0(k), t_min, limit) {
+                    let better = match best {
+                        None => true,
+                        Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
+                    };
+                    if better {
+                        stats.triangle_hit();
+                        t_best = t;
+                        best = Some((t, u, v, id));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Any hit: children in slot order, leaves tested as soon as their box is entered.
+#[inline(always)]
+unsafe fn any<I: WideIsa, T: TriTest, S: Stats>(bvh: &Bvh, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
+    let wide = &bvh.wide[..];
+    let tr = T::prepare(ray.origin, ray.dir);
+    let (o, d) = (ray.origin, ray.dir);
+    let rb = unsafe { I::prepare(ray) };
+    let mut stack = [0u32; STACK];
+    let mut sp = 1usize;
+    let mut enter = [0f32; WIDTH];
+    while sp > 0 {
+        sp -= 1;
+        let n = &wide[stack[sp] as usize];
+        stats.node_visit();
+        let mut mask = unsafe { I::boxes(n, &rb, t_min, t_max * PRUNE_SLACK, &mut enter) };
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if n.count[k] == 0 {
+                stack[sp] = n.child[k];
+                sp += 1;
+                continue;
+            }
+            stats.node_visit();
+            let first = n.child[k] as usize;
+            for i in first..first + n.count[k] as usize {
+                stats.triangle_test();
+                if T::test(&tr, o, d, &bvh.tris, i, bvh.tris.v0(i), t_min, t_max).is_some() {
+                    stats.triangle_hit();
+                    return true;
+                }
+            }
+        }
+    }
+    false
+}
