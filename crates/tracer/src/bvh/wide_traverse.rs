@@ -23,6 +23,7 @@ use crate::brute::{MeshAccel, TriHit};
 use crate::counters::Stats;
 use crate::ray::Ray;
 use crate::triangle::TriTest;
+use std::mem::MaybeUninit;
 
 /// Stack entries: a node pushes at most `WIDTH` children and the tree is at most [`MAX_DEPTH`]
 /// wide nodes deep (each wide level descends at least one binary level).
@@ -233,7 +234,9 @@ unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
     let tr = T::prepare(ray.origin, ray.dir);
     let (o, d) = (ray.origin, ray.dir);
     let rb = unsafe { I::prepare(ray) };
-    let mut stack = [Entry { r: 0, n: 0, t: 0.0 }; STACK];
+    // Uninitialised: zeroing 6 KiB per ray was 10 % of a primary-ray profile. Only entries below
+    // `sp`, all written, are read.
+    let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK];
     let mut sp = 0usize;
     let mut node = 0usize;
     let mut best: Option<TriHit> = None;
@@ -250,11 +253,12 @@ unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
             mask &= mask - 1;
             let e = Entry { r: n.child[k], n: n.count[k], t: enter[k] };
             let mut j = sp;
-            while j > base && stack[j - 1].t < e.t {
+            // SAFETY (the `assume_init`s): `base <= j - 1 < sp`, written.
+            while j > base && unsafe { stack[j - 1].assume_init() }.t < e.t {
                 stack[j] = stack[j - 1];
                 j -= 1;
             }
-            stack[j] = e;
+            stack[j].write(e);
             sp += 1;
         }
         // Pop until an interior node the ray still reaches within the best distance; test leaves.
@@ -263,7 +267,7 @@ unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
                 return best;
             }
             sp -= 1;
-            let e = stack[sp];
+            let e = unsafe { stack[sp].assume_init() };
             // Entered before the best hit so far (its exit was clipped to a larger best distance).
             if !(e.t <= t_best * PRUNE_SLACK * EXIT_SCALE) {
                 continue;
@@ -301,19 +305,21 @@ unsafe fn any<I: WideIsa, T: TriTest, S: Stats>(bvh: &Bvh, ray: &Ray, t_min: f32
     let tr = T::prepare(ray.origin, ray.dir);
     let (o, d) = (ray.origin, ray.dir);
     let rb = unsafe { I::prepare(ray) };
-    let mut stack = [0u32; STACK];
+    let mut stack = [const { MaybeUninit::<u32>::uninit() }; STACK];
+    stack[0].write(0);
     let mut sp = 1usize;
     let mut enter = [0f32; WIDTH];
     while sp > 0 {
         sp -= 1;
-        let n = &wide[stack[sp] as usize];
+        // SAFETY: entries below the old `sp` are written.
+        let n = &wide[unsafe { stack[sp].assume_init() } as usize];
         stats.node_visit();
         let mut mask = unsafe { I::boxes(n, &rb, t_min, t_max * PRUNE_SLACK, &mut enter) };
         while mask != 0 {
             let k = mask.trailing_zeros() as usize;
             mask &= mask - 1;
             if n.count[k] == 0 {
-                stack[sp] = n.child[k];
+                stack[sp].write(n.child[k]);
                 sp += 1;
                 continue;
             }
