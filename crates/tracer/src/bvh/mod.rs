@@ -19,7 +19,7 @@ pub mod wide;
 pub mod wide_traverse;
 
 use crate::triangle::TriangleSoA;
-use glam::Vec3;
+use glam::{UVec3, Vec3, Vec3A};
 
 /// A node: its box, and either two children (`count == 0`, children at `first` and `first + 1`)
 /// or `count` triangles from `first` in leaf order.
@@ -51,82 +51,128 @@ pub const MAX_DEPTH: usize = 64;
 
 #[derive(Clone, Copy)]
 struct Aabb {
-    lo: Vec3,
-    hi: Vec3,
+    lo: Vec3A,
+    hi: Vec3A,
 }
 
 impl Aabb {
-    const EMPTY: Aabb = Aabb { lo: Vec3::splat(f32::INFINITY), hi: Vec3::splat(f32::NEG_INFINITY) };
-    fn grow(&mut self, p: Vec3) {
+    const EMPTY: Aabb = Aabb { lo: Vec3A::splat(f32::INFINITY), hi: Vec3A::splat(f32::NEG_INFINITY) };
+    #[inline(always)]
+    fn grow(&mut self, p: Vec3A) {
         self.lo = self.lo.min(p);
         self.hi = self.hi.max(p);
     }
+    #[inline(always)]
     fn merge(&mut self, o: &Aabb) {
         self.lo = self.lo.min(o.lo);
         self.hi = self.hi.max(o.hi);
     }
+    #[inline(always)]
     fn area(&self) -> f32 {
-        let e = (self.hi - self.lo).max(Vec3::ZERO);
+        let e = (self.hi - self.lo).max(Vec3A::ZERO);
         e.x * e.y + e.y * e.z + e.z * e.x
     }
 }
 
-/// A triangle during the build: its box, its centroid and its file index, moved as one record
-/// (the partition swaps records, so the binning passes read memory in order).
+/// A triangle during the build: its box and its file index, moved as one record (the partition
+/// swaps records, so the binning passes read memory in order). The centroid is `0.5 (lo + hi)`.
 #[derive(Clone, Copy)]
 struct Prim {
     b: Aabb,
-    c: Vec3,
     id: u32,
+}
+
+impl Prim {
+    #[inline(always)]
+    fn c(&self) -> Vec3A {
+        0.5 * (self.b.lo + self.b.hi)
+    }
 }
 
 /// Subtrees with at least this many triangles build their two children on two rayon tasks.
 const PAR_MIN: usize = 8192;
+/// Nodes with at least this many triangles bin them on rayon tasks, in chunks of `BIN_CHUNK`.
+const PAR_BIN_MIN: usize = 1 << 16;
+const BIN_CHUNK: usize = 1 << 14;
 
-/// The split of a node, or `None` when it becomes a leaf: bounds, then binned SAH over all three
-/// axes in one pass, then the in-place partition. Returns the node's box and the left count.
-fn split(prims: &mut [Prim], depth: usize) -> (Aabb, Option<usize>) {
-    let count = prims.len();
-    let mut b = Aabb::EMPTY;
-    let mut cb = Aabb::EMPTY;
-    for p in prims.iter() {
-        b.merge(&p.b);
-        cb.grow(p.c);
+/// Per axis and bin: the triangle count and the union of the triangles' boxes.
+#[derive(Clone, Copy)]
+struct Bins {
+    n: [[u32; BINS]; 3],
+    b: [[Aabb; BINS]; 3],
+}
+
+impl Bins {
+    const EMPTY: Bins = Bins { n: [[0; BINS]; 3], b: [[Aabb::EMPTY; BINS]; 3] };
+
+    /// Bins `prims` by centroid (bin `k` of an axis is `(c - cb.lo) * scale`, clamped).
+    fn of(prims: &[Prim], cb_lo: Vec3A, scale: Vec3A) -> Bins {
+        let mut bins = Bins::EMPTY;
+        for p in prims {
+            let k = ((p.c() - cb_lo) * scale).as_uvec3().min(UVec3::splat(BINS as u32 - 1));
+            for axis in 0..3 {
+                let k = k[axis] as usize;
+                bins.n[axis][k] += 1;
+                bins.b[axis][k].merge(&p.b);
+            }
+        }
+        bins
     }
+
+    /// Exact (integer counts, min/max), so the order of merging cannot change the result.
+    fn merge(mut self, o: Bins) -> Bins {
+        for axis in 0..3 {
+            for k in 0..BINS {
+                self.n[axis][k] += o.n[axis][k];
+                self.b[axis][k].merge(&o.b[axis][k]);
+            }
+        }
+        self
+    }
+}
+
+/// A node's split: the left count, and each side's box and centroid box.
+struct Split {
+    cut: usize,
+    b: [Aabb; 2],
+    cb: [Aabb; 2],
+}
+
+/// The split of a node with box `b` and centroid box `cb`, or `None` when it becomes a leaf:
+/// binned SAH over all three axes in one pass, then the in-place partition, which also gathers
+/// the children's centroid boxes (their boxes come from the bins), so no pass recomputes bounds.
+fn split(prims: &mut [Prim], b: &Aabb, cb: &Aabb, depth: usize) -> Option<Split> {
+    let count = prims.len();
     let extent = cb.hi - cb.lo;
     if count <= MIN_LEAF || depth + 1 >= MAX_DEPTH || extent.max_element() <= 0.0 {
-        return (b, None);
+        return None;
     }
-    let scale = Vec3::select(extent.cmpgt(Vec3::ZERO), Vec3::splat(BINS as f32) / extent, Vec3::ZERO);
-    let bin_of = |c: Vec3, axis: usize| (((c[axis] - cb.lo[axis]) * scale[axis]) as usize).min(BINS - 1);
-    let mut bin_box = [[Aabb::EMPTY; BINS]; 3];
-    let mut bin_n = [[0usize; BINS]; 3];
-    for p in prims.iter() {
-        for axis in 0..3 {
-            let k = bin_of(p.c, axis);
-            bin_n[axis][k] += 1;
-            bin_box[axis][k].merge(&p.b);
-        }
-    }
+    let scale = Vec3A::select(extent.cmpgt(Vec3A::ZERO), Vec3A::splat(BINS as f32) / extent, Vec3A::ZERO);
+    let bins = if count >= PAR_BIN_MIN {
+        use rayon::prelude::*;
+        prims.par_chunks(BIN_CHUNK).map(|c| Bins::of(c, cb.lo, scale)).reduce(|| Bins::EMPTY, Bins::merge)
+    } else {
+        Bins::of(prims, cb.lo, scale)
+    };
     let mut best = (f32::INFINITY, 0usize, 0usize); // (cost, axis, split bin)
     for axis in 0..3 {
         if extent[axis] <= 0.0 {
             continue;
         }
-        let (bin_box, bin_n) = (&bin_box[axis], &bin_n[axis]);
+        let (bin_box, bin_n) = (&bins.b[axis], &bins.n[axis]);
         let mut left_area = [0.0f32; BINS];
         let mut left_n = [0usize; BINS];
         let (mut acc, mut accn) = (Aabb::EMPTY, 0);
         for k in 0..BINS - 1 {
             acc.merge(&bin_box[k]);
-            accn += bin_n[k];
+            accn += bin_n[k] as usize;
             left_area[k] = acc.area();
             left_n[k] = accn;
         }
         let (mut acc, mut accn) = (Aabb::EMPTY, 0);
         for k in (1..BINS).rev() {
             acc.merge(&bin_box[k]);
-            accn += bin_n[k];
+            accn += bin_n[k] as usize;
             let (ln, rn) = (left_n[k - 1], accn);
             if ln == 0 || rn == 0 {
                 continue;
@@ -140,38 +186,51 @@ fn split(prims: &mut [Prim], depth: usize) -> (Aabb, Option<usize>) {
     let leaf_cost = b.area() * count as f32;
     let split_cost = b.area() + best.0;
     if !best.0.is_finite() || split_cost >= leaf_cost {
-        return (b, None);
+        return None;
     }
     let (axis, k) = (best.1, best.2);
+    let (mut lb, mut rb) = (Aabb::EMPTY, Aabb::EMPTY);
+    for (i, bb) in bins.b[axis].iter().enumerate() {
+        if i < k { lb.merge(bb) } else { rb.merge(bb) }
+    }
     // Partition: bins below k to the left (stable order inside each side is not needed).
+    let (lo, sc) = (cb.lo[axis], scale[axis]);
+    let bin_of = |c: f32| (((c - lo) * sc) as usize).min(BINS - 1);
+    let (mut lcb, mut rcb) = (Aabb::EMPTY, Aabb::EMPTY);
     let (mut i, mut j) = (0, prims.len());
     while i < j {
-        if bin_of(prims[i].c, axis) < k {
+        let c = prims[i].c();
+        if bin_of(c[axis]) < k {
+            lcb.grow(c);
             i += 1;
         } else {
+            rcb.grow(c);
             j -= 1;
             prims.swap(i, j);
         }
     }
-    (b, Some(i))
+    Some(Split { cut: i, b: [lb, rb], cb: [lcb, rcb] })
 }
 
-/// Builds the subtree over `prims` (leaf-order triangles `first..first + prims.len()`) into a
-/// node array of its own: the root at 0, child indices relative to the array. Large subtrees
-/// build their children in parallel and concatenate them in a fixed order, so the tree and its
-/// layout do not depend on the thread count or the scheduling.
-fn subtree(prims: &mut [Prim], first: usize, depth: usize, pad: f32) -> Vec<Node> {
+/// Builds the subtree over `prims` (leaf-order triangles `first..first + prims.len()`, box `b`,
+/// centroid box `cb`) into a node array of its own: the root at 0, child indices relative to the
+/// array. Large subtrees build their children in parallel and concatenate them in a fixed order,
+/// so the tree and its layout do not depend on the thread count or the scheduling.
+fn subtree(prims: &mut [Prim], b: Aabb, cb: Aabb, first: usize, depth: usize, pad: f32) -> Vec<Node> {
     let boxed = |b: &Aabb, first: usize, count: usize| Node {
-        bmin: (b.lo - Vec3::splat(pad)).to_array(),
+        bmin: (b.lo - Vec3A::splat(pad)).to_array(),
         first: first as u32,
-        bmax: (b.hi + Vec3::splat(pad)).to_array(),
+        bmax: (b.hi + Vec3A::splat(pad)).to_array(),
         count: count as u32,
     };
     if prims.len() >= PAR_MIN {
-        let (b, cut) = split(prims, depth);
-        let Some(cut) = cut else { return vec![boxed(&b, first, prims.len())] };
+        let Some(s) = split(prims, &b, &cb, depth) else { return vec![boxed(&b, first, prims.len())] };
+        let cut = s.cut;
         let (lp, rp) = prims.split_at_mut(cut);
-        let (l, r) = rayon::join(|| subtree(lp, first, depth + 1, pad), || subtree(rp, first + cut, depth + 1, pad));
+        let (l, r) = rayon::join(
+            || subtree(lp, s.b[0], s.cb[0], first, depth + 1, pad),
+            || subtree(rp, s.b[1], s.cb[1], first + cut, depth + 1, pad),
+        );
         // [root, left root, right root, rest of left, rest of right].
         let mut out = Vec::with_capacity(1 + l.len() + r.len());
         out.push(boxed(&b, 1, 0));
@@ -185,13 +244,13 @@ fn subtree(prims: &mut [Prim], first: usize, depth: usize, pad: f32) -> Vec<Node
         out.extend(r[1..].iter().map(|n| remap(n, or)));
         return out;
     }
-    let mut nodes = vec![Node::default(); 1];
-    // (node index, offset into prims, count, depth)
-    let mut stack = vec![(0usize, 0usize, prims.len(), depth)];
-    while let Some((ni, at, count, depth)) = stack.pop() {
+    let mut nodes = Vec::with_capacity(prims.len());
+    nodes.push(Node::default());
+    // (node index, offset into prims, count, depth, box, centroid box)
+    let mut stack = vec![(0usize, 0usize, prims.len(), depth, b, cb)];
+    while let Some((ni, at, count, depth, b, cb)) = stack.pop() {
         let slice = &mut prims[at..at + count];
-        let (b, cut) = split(slice, depth);
-        let Some(cut) = cut else {
+        let Some(s) = split(slice, &b, &cb, depth) else {
             nodes[ni] = boxed(&b, first + at, count);
             continue;
         };
@@ -199,8 +258,8 @@ fn subtree(prims: &mut [Prim], first: usize, depth: usize, pad: f32) -> Vec<Node
         nodes.push(Node::default());
         nodes.push(Node::default());
         nodes[ni] = boxed(&b, left, 0);
-        stack.push((left + 1, at + cut, count - cut, depth + 1));
-        stack.push((left, at, cut, depth + 1));
+        stack.push((left + 1, at + s.cut, count - s.cut, depth + 1, s.b[1], s.cb[1]));
+        stack.push((left, at, s.cut, depth + 1, s.b[0], s.cb[0]));
     }
     nodes
 }
@@ -213,21 +272,31 @@ impl Bvh {
         let prim = |(id, t): (usize, &[u32; 3])| {
             let mut b = Aabb::EMPTY;
             for &i in t {
-                b.grow(positions[i as usize]);
+                b.grow(Vec3A::from(positions[i as usize]));
             }
-            Prim { b, c: 0.5 * (b.lo + b.hi), id: id as u32 }
+            Prim { b, id: id as u32 }
         };
         let mut prims: Vec<Prim> = if indices.len() >= PAR_MIN {
             indices.par_iter().enumerate().map(prim).collect()
         } else {
             indices.iter().enumerate().map(prim).collect()
         };
-        let mut all = Aabb::EMPTY;
-        for p in &prims {
-            all.merge(&p.b);
-        }
+        let bounds = |ps: &[Prim]| {
+            let (mut b, mut cb) = (Aabb::EMPTY, Aabb::EMPTY);
+            for p in ps {
+                b.merge(&p.b);
+                cb.grow(p.c());
+            }
+            (b, cb)
+        };
+        let merge = |(mut b, mut cb): (Aabb, Aabb), (ob, ocb): (Aabb, Aabb)| {
+            b.merge(&ob);
+            cb.merge(&ocb);
+            (b, cb)
+        };
+        let (all, call) = prims.par_chunks(BIN_CHUNK).map(bounds).reduce(|| (Aabb::EMPTY, Aabb::EMPTY), merge);
         let pad = 1e-6 * (all.hi - all.lo).max_element().max(f32::MIN_POSITIVE);
-        let nodes = subtree(&mut prims, 0, 0, pad);
+        let nodes = subtree(&mut prims, all, call, 0, 0, pad);
         let order: Vec<u32> = prims.iter().map(|p| p.id).collect();
         let reordered: Vec<[u32; 3]> = order.iter().map(|&t| indices[t as usize]).collect();
         let mut bvh = Bvh { nodes, tris: TriangleSoA::new(positions, &reordered), tri_ids: order, wide: Vec::new() };
