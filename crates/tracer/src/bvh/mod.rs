@@ -19,7 +19,7 @@ pub mod wide;
 pub mod wide_traverse;
 
 use crate::triangle::TriangleSoA;
-use glam::{UVec3, Vec3, Vec3A};
+use glam::{Vec3, Vec3A};
 
 /// A node: its box, and either two children (`count == 0`, children at `first` and `first + 1`)
 /// or `count` triangles from `first` in leaf order.
@@ -90,7 +90,7 @@ impl Prim {
 }
 
 /// Subtrees with at least this many triangles build their two children on two rayon tasks.
-const PAR_MIN: usize = 8192;
+const PAR_MIN: usize = 2048;
 /// Nodes with at least this many triangles bin them on rayon tasks, in chunks of `BIN_CHUNK`.
 const PAR_BIN_MIN: usize = 1 << 16;
 const BIN_CHUNK: usize = 1 << 14;
@@ -105,18 +105,35 @@ struct Bins {
 impl Bins {
     const EMPTY: Bins = Bins { n: [[0; BINS]; 3], b: [[Aabb::EMPTY; BINS]; 3] };
 
-    /// Bins `prims` by centroid (bin `k` of an axis is `(c - cb.lo) * scale`, clamped).
+    /// Bins `prims` by centroid (bin `k` of an axis is `(c - cb.lo) * scale`, clamped). Above 32
+    /// triangles, odd and even ones go to two sets merged at the end: neighbours in memory often
+    /// share a bin, and one set chains every update through the same box.
     fn of(prims: &[Prim], cb_lo: Vec3A, scale: Vec3A) -> Bins {
-        let mut bins = Bins::EMPTY;
-        for p in prims {
-            let k = ((p.c() - cb_lo) * scale).as_uvec3().min(UVec3::splat(BINS as u32 - 1));
-            for axis in 0..3 {
-                let k = k[axis] as usize;
-                bins.n[axis][k] += 1;
-                bins.b[axis][k].merge(&p.b);
-            }
+        if prims.len() < 32 {
+            let mut bins = Bins::EMPTY;
+            prims.iter().for_each(|p| bins.add(p, cb_lo, scale));
+            return bins;
         }
-        bins
+        let (mut a, mut b) = (Bins::EMPTY, Bins::EMPTY);
+        let pairs = prims.chunks_exact(2);
+        if let [p] = pairs.remainder() {
+            a.add(p, cb_lo, scale);
+        }
+        for pq in pairs {
+            a.add(&pq[0], cb_lo, scale);
+            b.add(&pq[1], cb_lo, scale);
+        }
+        a.merge(b)
+    }
+
+    #[inline(always)]
+    fn add(&mut self, p: &Prim, cb_lo: Vec3A, scale: Vec3A) {
+        let k = bin_index(p.c(), cb_lo, scale);
+        for axis in 0..3 {
+            let k = k[axis] as usize;
+            self.n[axis][k] += 1;
+            self.b[axis][k].merge(&p.b);
+        }
     }
 
     /// Exact (integer counts, min/max), so the order of merging cannot change the result.
@@ -129,6 +146,23 @@ impl Bins {
         }
         self
     }
+}
+
+/// The bins of centroid `c` on the three axes: `min(trunc((c - lo) * scale), BINS - 1)` (the
+/// partition's scalar `bin_of`), clamped before the conversion, which is one SSE2 instruction.
+#[inline(always)]
+fn bin_index(c: Vec3A, lo: Vec3A, scale: Vec3A) -> [i32; 4] {
+    let kf = ((c - lo) * scale).min(Vec3A::splat((BINS - 1) as f32));
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{__m128, __m128i, _mm_cvttps_epi32, _mm_storeu_si128};
+        let mut k = [0i32; 4];
+        // SAFETY: SSE2 is part of x86_64; the store writes the 16 bytes of `k`.
+        unsafe { _mm_storeu_si128(k.as_mut_ptr() as *mut __m128i, _mm_cvttps_epi32(__m128::from(kf))) };
+        k
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    [kf.x as i32, kf.y as i32, kf.z as i32, 0]
 }
 
 /// A node's split: the left count, and each side's box and centroid box.
