@@ -99,13 +99,13 @@ unsafe impl WideIsa for Scalar8 {
     #[inline(always)]
     unsafe fn boxes(n: &WideNode, r: &SlabRay, t_min: f32, t_max: f32, enter: &mut [f32; WIDTH]) -> u32 {
         let mut mask = 0;
-        for k in 0..WIDTH {
+        for (k, enter_k) in enter.iter_mut().enumerate() {
             let (mut e, mut x) = (t_min, t_max);
             for a in 0..3 {
                 e = ((n.b[r.near[a]][k] - r.o[a]) * r.inv[a]).max(e);
                 x = ((n.b[r.far[a]][k] - r.o[a]) * r.inv[a]).min(x);
             }
-            enter[k] = e;
+            *enter_k = e;
             mask |= ((e <= x * EXIT_SCALE) as u32) << k;
         }
         mask
@@ -177,7 +177,13 @@ mod avx2 {
             s: &mut S,
         ) -> Option<TriHit> {
             #[target_feature(enable = "avx2")]
-            unsafe fn entry<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> Option<TriHit> {
+            unsafe fn entry<T: TriTest, S: Stats>(
+                b: &Bvh,
+                ray: &Ray,
+                t_min: f32,
+                t_max: f32,
+                s: &mut S,
+            ) -> Option<TriHit> {
                 unsafe { closest::<Avx2x8, T, S>(b, ray, t_min, t_max, s) }
             }
             unsafe { entry::<T, S>(b, ray, t_min, t_max, s) }
