@@ -4,8 +4,8 @@
 //! Codemap (see ARCHITECTURE.md at the workspace root):
 //! - [`ray`], [`camera`], [`material`], [`scene`]: the small value types of the Whitted part;
 //! - [`mesh`] (with [`mesh::obj`]): OBJ loading and its line-by-line check (cold code, returns `Result`);
-//! - [`triangle`], [`cull`], [`brute`], [`simd`], [`bvh::traverse`]: the hot kernels (files with
-//!   their own rules); [`bvh`]: the SAH build;
+//! - [`triangle`], [`cull`], [`brute`], [`simd`], [`bvh::traverse`], [`bvh::wide_traverse`]: the hot
+//!   kernels (files with their own rules); [`bvh`]: the SAH build; [`bvh::wide`]: its 8-wide collapse;
 //! - [`simd`] is a folder, one concern per file: `mod.rs` (the public API: [`SimdIsa`],
 //!   [`simd::best_isa`], [`simd::SimdBrute`]), `lanes.rs` (the [`simd::Lanes`] operations),
 //!   `predicate.rs` ([`simd::SimdPredicate`]), `tritest.rs` (the full tests on lanes), `scan.rs`

@@ -10,7 +10,9 @@
 
 use crate::brute::{BruteForce, MeshAccel};
 use crate::bvh::Bvh;
-use crate::bvh::wide_traverse::{Avx2x8, Scalar8, WideBvhWith, WideIsa};
+#[cfg(target_arch = "x86_64")]
+use crate::bvh::wide_traverse::Avx2x8;
+use crate::bvh::wide_traverse::{Scalar8, WideBvhWith, WideIsa};
 use crate::cull::{
     AngleAcos, AngleCosine, AngleForm, CullMode, DistanceCull, NoCull, SphereCull, bounding_spheres_soa, reach_sq,
 };
@@ -248,11 +250,11 @@ fn simd_visit<P: SimdPredicate, T: TriTest, V: AccelVisitor>(
 
 /// The wide BVH with test `T`, its boxes tested with AVX2 when this CPU has it (matched once).
 fn wide_visit<T: TriTest, V: AccelVisitor>(bvh: &Bvh, test: T, v: V) -> V::Output {
+    #[cfg(target_arch = "x86_64")]
     if Avx2x8::available() {
-        v.visit(&WideBvhWith::new(bvh, test, Avx2x8).expect("checked above"))
-    } else {
-        v.visit(&WideBvhWith::new(bvh, test, Scalar8).expect("any CPU"))
+        return v.visit(&WideBvhWith::new(bvh, test, Avx2x8).expect("checked above"));
     }
+    v.visit(&WideBvhWith::new(bvh, test, Scalar8).expect("any CPU"))
 }
 
 /// What [`PreparedMesh::with_accel`] calls with the concrete kernel (a generic closure, which

@@ -3,7 +3,8 @@
 //! Layout after madmann91/bvh and tinybvh: flat 32-byte nodes in one array, the two children of an
 //! interior node adjacent (`first`, `first + 1`), triangles reordered into leaf order in their own
 //! [`TriangleSoA`] with the original index of each kept for hit records. Traversal is in
-//! [`traverse`] (the hot file).
+//! [`traverse`] (the hot file). The renderer traverses the same tree collapsed to 8-wide nodes
+//! ([`wide`], built here too, and [`wide_traverse`]).
 //!
 //! Build: top-down, 16 centroid bins per axis (all three binned in one pass over the node's
 //! triangles, which are moved as records so the passes read memory in order), the surface area
