@@ -88,6 +88,7 @@ macro_rules! fma_lanes {
             fma_lanes!(@f $t, splat(x: f32) -> Self::F);
             fma_lanes!(@f $t, zero() -> Self::F);
             fma_lanes!(@f $t, load(p: *const f32) -> Self::F);
+            fma_lanes!(@f $t, load_first(p: *const f32, k: usize) -> Self::F);
             fma_lanes!(@f $t, store(p: *mut f32, v: Self::F) -> ());
             fma_lanes!(@f $t, add(a: Self::F, b: Self::F) -> Self::F);
             fma_lanes!(@f $t, sub(a: Self::F, b: Self::F) -> Self::F);

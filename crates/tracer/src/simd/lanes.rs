@@ -2,8 +2,8 @@
 //! instruction set in `x86.rs`) and the three-component helpers built on them.
 //!
 //! Hot-kernel rules for this file: every function is `#[inline(always)]` and `unsafe`, called only
-//! from inside an [`Isa`](super::Isa) entry point; no allocation (the tail load pads on the
-//! stack), no `dyn`, `Result`, logging or locking. `sub3`, `cross` and `dot` repeat glam's scalar
+//! from inside an [`Isa`](super::Isa) entry point; no allocation (the tail load is a masked
+//! load), no `dyn`, `Result`, logging or locking. `sub3`, `cross` and `dot` repeat glam's scalar
 //! operations in glam's order, with no fused multiply-add, so every lane is the scalar number.
 
 use glam::Vec3;
@@ -32,6 +32,9 @@ pub unsafe trait Lanes: Copy {
     unsafe fn zero() -> Self::F;
     /// `W` floats from `p` (unaligned).
     unsafe fn load(p: *const f32) -> Self::F;
+    /// The first `k < W` floats from `p`, the other lanes 0; reads nothing past `p + k` (a masked
+    /// load: the masked-off lanes do not fault).
+    unsafe fn load_first(p: *const f32, k: usize) -> Self::F;
     unsafe fn store(p: *mut f32, v: Self::F);
     unsafe fn add(a: Self::F, b: Self::F) -> Self::F;
     unsafe fn sub(a: Self::F, b: Self::F) -> Self::F;
@@ -81,7 +84,7 @@ pub(super) unsafe fn splat3<L: Lanes>(v: Vec3) -> V3<L> {
 
 /// Lanes `i..i+W` of one array. Without `TAIL` the caller guarantees `i + W <= x.len()` (a full
 /// step: one unchecked load); with it, the lanes past the end are filled with 0 (a degenerate
-/// triangle).
+/// triangle) by a masked load.
 #[inline(always)]
 pub(super) unsafe fn load1<L: Lanes, const TAIL: bool>(x: &[f32], i: usize) -> L::F {
     let n = x.len();
@@ -89,9 +92,7 @@ pub(super) unsafe fn load1<L: Lanes, const TAIL: bool>(x: &[f32], i: usize) -> L
         debug_assert!(i + L::W <= n);
         return unsafe { L::load(x.as_ptr().add(i)) };
     }
-    let mut b = [0f32; 16];
-    b[..n - i].copy_from_slice(&x[i..]);
-    unsafe { L::load(b.as_ptr()) }
+    unsafe { L::load_first(x.as_ptr().add(i), n - i) }
 }
 
 #[inline(always)]

@@ -51,10 +51,21 @@ use crate::counters::Stats;
 use crate::ray::Ray;
 use crate::triangle::{MollerTrumbore, TriTest, TriangleSoA};
 
-/// Triangles per chunk of the blocked kernel: 512 triangles are 18 KiB of Möller–Trumbore data
-/// (first vertex and two edges) and 30 KiB with the watertight test's vertices, inside a 48 KiB
-/// L1 data cache. A multiple of every lane count.
+/// Triangles per chunk of the blocked kernel for the watertight and the plane-then-edges tests:
+/// 512 triangles are 30 KiB with their vertices, inside a 48 KiB L1 data cache. A multiple of
+/// every lane count.
 pub const CHUNK: usize = 512;
+
+/// Triangles per chunk for Möller–Trumbore: 1,024 triangles are 36 KiB of first vertices and
+/// edges (40 KiB with the distance test's reach), as in the anchors' C kernel; twice as many
+/// steps per ray between two chunk switches as [`CHUNK`].
+pub const CHUNK_MT: usize = 1024;
+
+/// The chunk size of full test `T`.
+#[inline(always)]
+pub(crate) fn chunk_of<T: TriTest>() -> usize {
+    if T::WATERTIGHT || T::GEOMETRIC { CHUNK } else { CHUNK_MT }
+}
 
 /// An instruction set the SIMD kernel is compiled for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

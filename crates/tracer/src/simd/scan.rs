@@ -1,5 +1,5 @@
 //! The loops of the SIMD kernel: one ray over the triangles ([`intersect`], [`occluded`]) and a
-//! block of rays over chunks of [`CHUNK`] triangles ([`intersect_many`], [`occluded_many`]), generic over the lanes,
+//! block of rays over chunks of [`CHUNK`](super::CHUNK) (or [`CHUNK_MT`](super::CHUNK_MT)) triangles ([`intersect_many`], [`occluded_many`]), generic over the lanes,
 //! the predicate, the full test and the statistics sink.
 //!
 //! Hot-kernel rules for this file: `#[inline(always)]`, no allocation, no `dyn`, `Result`, logging
@@ -7,7 +7,7 @@
 //! `t < t_best`, and the counters count the scalar kernel's events (an any-hit scan counts up to
 //! its first hit, as the scalar one stops there).
 
-use super::CHUNK;
+use super::chunk_of;
 use super::lanes::{Lanes, V3, load3, splat3, valid_bits};
 use super::predicate::SimdPredicate;
 use super::tritest::{full_test, watertight_ray};
@@ -105,7 +105,7 @@ pub(super) unsafe fn intersect<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>
     best
 }
 
-/// Rays × triangles in chunks of [`CHUNK`] triangles: every ray runs over one chunk before the
+/// Rays × triangles in chunks of [`CHUNK`](super::CHUNK) (or [`CHUNK_MT`](super::CHUNK_MT)) triangles: every ray runs over one chunk before the
 /// next chunk is touched.
 #[inline(always)]
 pub(super) unsafe fn intersect_many<L: Lanes, P: SimdPredicate, T: TriTest>(
@@ -120,7 +120,7 @@ pub(super) unsafe fn intersect_many<L: Lanes, P: SimdPredicate, T: TriTest>(
     let n = tr.len();
     let mut c0 = 0;
     while c0 < n {
-        let c1 = (c0 + CHUNK).min(n);
+        let c1 = (c0 + chunk_of::<T>()).min(n);
         for ((ray, &tm), best) in rays.iter().zip(t_max).zip(out.iter_mut()) {
             let mut t_best = best.map_or(tm, |h| h.0);
             unsafe { scan::<L, P, T, NoStats>(pred, tr, ray, c0, c1, t_min, &mut t_best, best, &mut NoStats) };
@@ -208,7 +208,7 @@ pub(super) unsafe fn occluded<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     unsafe { occluded_scan::<L, P, T, S>(pred, tr, ray, 0, tr.len(), t_min, t_max, stats) }
 }
 
-/// Any-hit answers for a block of rays in chunks of [`CHUNK`] triangles, as
+/// Any-hit answers for a block of rays in chunks of [`CHUNK`](super::CHUNK) (or [`CHUNK_MT`](super::CHUNK_MT)) triangles, as
 /// [`intersect_many`] does for closest hits: every ray still unblocked runs over one chunk
 /// before the next. Whether a ray is blocked does not depend on the order the triangles are
 /// met in, so each answer is [`occluded`]'s.
@@ -225,7 +225,7 @@ pub(super) unsafe fn occluded_many<L: Lanes, P: SimdPredicate, T: TriTest>(
     let n = tr.len();
     let mut c0 = 0;
     while c0 < n {
-        let c1 = (c0 + CHUNK).min(n);
+        let c1 = (c0 + chunk_of::<T>()).min(n);
         for ((ray, &tm), blocked) in rays.iter().zip(t_max).zip(out.iter_mut()) {
             if !*blocked {
                 *blocked = unsafe { occluded_scan::<L, P, T, NoStats>(pred, tr, ray, c0, c1, t_min, tm, &mut NoStats) };

@@ -78,6 +78,10 @@ unsafe fn mt_fma<L: Lanes>(
         let mut m = L::gt(ad, zero);
         m = L::and(m, L::ge(u, zero));
         m = L::and(m, L::le(u, ad));
+        // Early out as in `mt` (no lane's `u` in range: none can hit).
+        if L::bits(m) == 0 {
+            return (zero, zero, zero, 0);
+        }
         let q = cross_fma(&s, e1);
         let v = L::flip_sign(dot_fma(dv, &q), det);
         let t = L::flip_sign(dot_fma(e2, &q), det);

@@ -31,6 +31,14 @@ unsafe impl Lanes for Avx2 {
         unsafe { _mm256_loadu_ps(p) }
     }
     #[inline(always)]
+    unsafe fn load_first(p: *const f32, k: usize) -> __m256 {
+        unsafe {
+            let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            let mask = _mm256_cmpgt_epi32(_mm256_set1_epi32(k as i32), lane);
+            _mm256_maskload_ps(p, mask)
+        }
+    }
+    #[inline(always)]
     unsafe fn store(p: *mut f32, v: __m256) {
         unsafe { _mm256_storeu_ps(p, v) }
     }
@@ -132,6 +140,10 @@ unsafe impl Lanes for Avx512 {
     #[inline(always)]
     unsafe fn load(p: *const f32) -> __m512 {
         unsafe { _mm512_loadu_ps(p) }
+    }
+    #[inline(always)]
+    unsafe fn load_first(p: *const f32, k: usize) -> __m512 {
+        unsafe { _mm512_maskz_loadu_ps(((1u32 << k) - 1) as __mmask16, p) }
     }
     #[inline(always)]
     unsafe fn store(p: *mut f32, v: __m512) {
