@@ -92,6 +92,19 @@ impl Renderer {
         let cam = tracer.scene.camera;
         let (w, h) = (cam.width, cam.height);
         let basis = cam.basis();
+        if !count && tracer.scene.max_depth.min(MAX_DEPTH) <= wavefront::MAX_WAVE_DEPTH {
+            // Timed renders: rows written in place, each worker reusing its buffers (`wavefront.rs`).
+            let n = (w * h) as usize;
+            let (mut rgb, mut primary_ids) = (vec![0u8; 3 * n], vec![0u32; n]);
+            self.pool.install(|| {
+                let rows = rgb.par_chunks_mut(3 * w as usize).zip(primary_ids.par_chunks_mut(w as usize));
+                rows.enumerate().for_each_init(wavefront::Wave::default, |wave, (y, (rgb, ids))| {
+                    tracer.row_wavefront(wave, &basis, y as u32, rgb, ids)
+                });
+            });
+            let (counters, triangle_tests_per_pixel) = (None, None);
+            return Frame { width: w, height: h, rgb, primary_ids, counters, triangle_tests_per_pixel };
+        }
         let rows: Vec<Row<S>> =
             self.pool.install(|| (0..h).into_par_iter().map(|y| tracer.row(&basis, y, w, count)).collect());
         let n = (w * h) as usize;
@@ -175,9 +188,6 @@ impl<A: MeshAccel> Tracer<'_, A> {
                 ids.push(id);
                 tests.push((stats.triangle_tests_so_far() - before).min(u32::MAX as u64) as u32);
             }
-        } else if self.scene.max_depth.min(MAX_DEPTH) <= wavefront::MAX_WAVE_DEPTH {
-            // Timed renders: every ray kind meets the mesh in blocks (`wavefront.rs`).
-            (rgb, ids) = self.row_wavefront(basis, y, w);
         } else {
             // Timed renders deeper than the wavefront serves: the row's primary rays meet the mesh
             // as one block (`MeshAccel::intersect_many`), then each pixel is shaded recursively. Every hit is the one `trace_primary` finds (tests/render.rs compares the

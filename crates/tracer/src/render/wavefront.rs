@@ -16,7 +16,7 @@
 //! less (a full tree has `2^(d+1) - 2` secondary rays, 2,046 at depth 10), so this path serves
 //! those depths and the renderer keeps the recursive path for deeper scenes.
 //!
-//! Cold enough to allocate: a few vectors per row and level, none per ray.
+//! No allocation per ray: each worker keeps its buffers ([`Wave`]) from row to row.
 
 use super::{
     MAX_SECONDARY_RAYS, Surface, Tracer, add_light, light_ray, reflection_ray, to_rgb8, transmission_ray, with_mesh_hit,
@@ -48,6 +48,21 @@ struct Tree {
 }
 
 impl Tree {
+    /// Empties the tree and fills it with the `n` rays `ray(0..n)` (a row's primary rays).
+    fn start(&mut self, n: usize, ray: impl Fn(usize) -> Ray) {
+        self.rays.clear();
+        self.rays.extend((0..n).map(ray));
+        self.hits.clear();
+        self.hits.resize(n, None);
+        self.children.clear();
+        self.children.resize(n, [NONE; 2]);
+        self.weights.clear();
+        self.weights.resize(n, [0.0; 2]);
+        self.color.clear();
+        self.color.resize(n, Vec3::ZERO);
+    }
+
+    #[inline]
     fn push(&mut self, ray: Ray) -> u32 {
         self.rays.push(ray);
         self.hits.push(None);
@@ -79,28 +94,34 @@ struct Scratch {
     blocked: Vec<bool>,
 }
 
+/// A worker's buffers, reused from row to row.
+#[derive(Default)]
+pub(crate) struct Wave {
+    tree: Tree,
+    sc: Scratch,
+}
+
 impl<A: MeshAccel> Tracer<'_, A> {
-    /// Row `y` of a timed render (no counters): its RGB8 pixels and primary IDs.
-    pub(super) fn row_wavefront(&self, basis: &CameraBasis, y: u32, w: u32) -> (Vec<u8>, Vec<u32>) {
+    /// Row `y` of a timed render (no counters): its RGB8 pixels into `rgb` and its primary IDs
+    /// into `ids` (one row each).
+    pub(super) fn row_wavefront(&self, wave: &mut Wave, basis: &CameraBasis, y: u32, rgb: &mut [u8], ids: &mut [u32]) {
         let scene = self.scene;
         let max_depth = scene.max_depth.min(MAX_DEPTH);
         debug_assert!(max_depth <= MAX_WAVE_DEPTH);
-        let mut tree = Tree::default();
-        for x in 0..w {
-            tree.push(basis.ray(x, y));
-        }
-        let mut sc = Scratch::default();
+        let w = ids.len();
+        let Wave { tree, sc } = wave;
+        tree.start(w, |x| basis.ray(x as u32, y));
         let mut level = 0..tree.rays.len();
         let mut depth = 0;
         while !level.is_empty() {
-            self.closest_hits(&mut tree, level.clone(), &mut sc);
+            self.closest_hits(tree, level.clone(), sc);
             sc.surfaces.clear();
             for i in level.clone() {
                 if let Some(h) = tree.hits[i] {
                     sc.surfaces.push((i as u32, self.surface_point(&tree.rays[i], &h)));
                 }
             }
-            self.shadow_block(&mut sc);
+            self.shadow_block(sc);
             let next = tree.rays.len();
             let mut k = 0;
             for (i, s) in &sc.surfaces {
@@ -147,23 +168,26 @@ impl<A: MeshAccel> Tracer<'_, A> {
             }
             tree.color[i] = color;
         }
-        let w = w as usize;
-        let mut rgb = Vec::with_capacity(3 * w);
-        for c in &tree.color[..w] {
-            rgb.extend_from_slice(&to_rgb8(*c));
+        for (x, c) in tree.color[..w].iter().enumerate() {
+            rgb[3 * x..3 * x + 3].copy_from_slice(&to_rgb8(*c));
+            ids[x] = tree.hits[x].map_or(NO_HIT_ID, |h| h.object.to_id());
         }
-        let ids = tree.hits[..w].iter().map(|h| h.map_or(NO_HIT_ID, |h| h.object.to_id())).collect();
-        (rgb, ids)
     }
 
     /// Closest hits of a level's rays: the primitive objects ray by ray, then the mesh as one
     /// block within each ray's nearest object.
     fn closest_hits(&self, tree: &mut Tree, level: std::ops::Range<usize>, sc: &mut Scratch) {
         sc.t_max.clear();
-        for i in level.clone() {
-            let hit = self.intersect_objects(&tree.rays[i], f32::INFINITY, &mut NoStats);
-            tree.hits[i] = hit;
-            sc.t_max.push(hit.map_or(f32::INFINITY, |h| h.t));
+        if self.scene.spheres.is_empty() && self.scene.planes.is_empty() {
+            // Only the mesh (the anchors' scene): nothing nearer to find first.
+            tree.hits[level.clone()].fill(None);
+            sc.t_max.resize(level.len(), f32::INFINITY);
+        } else {
+            for i in level.clone() {
+                let hit = self.intersect_objects(&tree.rays[i], f32::INFINITY, &mut NoStats);
+                tree.hits[i] = hit;
+                sc.t_max.push(hit.map_or(f32::INFINITY, |h| h.t));
+            }
         }
         sc.mesh_hits.clear();
         sc.mesh_hits.resize(level.len(), None);
