@@ -54,7 +54,7 @@ const EXPERIMENTS: &[(&str, &[&str])] = &[
     ("scene_bad.toml", &["negative_radius.toml", "radius", "must be positive"]),
     ("scene_missing.toml", &["key `scene`", "no-such-scene.toml does not exist"]),
     ("simd_isa_unknown.toml", &["key `simd_isa`", "unknown instruction set \"sse\""]),
-    ("simd_isa_without_simd.toml", &["key `simd_isa`", "no cell runs the simd kernel"]),
+    ("simd_isa_without_simd.toml", &["key `simd_isa`", "no cell runs a SIMD kernel"]),
     ("syntax_line3.toml", &["line 3, column 9"]),
     ("syntax_unclosed.toml", &["line 2", "unclosed array"]),
     ("threads_huge.toml", &["key `threads`", "100000 is over the limit of 1024"]),

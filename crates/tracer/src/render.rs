@@ -190,8 +190,9 @@ impl<A: MeshAccel> Tracer<'_, A> {
             }
         } else {
             // Timed renders deeper than the wavefront serves: the row's primary rays meet the mesh
-            // as one block (`MeshAccel::intersect_many`), then each pixel is shaded recursively. Every hit is the one `trace_primary` finds (tests/render.rs compares the
-            // images of timed and counting renders).
+            // as one block (`MeshAccel::intersect_many`), then each pixel is shaded recursively.
+            // Every hit is the one `trace_primary` finds (tests/render.rs and tests/limits.rs
+            // compare the images of timed and counting renders).
             let rays: Vec<Ray> = (0..w).map(|x| basis.ray(x, y)).collect();
             let mut hits = Vec::with_capacity(rays.len());
             let mut t_max = Vec::with_capacity(rays.len());

@@ -171,8 +171,8 @@ fn simd_frames_equal_scalar_frames() {
 
 /// The fma kernel rounds differently, so it is compared with the scalar kernel up to rounding:
 /// the same hit or miss on all but a few rays (rays through shared edges and vertices), the
-/// same distance within 1e-4 where both hit (from 1e-4 along the ray), and its own blocked queries equal its one-ray ones
-/// bit for bit (the same operations in the same order).
+/// same distance within 1e-4 where both hit (from 1e-4 along the ray), and its own blocked
+/// queries equal its one-ray ones bit for bit (the same operations in the same order).
 #[test]
 fn fma_kernel_agrees_with_scalar_up_to_rounding() {
     if !simd_available() {

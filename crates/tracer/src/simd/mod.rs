@@ -21,7 +21,7 @@
 //! Tests in `tests/simd.rs` check all of it for both instruction sets.
 //!
 //! Ray blocking: [`MeshAccel::intersect_many`] and [`MeshAccel::occluded_many`] (the renderer's
-//! blocks of rays of every kind in timed renders) walk the triangles in chunks of [`CHUNK`] and
+//! blocks of rays of every kind in timed renders) walk the triangles in chunks ([`CHUNK_MT`] or [`CHUNK`]) and
 //! run every ray of the block over one chunk before the next, so the chunk's arrays stay in L1
 //! while they are reused. Each ray still sees the triangles in index order with its own running
 //! `t_best`, so its closest hit is the one-ray kernel's; a blocked ray skips the later chunks.

@@ -1,6 +1,7 @@
 //! The loops of the SIMD kernel: one ray over the triangles ([`intersect`], [`occluded`]) and a
-//! block of rays over chunks of [`CHUNK`](super::CHUNK) (or [`CHUNK_MT`](super::CHUNK_MT)) triangles ([`intersect_many`], [`occluded_many`]), generic over the lanes,
-//! the predicate, the full test and the statistics sink.
+//! block of rays over chunks of triangles ([`intersect_many`], [`occluded_many`]; the chunk is
+//! [`super::chunk_of`] the full test), generic over the lanes, the predicate, the full test and
+//! the statistics sink.
 //!
 //! Hot-kernel rules for this file: `#[inline(always)]`, no allocation, no `dyn`, `Result`, logging
 //! or locking. Passing lanes are taken in triangle order with the scalar kernel's strict
@@ -105,8 +106,8 @@ pub(super) unsafe fn intersect<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>
     best
 }
 
-/// Rays × triangles in chunks of [`CHUNK`](super::CHUNK) (or [`CHUNK_MT`](super::CHUNK_MT)) triangles: every ray runs over one chunk before the
-/// next chunk is touched.
+/// Rays × triangles in chunks of [`super::chunk_of`] triangles: every ray runs over one chunk
+/// before the next chunk is touched.
 #[inline(always)]
 pub(super) unsafe fn intersect_many<L: Lanes, P: SimdPredicate, T: TriTest>(
     pred: &P,
@@ -208,7 +209,7 @@ pub(super) unsafe fn occluded<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     unsafe { occluded_scan::<L, P, T, S>(pred, tr, ray, 0, tr.len(), t_min, t_max, stats) }
 }
 
-/// Any-hit answers for a block of rays in chunks of [`CHUNK`](super::CHUNK) (or [`CHUNK_MT`](super::CHUNK_MT)) triangles, as
+/// Any-hit answers for a block of rays in chunks of [`super::chunk_of`] triangles, as
 /// [`intersect_many`] does for closest hits: every ray still unblocked runs over one chunk
 /// before the next. Whether a ray is blocked does not depend on the order the triangles are
 /// met in, so each answer is [`occluded`]'s.
