@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""Predicts each brute-force cell's render time at the rates of ../shared/anchors' C kernels and
+sets the prediction beside the measured median (issue 17).
+
+    scripts/predict-at-anchor-rates.py BRUTE_TXT RUN_DIR [RUN_DIR ...]
+
+BRUTE_TXT holds the output of `brute_kernel --kernels mt-avx512,dist-avx512,angle-avx512` for some
+meshes and frame sizes (results/anchors/anchors-17.txt; other lines are ignored). The prediction of a cell is
+
+    cull_tests / rate(predicate) + triangle_tests / rate(mt-avx512)
+
+from the cell's own counters (summary.csv: every ray kind, every predicate evaluation and full
+test) and the C kernels' rates in G tests/s, each the median over the anchor rows at the largest
+frame size in the file. The predicate rate is dist-avx512 for `distance` and for `sphere` (the C
+kernels have no sphere test; its per-triangle work, a cross product and a dot product against a
+centre and a radius, is the distance test's plus one load and one multiply), angle-avx512 (the
+sqrt-free form) for both angle forms. A prediction counts only the tests: no camera rays, shading
+or image writes, so a render cannot meet it exactly. Cells without a brute-force kernel (bvh,
+embree) are listed and left out of the sums.
+"""
+import csv
+import statistics
+import sys
+from pathlib import Path
+
+
+def anchor_rates(path):
+    rows = {}
+    size = None
+    for line in Path(path).read_text().splitlines():
+        if line.startswith("# mesh") and "frame " in line:  # brute_kernel's header (not embree_bench's)
+            size = int(line.split("frame ")[1].split(" =")[0].replace("x", "*").split("*")[0])
+        parts = line.split()
+        if len(parts) > 6 and parts[0] in ("mt-avx512", "dist-avx512", "angle-avx512"):
+            rows.setdefault(size, {}).setdefault(parts[0], []).append(float(parts[6]))
+    big = max(rows)
+    return big, {k: statistics.median(v) * 1e9 for k, v in rows[big].items()}
+
+
+def main():
+    if len(sys.argv) < 3:
+        sys.exit(__doc__)
+    width, rates = anchor_rates(sys.argv[1])
+    print(f"C kernel rates (median over the anchors' meshes at width {width}), G tests/s: "
+          + ", ".join(f"{k} {v / 1e9:.2f}" for k, v in sorted(rates.items())))
+    print("| run | mesh | cell | cull tests | full tests | predicted s | measured median s | ratio |")
+    print("|---|---|---|---:|---:|---:|---:|---:|")
+    pred_sum = meas_sum = 0.0
+    for run in sys.argv[2:]:
+        for r in csv.DictReader(open(Path(run) / "summary.csv")):
+            kind = r["mode_kind"]
+            measured = float(r["time_median_s"])
+            if kind in ("bvh", "embree"):
+                print(f"| {Path(run).name} | {r['mesh']} | {r['mode']} | | | (no C kernel) | {measured:.3f} | |")
+                continue
+            pred_rate = {"distance": "dist-avx512", "sphere": "dist-avx512", "angle": "angle-avx512"}.get(kind)
+            cull, full = int(r["cull_tests"]), int(r["triangle_tests"])
+            predicted = (cull / rates[pred_rate] if pred_rate else 0.0) + full / rates["mt-avx512"]
+            pred_sum += predicted
+            meas_sum += measured
+            print(f"| {Path(run).name} | {r['mesh']} | {r['mode']} | {cull:.3e} | {full:.3e} | {predicted:.3f} "
+                  f"| {measured:.3f} | {measured / predicted:.2f} |")
+    print(f"\nbrute-force cells: measured medians sum to {meas_sum:.2f} s, predictions to {pred_sum:.2f} s: "
+          f"{meas_sum / pred_sum:.2f}x the prediction")
+
+
+if __name__ == "__main__":
+    main()
