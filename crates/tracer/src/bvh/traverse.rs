@@ -53,6 +53,37 @@ fn slab(node: &Node, o: Vec3A, inv: Vec3A, t_min: f32, t_max: f32) -> Option<f32
     (enter <= exit).then_some(enter)
 }
 
+/// The leaf-order triangles `leaf` against the ray, updating the closest hit: the tie rule of the
+/// header (inclusive at the best distance, so an equal `t` can go to the lower file index). One
+/// copy for the binary and the wide traversal.
+#[inline(always)]
+pub(super) fn leaf_closest<T: TriTest, S: Stats>(
+    bvh: &Bvh,
+    tr: &T::Ray,
+    (o, d): (glam::Vec3, glam::Vec3),
+    leaf: std::ops::Range<usize>,
+    t_min: f32,
+    (t_best, best): (&mut f32, &mut Option<TriHit>),
+    stats: &mut S,
+) {
+    for k in leaf {
+        stats.triangle_test();
+        let id = bvh.tri_ids[k];
+        let limit = if best.is_some() { t_best.next_up() } else { *t_best };
+        if let Some((t, u, v)) = T::test(tr, o, d, &bvh.tris, k, bvh.tris.v0(k), t_min, limit) {
+            let better = match *best {
+                None => true,
+                Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
+            };
+            if better {
+                stats.triangle_hit();
+                *t_best = t;
+                *best = Some((t, u, v, id));
+            }
+        }
+    }
+}
+
 impl MeshAccel for Bvh {
     #[inline]
     fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
@@ -84,23 +115,8 @@ impl<T: TriTest> MeshAccel for BvhWith<'_, T> {
             stats.node_visit();
             let n = &bvh.nodes[node];
             if n.count > 0 {
-                for k in n.first as usize..(n.first + n.count) as usize {
-                    stats.triangle_test();
-                    let id = bvh.tri_ids[k];
-                    // Inclusive at the current best distance, so a tie can go to the lower index.
-                    let limit = if best.is_some() { t_best.next_up() } else { t_best };
-                    if let Some((t, u, v)) = T::test(&tr, o, ray.dir, &bvh.tris, k, bvh.tris.v0(k), t_min, limit) {
-                        let better = match best {
-                            None => true,
-                            Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
-                        };
-                        if better {
-                            stats.triangle_hit();
-                            t_best = t;
-                            best = Some((t, u, v, id));
-                        }
-                    }
-                }
+                let leaf = n.first as usize..(n.first + n.count) as usize;
+                leaf_closest::<T, S>(bvh, &tr, (o, ray.dir), leaf, t_min, (&mut t_best, &mut best), stats);
             } else {
                 let (a, b) = (n.first as usize, n.first as usize + 1);
                 let ta = slab(&bvh.nodes[a], oa, inv, t_min, t_best * PRUNE_SLACK);

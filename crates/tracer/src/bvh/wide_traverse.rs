@@ -16,7 +16,7 @@
 //! is never entered; a NaN plane distance (origin exactly on a plane the ray is parallel to) is
 //! ignored by `max`/`min` (the running bound is the second operand), which only keeps more boxes.
 
-use super::traverse::{EXIT_SCALE, PRUNE_SLACK};
+use super::traverse::{EXIT_SCALE, PRUNE_SLACK, leaf_closest};
 use super::wide::{WIDTH, WideNode};
 use super::{Bvh, MAX_DEPTH};
 use crate::brute::{MeshAccel, TriHit};
@@ -283,23 +283,8 @@ unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
                 break;
             }
             stats.node_visit();
-            for k in e.r as usize..(e.r + e.n) as usize {
-                stats.triangle_test();
-                let id = bvh.tri_ids[k];
-                // Inclusive at the current best distance, so a tie can go to the lower index.
-                let limit = if best.is_some() { t_best.next_up() } else { t_best };
-                if let Some((t, u, v)) = T::test(&tr, o, d, &bvh.tris, k, bvh.tris.v0(k), t_min, limit) {
-                    let better = match best {
-                        None => true,
-                        Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
-                    };
-                    if better {
-                        stats.triangle_hit();
-                        t_best = t;
-                        best = Some((t, u, v, id));
-                    }
-                }
-            }
+            let leaf = e.r as usize..(e.r + e.n) as usize;
+            leaf_closest::<T, S>(bvh, &tr, (o, d), leaf, t_min, (&mut t_best, &mut best), stats);
         }
     }
 }
