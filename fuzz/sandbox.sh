@@ -7,6 +7,13 @@
 # unprivileged user namespaces. Usage: fuzz/sandbox.sh COMMAND [ARGS...]
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+case "$here/" in
+  /tmp/*)
+    # The sandbox mounts a fresh /tmp, which would hide this checkout (its corpus and binaries).
+    echo "sandbox.sh: the checkout lies under /tmp ($here), which the sandbox replaces; clone it elsewhere" >&2
+    exit 2
+    ;;
+esac
 if [ "${CULLBENCH_FUZZ_SANDBOX:-}" != inside ]; then
   mkdir -p "$here/corpus" "$here/artifacts"
   if [ "$(id -u)" = 0 ]; then
