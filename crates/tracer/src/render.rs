@@ -4,7 +4,9 @@
 //! with a hard shadow ray, mirror reflection, refraction with total internal reflection, recursion
 //! up to `scene.max_depth` (at most [`MAX_DEPTH`]), and at most [`MAX_SECONDARY_RAYS`]
 //! reflection and refraction rays per primary ray. Every ray kind goes through the same scene
-//! queries, and so through the same mesh kernel.
+//! queries, and so through the same mesh kernel. Counting renders recurse here; timed renders
+//! trace each row breadth first with the same helpers (`render/wavefront.rs`), so that every ray
+//! kind meets the mesh in blocks, and draw the same picture.
 //!
 //! The frame is rendered in parallel over rows with rayon; each pixel depends only on its own rays,
 //! and counters are summed per row in row order, so images and counters are identical for any
@@ -85,32 +87,37 @@ impl Renderer {
 
     fn run<A: MeshAccel>(&self, scene: &Scene, mesh: &Mesh, accel: &A, count: bool) -> Frame {
         let tracer = Tracer { scene, mesh, accel };
-        if count { self.frame::<A, Counters>(&tracer, true) } else { self.frame::<A, NoStats>(&tracer, false) }
+        if count { self.frame_counted(&tracer) } else { self.frame_timed(&tracer) }
     }
 
-    fn frame<A: MeshAccel, S: Stats + Default + Send>(&self, tracer: &Tracer<'_, A>, count: bool) -> Frame {
+    /// A timed render: rows written in place, each worker reusing its buffers (`wavefront.rs`).
+    fn frame_timed<A: MeshAccel>(&self, tracer: &Tracer<'_, A>) -> Frame {
         let cam = tracer.scene.camera;
         let (w, h) = (cam.width, cam.height);
         let basis = cam.basis();
-        if !count && tracer.scene.max_depth.min(MAX_DEPTH) <= wavefront::MAX_WAVE_DEPTH {
-            // Timed renders: rows written in place, each worker reusing its buffers (`wavefront.rs`).
-            let n = (w * h) as usize;
-            let (mut rgb, mut primary_ids) = (vec![0u8; 3 * n], vec![0u32; n]);
-            self.pool.install(|| {
-                let rows = rgb.par_chunks_mut(3 * w as usize).zip(primary_ids.par_chunks_mut(w as usize));
-                rows.enumerate().for_each_init(wavefront::Wave::default, |wave, (y, (rgb, ids))| {
-                    tracer.row_wavefront(wave, &basis, y as u32, rgb, ids)
-                });
+        let n = (w * h) as usize;
+        let (mut rgb, mut primary_ids) = (vec![0u8; 3 * n], vec![0u32; n]);
+        self.pool.install(|| {
+            let rows = rgb.par_chunks_mut(3 * w as usize).zip(primary_ids.par_chunks_mut(w as usize));
+            rows.enumerate().for_each_init(wavefront::Wave::default, |wave, (y, (rgb, ids))| {
+                tracer.row_wavefront(wave, &basis, y as u32, rgb, ids)
             });
-            let (counters, triangle_tests_per_pixel) = (None, None);
-            return Frame { width: w, height: h, rgb, primary_ids, counters, triangle_tests_per_pixel };
-        }
-        let rows: Vec<Row<S>> =
-            self.pool.install(|| (0..h).into_par_iter().map(|y| tracer.row(&basis, y, w, count)).collect());
+        });
+        let (counters, triangle_tests_per_pixel) = (None, None);
+        Frame { width: w, height: h, rgb, primary_ids, counters, triangle_tests_per_pixel }
+    }
+
+    /// A counting render: every ray traced recursively with exact counters, summed per row in row
+    /// order.
+    fn frame_counted<A: MeshAccel>(&self, tracer: &Tracer<'_, A>) -> Frame {
+        let cam = tracer.scene.camera;
+        let (w, h) = (cam.width, cam.height);
+        let basis = cam.basis();
+        let rows: Vec<Row> = self.pool.install(|| (0..h).into_par_iter().map(|y| tracer.row(&basis, y, w)).collect());
         let n = (w * h) as usize;
         let mut rgb = Vec::with_capacity(3 * n);
         let mut primary_ids = Vec::with_capacity(n);
-        let mut per_pixel = Vec::with_capacity(if count { n } else { 0 });
+        let mut per_pixel = Vec::with_capacity(n);
         let mut total = Counters::default();
         for row in rows {
             rgb.extend_from_slice(&row.rgb);
@@ -123,18 +130,17 @@ impl Renderer {
             height: h,
             rgb,
             primary_ids,
-            counters: count.then_some(total),
-            triangle_tests_per_pixel: count.then_some(per_pixel),
+            counters: Some(total),
+            triangle_tests_per_pixel: Some(per_pixel),
         }
     }
 }
 
-struct Row<S> {
+struct Row {
     rgb: Vec<u8>,
     ids: Vec<u32>,
     tests: Vec<u32>,
     counters: Counters,
-    _stats: std::marker::PhantomData<S>,
 }
 
 /// Converts a linear colour in [0, 1] to RGB8 (clamped, rounded; no gamma, so the bytes depend
@@ -174,44 +180,21 @@ fn reflect(d: Vec3, n: Vec3) -> Vec3 {
 }
 
 impl<A: MeshAccel> Tracer<'_, A> {
-    fn row<S: Stats + Default>(&self, basis: &CameraBasis, y: u32, w: u32, count: bool) -> Row<S> {
-        let mut stats = S::default();
+    /// Row `y` of a counting render.
+    fn row(&self, basis: &CameraBasis, y: u32, w: u32) -> Row {
+        let mut stats = Counters::default();
         let mut rgb = Vec::with_capacity(3 * w as usize);
         let mut ids = Vec::with_capacity(w as usize);
-        let mut tests = Vec::with_capacity(if count { w as usize } else { 0 });
-        if count {
-            for x in 0..w {
-                let before = stats.triangle_tests_so_far();
-                let ray = basis.ray(x, y);
-                let (c, id) = self.trace_primary(&ray, &mut stats);
-                rgb.extend_from_slice(&to_rgb8(c));
-                ids.push(id);
-                tests.push((stats.triangle_tests_so_far() - before).min(u32::MAX as u64) as u32);
-            }
-        } else {
-            // Timed renders deeper than the wavefront serves: the row's primary rays meet the mesh
-            // as one block (`MeshAccel::intersect_many`), then each pixel is shaded recursively.
-            // Every hit is the one `trace_primary` finds (tests/render.rs and tests/limits.rs
-            // compare the images of timed and counting renders).
-            let rays: Vec<Ray> = (0..w).map(|x| basis.ray(x, y)).collect();
-            let mut hits = Vec::with_capacity(rays.len());
-            let mut t_max = Vec::with_capacity(rays.len());
-            for ray in &rays {
-                stats.ray(RayKind::Primary);
-                let hit = self.intersect_objects(ray, f32::INFINITY, &mut stats);
-                t_max.push(hit.map_or(f32::INFINITY, |h| h.t));
-                hits.push(hit);
-            }
-            let mut mesh_hits = vec![None; rays.len()];
-            self.accel.intersect_many(&rays, 0.0, &t_max, &mut mesh_hits);
-            for ((ray, hit), mesh_hit) in rays.iter().zip(hits).zip(mesh_hits) {
-                let (c, id) = self.shade_primary(ray, with_mesh_hit(hit, mesh_hit), &mut stats);
-                rgb.extend_from_slice(&to_rgb8(c));
-                ids.push(id);
-            }
+        let mut tests = Vec::with_capacity(w as usize);
+        for x in 0..w {
+            let before = stats.triangle_tests_so_far();
+            let ray = basis.ray(x, y);
+            let (c, id) = self.trace_primary(&ray, &mut stats);
+            rgb.extend_from_slice(&to_rgb8(c));
+            ids.push(id);
+            tests.push((stats.triangle_tests_so_far() - before).min(u32::MAX as u64) as u32);
         }
-        let counters = stats.into_counters();
-        Row { rgb, ids, tests, counters, _stats: std::marker::PhantomData }
+        Row { rgb, ids, tests, counters: stats }
     }
 
     fn trace_primary<S: Stats>(&self, ray: &Ray, stats: &mut S) -> (Vec3, u32) {

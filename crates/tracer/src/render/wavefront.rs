@@ -14,7 +14,8 @@
 //! The recursive path spends a per-primary budget of [`MAX_SECONDARY_RAYS`] depth first; breadth
 //! first would spend it in another order. The budget cannot bind at depth [`MAX_WAVE_DEPTH`] or
 //! less (a full tree has `2^(d+1) - 2` secondary rays, 2,046 at depth 10), so this path serves
-//! those depths and the renderer keeps the recursive path for deeper scenes.
+//! those depths; deeper scenes get their primary rays as one block and are then shaded
+//! recursively, pixel by pixel.
 //!
 //! No allocation per ray: each worker keeps its buffers ([`Wave`]) from row to row.
 
@@ -107,10 +108,20 @@ impl<A: MeshAccel> Tracer<'_, A> {
     pub(super) fn row_wavefront(&self, wave: &mut Wave, basis: &CameraBasis, y: u32, rgb: &mut [u8], ids: &mut [u32]) {
         let scene = self.scene;
         let max_depth = scene.max_depth.min(MAX_DEPTH);
-        debug_assert!(max_depth <= MAX_WAVE_DEPTH);
         let w = ids.len();
         let Wave { tree, sc } = wave;
         tree.start(w, |x| basis.ray(x as u32, y));
+        if max_depth > MAX_WAVE_DEPTH {
+            // Deeper than breadth first serves (see the header): the primary rays as one block,
+            // then each pixel shaded recursively, as a counting render shades it.
+            self.closest_hits(tree, 0..w, sc);
+            for x in 0..w {
+                let (c, id) = self.shade_primary(&tree.rays[x], tree.hits[x], &mut NoStats);
+                rgb[3 * x..3 * x + 3].copy_from_slice(&to_rgb8(c));
+                ids[x] = id;
+            }
+            return;
+        }
         let mut level = 0..tree.rays.len();
         let mut depth = 0;
         while !level.is_empty() {
@@ -178,16 +189,10 @@ impl<A: MeshAccel> Tracer<'_, A> {
     /// block within each ray's nearest object.
     fn closest_hits(&self, tree: &mut Tree, level: std::ops::Range<usize>, sc: &mut Scratch) {
         sc.t_max.clear();
-        if self.scene.spheres.is_empty() && self.scene.planes.is_empty() {
-            // Only the mesh (the anchors' scene): nothing nearer to find first.
-            tree.hits[level.clone()].fill(None);
-            sc.t_max.resize(level.len(), f32::INFINITY);
-        } else {
-            for i in level.clone() {
-                let hit = self.intersect_objects(&tree.rays[i], f32::INFINITY, &mut NoStats);
-                tree.hits[i] = hit;
-                sc.t_max.push(hit.map_or(f32::INFINITY, |h| h.t));
-            }
+        for i in level.clone() {
+            let hit = self.intersect_objects(&tree.rays[i], f32::INFINITY, &mut NoStats);
+            tree.hits[i] = hit;
+            sc.t_max.push(hit.map_or(f32::INFINITY, |h| h.t));
         }
         sc.mesh_hits.clear();
         sc.mesh_hits.resize(level.len(), None);
