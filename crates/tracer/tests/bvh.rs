@@ -46,6 +46,31 @@ fn check_wide(bvh: &Bvh, ray: &Ray, t_max: f32, hit: Option<(f32, f32, f32, u32)
     }
 }
 
+/// The blocked queries of the wide traversal (one entry point per block, as timed renders call
+/// them) must give each ray's one-ray answer, on each instruction set.
+fn check_wide_many(bvh: &Bvh, rays: &[Ray], t_max: &[f32], hits: &[Option<(f32, f32, f32, u32)>], occ: &[bool]) {
+    fn blocked<A: MeshAccel>(
+        a: &A,
+        rays: &[Ray],
+        t_max: &[f32],
+        hits: &[Option<(f32, f32, f32, u32)>],
+        occ: &[bool],
+        isa: &str,
+    ) {
+        let (mut h, mut o) = (vec![None; rays.len()], vec![false; rays.len()]);
+        a.intersect_many(rays, 0.0, t_max, &mut h);
+        a.occluded_many(rays, 0.0, t_max, &mut o);
+        for k in 0..rays.len() {
+            assert_eq!(hit_bits(hits[k]), hit_bits(h[k]), "wide {isa} intersect_many, ray {k}");
+            assert_eq!(occ[k], o[k], "wide {isa} occluded_many, ray {k}");
+        }
+    }
+    blocked(&WideBvhWith::new(bvh, MollerTrumbore, Scalar8).unwrap(), rays, t_max, hits, occ, "scalar");
+    if Avx2x8::available() {
+        blocked(&WideBvhWith::new(bvh, MollerTrumbore, Avx2x8).unwrap(), rays, t_max, hits, occ, "avx2");
+    }
+}
+
 /// Compares every ray; returns (hits, occluded). Exact agreement is required except on grazing
 /// rays (see src/bvh/traverse.rs), where a different triangle at nearly the same distance may win;
 /// those are counted and must stay rare.
@@ -57,6 +82,7 @@ fn check(mesh: &Mesh, rays: usize, seed: u64) -> (usize, usize) {
     let (centre, size) = centre_and_size(mesh);
     let mut rng = SplitMix64::new(seed);
     let (mut hits, mut occluded, mut grazing_mismatches) = (0, 0, 0);
+    let (mut all_rays, mut all_t_max, mut all_hits, mut all_occ) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for k in 0..rays {
         let tri = mesh.triangle(random_triangle(&mut rng, mesh));
         let ray = match k % 4 {
@@ -94,9 +120,14 @@ fn check(mesh: &Mesh, rays: usize, seed: u64) -> (usize, usize) {
         let oa = brute.occluded(&ray, 0.0, t_max, &mut NoStats);
         assert_eq!(oa, bvh.occluded(&ray, 0.0, t_max, &mut NoStats), "occluded, ray {k}");
         check_wide(&bvh, &ray, t_max, b, oa, k);
+        all_rays.push(ray);
+        all_t_max.push(t_max);
+        all_hits.push(b);
+        all_occ.push(oa);
         hits += a.is_some() as usize;
         occluded += oa as usize;
     }
+    check_wide_many(&bvh, &all_rays, &all_t_max, &all_hits, &all_occ);
     eprintln!("{}: {grazing_mismatches} grazing mismatches in {rays} rays", mesh.name);
     assert!(grazing_mismatches * 10_000 <= rays, "{grazing_mismatches} grazing mismatches in {rays} rays");
     (hits, occluded)

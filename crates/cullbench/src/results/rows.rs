@@ -128,6 +128,11 @@ pub struct SummaryRow {
     /// +-2.1 %); empty for a reference cell and in runs made before it existed.
     #[serde(default)]
     pub precision_reached: Option<f64>,
+    /// The first preparation of the cell's mesh (cold); `preprocess_s` is the median of
+    /// `repetitions` more (warm). Empty in runs made before it existed, whose `preprocess_s` was
+    /// the cold one.
+    #[serde(default)]
+    pub preprocess_cold_s: Option<f64>,
 }
 
 /// The work counters a cell records: one list, from which the conversions to and from the tracer's
@@ -301,6 +306,7 @@ impl SummaryRow {
         ] {
             check_time(name, t)?;
         }
+        self.preprocess_cold_s.map_or(Ok(()), |t| check_time("preprocess_cold_s", t))?;
         self.paper_time_s.map_or(Ok(()), |t| check_time("paper_time_s", t))?;
         for (name, r) in [
             ("ratio_vs_ref", self.ratio_vs_ref),

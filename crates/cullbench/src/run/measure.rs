@@ -72,10 +72,20 @@ fn precise_enough(g: &Group, samples: &[Vec<f64>], control: &[f64], target: f64)
     cells_ok && relative_half_width(&samples[0], control) <= target
 }
 
-/// Each cell's prepared mesh with its pre-processing time in seconds.
-type Preps = Vec<(PreparedMesh, f64)>;
+/// A cell's pre-processing times in seconds: the first preparation (cold: fresh pages, the
+/// thread pool waking) and the median of `repetitions` more, each built and dropped (warm, as
+/// Embree's anchor times its builds: the median of repeated builds).
+#[derive(Clone, Copy, Debug)]
+pub struct PrepTimes {
+    pub cold_s: f64,
+    pub median_s: f64,
+}
 
-/// Pre-processing (timed on its own) and the counting render of every cell.
+/// Each cell's prepared mesh with its pre-processing times.
+type Preps = Vec<(PreparedMesh, PrepTimes)>;
+
+/// Pre-processing (timed on its own, once cold and `repetitions` times warm) and the counting
+/// render of every cell.
 fn prepare_and_count(g: &Group) -> Result<(Preps, Vec<Frame>)> {
     let (exp, plan) = (g.exp, g.plan);
     g.progress.msg(format!(
@@ -88,15 +98,26 @@ fn prepare_and_count(g: &Group) -> Result<(Preps, Vec<Frame>)> {
     let mut counted = Vec::new();
     for (k, (mode, kernel)) in plan.cells.iter().enumerate() {
         g.progress.detail(format!("{} {}: counting pass", g.slug, plan.labels[k]));
+        let prepare = || -> Result<PreparedMesh> {
+            let mut prep = PreparedMesh::with_options(g.mesh, *mode, *kernel, g.condition.triangle_test)
+                .map_err(anyhow::Error::msg)?;
+            if let (true, Some(isa)) = (kernel.is_simd(), exp.simd_isa) {
+                prep.set_simd_isa(isa).map_err(anyhow::Error::msg)?;
+            }
+            Ok(prep)
+        };
         let t0 = Instant::now();
-        let mut prep = PreparedMesh::with_options(g.mesh, *mode, *kernel, g.condition.triangle_test)
-            .map_err(anyhow::Error::msg)?;
-        if let (true, Some(isa)) = (kernel.is_simd(), exp.simd_isa) {
-            prep.set_simd_isa(isa).map_err(anyhow::Error::msg)?;
-        }
-        let pre_s = t0.elapsed().as_secs_f64();
+        let prep = prepare()?;
+        let cold_s = t0.elapsed().as_secs_f64();
         counted.push(g.renderer.render(g.scene, g.mesh, &prep, true));
-        preps.push((prep, pre_s));
+        let mut warm = Vec::with_capacity(exp.repetitions as usize);
+        for _ in 0..exp.repetitions {
+            let t0 = Instant::now();
+            drop(std::hint::black_box(prepare()?));
+            warm.push(t0.elapsed().as_secs_f64());
+        }
+        let median_s = if warm.is_empty() { cold_s } else { median(&warm) };
+        preps.push((prep, PrepTimes { cold_s, median_s }));
         g.progress.inc();
     }
     Ok((preps, counted))

@@ -91,7 +91,10 @@ impl Prim {
 }
 
 /// Subtrees with at least this many triangles build their two children on two rayon tasks.
-const PAR_MIN: usize = 2048;
+/// Measured (warm builds, median of 21, interleaved runs of both binaries, 2 threads): 512
+/// against 2,048 took the 1,692-triangle sphere from 0.46-0.62 ms to 0.37-0.38 ms; 3,966 and
+/// 11,002 triangles, already split in parallel at the top, did not change beyond the noise.
+const PAR_MIN: usize = 512;
 /// Nodes with at least this many triangles bin them on rayon tasks, in chunks of `BIN_CHUNK`.
 const PAR_BIN_MIN: usize = 1 << 16;
 const BIN_CHUNK: usize = 1 << 14;

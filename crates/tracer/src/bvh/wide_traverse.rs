@@ -20,7 +20,7 @@ use super::traverse::{EXIT_SCALE, PRUNE_SLACK, leaf_closest};
 use super::wide::{WIDTH, WideNode};
 use super::{Bvh, MAX_DEPTH};
 use crate::brute::{MeshAccel, TriHit};
-use crate::counters::Stats;
+use crate::counters::{NoStats, Stats};
 use crate::ray::Ray;
 use crate::triangle::TriTest;
 use std::mem::MaybeUninit;
@@ -59,6 +59,37 @@ pub unsafe trait WideIsa: Copy + Default + Send + Sync + 'static {
     /// # Safety
     /// As [`WideIsa::prepare`].
     unsafe fn occluded<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> bool;
+    /// [`WideIsa::intersect`] for each ray of a block, uncounted, in one entry point (no call and
+    /// no return through memory per ray).
+    /// # Safety
+    /// As [`WideIsa::prepare`].
+    unsafe fn intersect_many<T: TriTest>(b: &Bvh, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [Option<TriHit>]);
+    /// [`WideIsa::occluded`] for each ray of a block, uncounted, in one entry point.
+    /// # Safety
+    /// As [`WideIsa::prepare`].
+    unsafe fn occluded_many<T: TriTest>(b: &Bvh, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]);
+}
+
+/// Closest hits of a block of rays, one after another, inlined into the caller's entry point.
+#[inline(always)]
+unsafe fn closest_many<I: WideIsa, T: TriTest>(
+    b: &Bvh,
+    rays: &[Ray],
+    t_min: f32,
+    t_max: &[f32],
+    out: &mut [Option<TriHit>],
+) {
+    for ((ray, &tm), o) in rays.iter().zip(t_max).zip(out.iter_mut()) {
+        *o = unsafe { closest::<I, T, NoStats>(b, ray, t_min, tm, &mut NoStats) };
+    }
+}
+
+/// Any-hit answers of a block of rays, one after another, inlined into the caller's entry point.
+#[inline(always)]
+unsafe fn any_many<I: WideIsa, T: TriTest>(b: &Bvh, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]) {
+    for ((ray, &tm), o) in rays.iter().zip(t_max).zip(out.iter_mut()) {
+        *o = unsafe { any::<I, T, NoStats>(b, ray, t_min, tm, &mut NoStats) };
+    }
 }
 
 /// The 8 boxes one at a time (any CPU).
@@ -115,6 +146,12 @@ unsafe impl WideIsa for Scalar8 {
     }
     unsafe fn occluded<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> bool {
         unsafe { any::<Self, T, S>(b, ray, t_min, t_max, s) }
+    }
+    unsafe fn intersect_many<T: TriTest>(b: &Bvh, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [Option<TriHit>]) {
+        unsafe { closest_many::<Self, T>(b, rays, t_min, t_max, out) }
+    }
+    unsafe fn occluded_many<T: TriTest>(b: &Bvh, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]) {
+        unsafe { any_many::<Self, T>(b, rays, t_min, t_max, out) }
     }
 }
 
@@ -195,6 +232,26 @@ mod avx2 {
             }
             unsafe { entry::<T, S>(b, ray, t_min, t_max, s) }
         }
+        unsafe fn intersect_many<T: TriTest>(
+            b: &Bvh,
+            rays: &[Ray],
+            t_min: f32,
+            t_max: &[f32],
+            out: &mut [Option<TriHit>],
+        ) {
+            #[target_feature(enable = "avx2")]
+            unsafe fn entry<T: TriTest>(b: &Bvh, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [Option<TriHit>]) {
+                unsafe { closest_many::<Avx2x8, T>(b, rays, t_min, t_max, out) }
+            }
+            unsafe { entry::<T>(b, rays, t_min, t_max, out) }
+        }
+        unsafe fn occluded_many<T: TriTest>(b: &Bvh, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]) {
+            #[target_feature(enable = "avx2")]
+            unsafe fn entry<T: TriTest>(b: &Bvh, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]) {
+                unsafe { any_many::<Avx2x8, T>(b, rays, t_min, t_max, out) }
+            }
+            unsafe { entry::<T>(b, rays, t_min, t_max, out) }
+        }
     }
 }
 
@@ -223,6 +280,16 @@ impl<T: TriTest, I: WideIsa> MeshAccel for WideBvhWith<'_, T, I> {
     fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
         // SAFETY: as above.
         unsafe { I::occluded::<T, S>(self.bvh, ray, t_min, t_max, stats) }
+    }
+    fn intersect_many(&self, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [Option<TriHit>]) {
+        assert!(rays.len() == t_max.len() && rays.len() == out.len(), "intersect_many: slices of different lengths");
+        // SAFETY: as above.
+        unsafe { I::intersect_many::<T>(self.bvh, rays, t_min, t_max, out) }
+    }
+    fn occluded_many(&self, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]) {
+        assert!(rays.len() == t_max.len() && rays.len() == out.len(), "occluded_many: slices of different lengths");
+        // SAFETY: as above.
+        unsafe { I::occluded_many::<T>(self.bvh, rays, t_min, t_max, out) }
     }
 }
 
