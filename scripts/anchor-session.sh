@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# One measurement session against ../shared/anchors (issue 17): ROUNDS rounds, each running the C
+# anchors and then the cullbench experiments of the same workload right after them, so that every
+# cullbench figure has a reference measured minutes before it on the same machine. The rounds
+# give the spread: scripts/anchor-ratios.py OUT prints each ratio as the median over the rounds
+# with its min-max.
+#
+#   scripts/anchor-session.sh OUT [ROUNDS]        (ROUNDS defaults to 3)
+#
+# Environment: ANCHORS, the folder of the built anchors (default /tmp/cullbench-anchors; build
+# them with ../shared/anchors/build.sh); CULLBENCH, the binary, built with `--features embree`
+# for the Embree experiment (default target/release/cullbench). Run it with nothing else on the
+# machine: a compile or a helper beside it moves every figure.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out="${1:?usage: scripts/anchor-session.sh OUT [ROUNDS]}"
+rounds="${2:-3}"
+anchors="${ANCHORS:-/tmp/cullbench-anchors}"
+cb="${CULLBENCH:-target/release/cullbench}"
+for b in "$anchors/brute_kernel" "$anchors/embree_bench" "$cb"; do
+  [ -x "$b" ] || { echo "anchor-session: $b is missing (see the header of $0)" >&2; exit 2; }
+done
+if [ -e "$out" ]; then
+  echo "anchor-session: $out exists; give a new folder" >&2
+  exit 2
+fi
+mkdir -p "$out"
+{
+  echo "commit $(git rev-parse HEAD)"
+  "$cb" --version && echo "cpu: $(grep -m1 "model name" /proc/cpuinfo)"
+  echo "anchors $anchors"
+  date -u
+} > "$out/session.txt"
+for r in $(seq 1 "$rounds"); do
+  d="$out/r$r"
+  mkdir -p "$d"
+  {
+    date -u
+    for wh in "320 240" "640 480"; do
+      set -- $wh
+      for n in 1692 3966 11002; do
+        "$anchors/brute_kernel" --sphere "$n" --w "$1" --h "$2" --reps 5 --threads 2 \
+          --kernels mt-avx512,dist-avx512,angle-avx512
+      done
+    done
+  } > "$d/brute.txt" 2>&1
+  "$cb" run experiments/anchor-kernels-320.toml --out "$d/kernels-320" >>"$d/progress.log" 2>&1
+  "$cb" run experiments/anchor-kernels-640.toml --out "$d/kernels-640" >>"$d/progress.log" 2>&1
+  {
+    date -u
+    for n in 1692 3966 11002 100000 1000000; do
+      "$anchors/embree_bench" --sphere "$n" --w 640 --h 480 --reps 5 --threads 2 --quality medium --modes 1
+    done
+  } > "$d/embree.txt" 2>&1
+  "$cb" run experiments/anchor-bvh.toml --out "$d/bvh" >>"$d/progress.log" 2>&1
+  "$cb" run experiments/anchor-embree.toml --out "$d/embree" >>"$d/progress.log" 2>&1
+  echo "round $r done $(date -u)" >> "$out/session.txt"
+done
+date -u >> "$out/session.txt"
