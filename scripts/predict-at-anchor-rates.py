@@ -2,9 +2,9 @@
 """Predicts each brute-force cell's render time at the rates of ../shared/anchors' C kernels and
 sets the prediction beside the measured median (issue 17).
 
-    scripts/predict-at-anchor-rates.py BRUTE_TXT RUN_DIR [RUN_DIR ...]
+    scripts/predict-at-anchor-rates.py BRUTE_TXT [BRUTE_TXT ...] RUN_DIR [RUN_DIR ...]
 
-BRUTE_TXT holds the output of `brute_kernel --kernels mt-avx512,dist-avx512,angle-avx512` for some
+(the files are anchor outputs, the folders runs). Each BRUTE_TXT holds the output of `brute_kernel --kernels mt-avx512,dist-avx512,angle-avx512` for some
 meshes and frame sizes (results/anchors/anchors-17.txt; other lines are ignored). The prediction of a cell is
 
     cull_tests / rate(predicate) + triangle_tests / rate(mt-avx512)
@@ -24,10 +24,10 @@ import sys
 from pathlib import Path
 
 
-def anchor_rates(path):
+def anchor_rates(paths):
     rows = {}
     size = None
-    for line in Path(path).read_text().splitlines():
+    for line in (l for p in paths for l in Path(p).read_text().splitlines()):
         if line.startswith("# mesh") and "frame " in line:  # brute_kernel's header (not embree_bench's)
             size = int(line.split("frame ")[1].split(" =")[0].replace("x", "*").split("*")[0])
         parts = line.split()
@@ -40,13 +40,17 @@ def anchor_rates(path):
 def main():
     if len(sys.argv) < 3:
         sys.exit(__doc__)
-    width, rates = anchor_rates(sys.argv[1])
+    brute = [a for a in sys.argv[1:] if Path(a).is_file()]
+    runs = [a for a in sys.argv[1:] if Path(a).is_dir()]
+    if not brute or not runs:
+        sys.exit(__doc__)
+    width, rates = anchor_rates(brute)
     print(f"C kernel rates (median over the anchors' meshes at width {width}), G tests/s: "
           + ", ".join(f"{k} {v / 1e9:.2f}" for k, v in sorted(rates.items())))
     print("| run | mesh | cell | cull tests | full tests | predicted s | measured median s | ratio |")
     print("|---|---|---|---:|---:|---:|---:|---:|")
     pred_sum = meas_sum = 0.0
-    for run in sys.argv[2:]:
+    for run in runs:
         for r in csv.DictReader(open(Path(run) / "summary.csv")):
             kind = r["mode_kind"]
             measured = float(r["time_median_s"])

@@ -126,8 +126,20 @@ fn committed_runs_are_current_and_indexed() {
         assert!(index.contains(&format!("`{top}/")), "results/README.md does not name {top}/");
         by_file.entry(file).or_default().push(m.clone());
     }
+    // A measurement session in rounds (`anchors/rounds-<commit>/r1`, `r2`, ...; scripts/anchor-session.sh)
+    // runs each experiment once per round by design: its rounds count as one run.
+    let session = |m: &PathBuf| -> PathBuf {
+        let s = m.to_string_lossy();
+        match s.find("/rounds-") {
+            Some(i) => PathBuf::from(&s[..i + s[i + 1..].find('/').map_or(s.len() - i, |j| j + 1)]),
+            None => m.clone(),
+        }
+    };
     for (file, runs) in by_file {
-        let runs: Vec<_> = runs.iter().filter(|m| !m.to_string_lossy().contains("/baseline/")).collect();
+        let mut runs: Vec<_> =
+            runs.iter().filter(|m| !m.to_string_lossy().contains("/baseline/")).map(session).collect();
+        runs.sort();
+        runs.dedup();
         assert!(runs.len() <= 1, "{file} has {} committed runs (superseded ones go): {runs:?}", runs.len());
     }
 }
