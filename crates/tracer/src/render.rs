@@ -67,6 +67,13 @@ impl Renderer {
         self.pool.current_num_threads()
     }
 
+    /// Runs `f` in the renderer's thread pool: what `f` parallelises with rayon (the BVH build in
+    /// [`PreparedMesh`]'s preparation) then uses the renderer's threads, and no second pool
+    /// competes with them for the cores.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        self.pool.install(f)
+    }
+
     /// Renders `scene` with `mesh` under the prepared mode. With `count`, the render also returns
     /// exact counters (a counting render is slower; time renders with `count = false`).
     pub fn render(&self, scene: &Scene, mesh: &Mesh, prep: &PreparedMesh, count: bool) -> Frame {

@@ -110,7 +110,9 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
     let t0 = Instant::now();
     let kernel = Kernel::from(a.kernel);
     let test = TriangleTest::from(a.triangle_test);
-    let mut prep = PreparedMesh::with_options(&mesh, mode, kernel, test)
+    // In the renderer's pool, as the runner prepares (`run/measure.rs`).
+    let mut prep = renderer
+        .install(|| PreparedMesh::with_options(&mesh, mode, kernel, test))
         .map_err(|e| anyhow::anyhow!("--mode {} --kernel {}: {e}", mode.name(), kernel.name()))?;
     if let Some(isa) = Option::<SimdIsa>::from(a.simd_isa) {
         prep.set_simd_isa(isa).map_err(|e| anyhow::anyhow!("--simd-isa {}: {e}", isa.name()))?;

@@ -98,13 +98,18 @@ fn prepare_and_count(g: &Group) -> Result<(Preps, Vec<Frame>)> {
     let mut counted = Vec::new();
     for (k, (mode, kernel)) in plan.cells.iter().enumerate() {
         g.progress.detail(format!("{} {}: counting pass", g.slug, plan.labels[k]));
+        // In the renderer's pool: the parallel BVH build then runs on the experiment's threads,
+        // as Embree's anchor builds on its `threads=T`; from the global pool its threads competed
+        // with the renderer's, still spinning after the counting render.
         let prepare = || -> Result<PreparedMesh> {
-            let mut prep = PreparedMesh::with_options(g.mesh, *mode, *kernel, g.condition.triangle_test)
-                .map_err(anyhow::Error::msg)?;
-            if let (true, Some(isa)) = (kernel.is_simd(), exp.simd_isa) {
-                prep.set_simd_isa(isa).map_err(anyhow::Error::msg)?;
-            }
-            Ok(prep)
+            g.renderer.install(|| {
+                let mut prep = PreparedMesh::with_options(g.mesh, *mode, *kernel, g.condition.triangle_test)
+                    .map_err(anyhow::Error::msg)?;
+                if let (true, Some(isa)) = (kernel.is_simd(), exp.simd_isa) {
+                    prep.set_simd_isa(isa).map_err(anyhow::Error::msg)?;
+                }
+                Ok(prep)
+            })
         };
         let t0 = Instant::now();
         let prep = prepare()?;
