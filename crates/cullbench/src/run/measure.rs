@@ -73,8 +73,9 @@ fn precise_enough(g: &Group, samples: &[Vec<f64>], control: &[f64], target: f64)
 }
 
 /// A cell's pre-processing times in seconds: the first preparation (cold: fresh pages, the
-/// thread pool waking) and the median of `repetitions` more, each built and dropped (warm, as
-/// Embree's anchor times its builds: the median of repeated builds).
+/// thread pool waking) and the median of `repetitions` more, each built, timed and then dropped
+/// (warm, as Embree's anchor times its builds: the median of repeated builds, the release not
+/// timed).
 #[derive(Clone, Copy, Debug)]
 pub struct PrepTimes {
     pub cold_s: f64,
@@ -118,8 +119,10 @@ fn prepare_and_count(g: &Group) -> Result<(Preps, Vec<Frame>)> {
         let mut warm = Vec::with_capacity(exp.repetitions as usize);
         for _ in 0..exp.repetitions {
             let t0 = Instant::now();
-            drop(std::hint::black_box(prepare()?));
+            let again = std::hint::black_box(prepare()?);
             warm.push(t0.elapsed().as_secs_f64());
+            // Freed outside the timing, as the anchor stops its clock at the commit.
+            drop(again);
         }
         let median_s = if warm.is_empty() { cold_s } else { median(&warm) };
         preps.push((prep, PrepTimes { cold_s, median_s }));

@@ -4,7 +4,8 @@
 //! Hot-kernel rules for this file: no allocation, no `dyn`, no `Result`, no logging or locking per
 //! ray; the stack is a fixed array of [`STACK`] entries. The instruction set is a type parameter
 //! ([`WideIsa`]), chosen once when the accelerator is made ([`WideBvhWith::new`] checks the CPU);
-//! the whole traversal is `#[inline(always)]` into one `#[target_feature]` entry point per query.
+//! the whole traversal is `#[inline(always)]` into one `#[target_feature]` entry point per query, or
+//! per block of rays for the blocked queries of timed renders.
 //!
 //! Same answers as brute force, by the binary traversal's rules ([`super::traverse`]): the slab
 //! test is the same conservative one (padded boxes, exit distance times `EXIT_SCALE`, best distance
