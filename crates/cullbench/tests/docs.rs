@@ -129,11 +129,14 @@ fn committed_runs_are_current_and_indexed() {
     // A measurement session in rounds (`anchors/rounds-<commit>/r1`, `r2`, ...; scripts/anchor-session.sh)
     // runs each experiment once per round by design: its rounds count as one run.
     let session = |m: &PathBuf| -> PathBuf {
-        let s = m.to_string_lossy();
-        match s.find("/rounds-") {
-            Some(i) => PathBuf::from(&s[..i + s[i + 1..].find('/').map_or(s.len() - i, |j| j + 1)]),
-            None => m.clone(),
+        let mut folder = PathBuf::new();
+        for c in m.components() {
+            folder.push(c);
+            if c.as_os_str().to_string_lossy().starts_with("rounds-") {
+                return folder;
+            }
         }
+        m.clone()
     };
     for (file, runs) in by_file {
         let mut runs: Vec<_> =
