@@ -23,18 +23,14 @@ import statistics
 import sys
 from pathlib import Path
 
+from anchor_output import brute_rows
+
 
 def brute_rates(path):
     """{(n, w): {kernel: Gtests/s}} from brute_kernel's output."""
-    rates, key = {}, None
-    for line in Path(path).read_text().splitlines():
-        if line.startswith("# mesh") and "frame " in line:
-            n = int(line.split(": ")[1].split(" triangles")[0])
-            w = int(line.split("frame ")[1].split("x")[0])
-            key = (n, w)
-        parts = line.split()
-        if key and len(parts) > 6 and parts[0].endswith("-avx512"):
-            rates.setdefault(key, {})[parts[0]] = float(parts[6])
+    rates = {}
+    for n, w, kernel, g in brute_rows([path]):
+        rates.setdefault((n, w), {})[kernel] = g
     return rates
 
 

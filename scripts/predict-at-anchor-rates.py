@@ -23,16 +23,14 @@ import statistics
 import sys
 from pathlib import Path
 
+from anchor_output import brute_rows
+
 
 def anchor_rates(paths):
     rows = {}
-    size = None
-    for line in (l for p in paths for l in Path(p).read_text().splitlines()):
-        if line.startswith("# mesh") and "frame " in line:  # brute_kernel's header (not embree_bench's)
-            size = int(line.split("frame ")[1].split(" =")[0].replace("x", "*").split("*")[0])
-        parts = line.split()
-        if len(parts) > 6 and parts[0] in ("mt-avx512", "dist-avx512", "angle-avx512"):
-            rows.setdefault(size, {}).setdefault(parts[0], []).append(float(parts[6]))
+    for _, w, kernel, g in brute_rows(paths):
+        if kernel in ("mt-avx512", "dist-avx512", "angle-avx512"):
+            rows.setdefault(w, {}).setdefault(kernel, []).append(g)
     big = max(rows)
     return big, {k: statistics.median(v) * 1e9 for k, v in rows[big].items()}
 
