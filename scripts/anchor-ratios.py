@@ -8,7 +8,8 @@ Rates, all from the files of a round (rK/):
 - brute force: cullbench's G tests/s is `triangle_tests / time_median_s` for `none` and
   `cull_tests / time_median_s` for `distance` (every test of the whole render: primary and shadow
   rays, camera rays, shading and the image write included); the C rate is brute_kernel's
-  `Gtests/s` (primary rays only, a bare loop) for mt-avx512 and dist-avx512, same mesh, same frame;
+  `Gtests/s` (primary rays only, a bare loop) for mt-ISA and dist-ISA (ISA the widest the round's
+  anchors ran: avx512, or avx2 on a CPU without AVX-512), same mesh, same frame;
 - BVH and Embree in cullbench: `rays_total / time_median_s`, the BVH from anchor-bvh (rK/bvh),
   Embree from anchor-embree (rK/embree), whose own BVH rows give the BVH / Embree ratio with both
   in the same run;
@@ -23,15 +24,15 @@ import statistics
 import sys
 from pathlib import Path
 
-from anchor_output import brute_rows
+from anchor_output import brute_rows, widest_isa
 
 
 def brute_rates(path):
     """{(n, w): {kernel: Gtests/s}} from brute_kernel's output."""
-    rates = {}
-    for n, w, kernel, g in brute_rows([path]):
+    rates, rows = {}, brute_rows([path])
+    for n, w, kernel, g in rows:
         rates.setdefault((n, w), {})[kernel] = g
-    return rates
+    return rates, widest_isa(rows)
 
 
 def embree_alone(path):
@@ -66,15 +67,16 @@ def main():
     rounds = sorted(p for p in session.glob("r*") if p.is_dir())
     if not rounds:
         sys.exit(f"anchor-ratios: no round folders (r1, r2, ...) in {session}")
-    brute, bvh, inside, alone_ratio, build = {}, {}, {}, {}, {}
+    brute, bvh, inside, alone_ratio, build, isas = {}, {}, {}, {}, {}, set()
     for r in rounds:
-        c = brute_rates(r / "brute.txt")
+        c, isa = brute_rates(r / "brute.txt")
+        isas.add(isa)
         for w in (320, 640):
             for row in summary(r / f"kernels-{w}" / "summary.csv"):
                 n, t = int(row["triangles"]), float(row["time_median_s"])
                 kind = row["mode_kind"]
                 tests = float(row["triangle_tests"] if kind == "none" else row["cull_tests"])
-                ck = "mt-avx512" if kind == "none" else "dist-avx512"
+                ck = f"mt-{isa}" if kind == "none" else f"dist-{isa}"
                 ours = tests / t / 1e9
                 theirs = c.get((n, w), {}).get(ck)
                 brute.setdefault((kind, row["kernel"], w, n), []).append(ours / theirs if theirs else None)
@@ -99,7 +101,10 @@ def main():
     print(f"Session {session}: {len(rounds)} rounds; median [min-max] over the rounds, each against its own round's anchors.\n")
     print("| cell | frame | " + " | ".join(f"{n:,} tris" for n in (1692, 3966, 11002)) + " |")
     print("|---|---|---|---|---|")
-    for kind, ck in (("none", "mt-avx512"), ("distance", "dist-avx512")):
+    if len(isas) > 1:
+        sys.exit(f"anchor-ratios: the rounds ran different C kernels ({sorted(isas)}); one session, one machine")
+    isa = isas.pop()
+    for kind, ck in (("none", f"mt-{isa}"), ("distance", f"dist-{isa}")):
         for kernel in ("simd", "fma"):
             for w in (320, 640):
                 cells = [spread(brute.get((kind, kernel, w, n), [])) for n in (1692, 3966, 11002)]

@@ -8,7 +8,7 @@
 #   scripts/anchor-session.sh OUT [ROUNDS]        (ROUNDS defaults to 3)
 #
 # Environment: ANCHORS, the folder of the built anchors (default /tmp/cullbench-anchors; build
-# them with ../shared/anchors/build.sh); CULLBENCH, the binary, built with `--features embree`
+# them with scripts/build-anchors.sh); CULLBENCH, the binary, built with `--features embree`
 # for the Embree experiment (default target/release/cullbench). Run it with nothing else on the
 # machine: a compile or a helper beside it moves every figure.
 set -euo pipefail
@@ -25,10 +25,13 @@ if [ -e "$out" ]; then
   exit 2
 fi
 mkdir -p "$out"
+# The widest C kernels this CPU runs: AVX-512 where it has it, else AVX2 (scripts/build-anchors.sh).
+isa=avx2
+grep -qw avx512f /proc/cpuinfo && isa=avx512
 {
   echo "commit $(git rev-parse HEAD)"
   "$cb" --version && echo "cpu: $(grep -m1 "model name" /proc/cpuinfo)"
-  echo "anchors $anchors"
+  echo "anchors $anchors (C kernels: $isa)"
   date -u
 } > "$out/session.txt"
 for r in $(seq 1 "$rounds"); do
@@ -40,7 +43,7 @@ for r in $(seq 1 "$rounds"); do
       set -- $wh
       for n in 1692 3966 11002; do
         "$anchors/brute_kernel" --sphere "$n" --w "$1" --h "$2" --reps 5 --threads 2 \
-          --kernels mt-avx512,dist-avx512,angle-avx512
+          --kernels mt-$isa,dist-$isa,angle-$isa
       done
     done
   } > "$d/brute.txt" 2>&1

@@ -4,7 +4,7 @@ from pathlib import Path
 
 
 def brute_rows(paths):
-    """Every C kernel row of brute_kernel's output in `paths`: (triangles, frame width, kernel,
+    """Every SIMD C kernel row (AVX-512 or AVX2) of brute_kernel's output in `paths`: (triangles, frame width, kernel,
     G tests/s), in file order. Lines that are not brute_kernel's (embree_bench's, set -x echoes)
     are skipped."""
     rows, key = [], None
@@ -14,6 +14,13 @@ def brute_rows(paths):
             w = int(line.split("frame ")[1].split("x")[0])
             key = (n, w)
         parts = line.split()
-        if key and len(parts) > 6 and parts[0].endswith("-avx512"):
+        if key and len(parts) > 6 and parts[0].endswith(("-avx512", "-avx2")):
             rows.append((key[0], key[1], parts[0], float(parts[6])))
     return rows
+
+
+def widest_isa(rows):
+    """The widest SIMD instruction set among `rows`' kernels: "avx512" where the anchors ran their
+    AVX-512 kernels (a CPU that has them), else "avx2" (a CPU without AVX-512, such as the AMD EPYC
+    machines of 2026-12-21, runs the anchors' AVX2 kernels; scripts/build-anchors.sh)."""
+    return "avx512" if any(r[2].endswith("-avx512") for r in rows) else "avx2"

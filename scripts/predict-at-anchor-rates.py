@@ -4,7 +4,8 @@ sets the prediction beside the measured median (issue 17).
 
     scripts/predict-at-anchor-rates.py BRUTE_TXT [BRUTE_TXT ...] RUN_DIR [RUN_DIR ...]
 
-(the files are anchor outputs, the folders runs). Each BRUTE_TXT holds the output of `brute_kernel --kernels mt-avx512,dist-avx512,angle-avx512` for some
+(the files are anchor outputs, the folders runs). Each BRUTE_TXT holds the output of `brute_kernel --kernels mt-ISA,dist-ISA,angle-ISA` for some
+(ISA avx512, or avx2 where the CPU has no AVX-512; the widest in the files is used)
 meshes and frame sizes (results/anchors/anchors-17.txt; other lines are ignored). The prediction of a cell is
 
     cull_tests / rate(predicate) + triangle_tests / rate(mt-avx512)
@@ -23,16 +24,17 @@ import statistics
 import sys
 from pathlib import Path
 
-from anchor_output import brute_rows
+from anchor_output import brute_rows, widest_isa
 
 
 def anchor_rates(paths):
-    rows = {}
-    for _, w, kernel, g in brute_rows(paths):
-        if kernel in ("mt-avx512", "dist-avx512", "angle-avx512"):
-            rows.setdefault(w, {}).setdefault(kernel, []).append(g)
+    rows, all_rows = {}, brute_rows(paths)
+    isa = widest_isa(all_rows)
+    for _, w, kernel, g in all_rows:
+        if kernel in (f"mt-{isa}", f"dist-{isa}", f"angle-{isa}"):
+            rows.setdefault(w, {}).setdefault(kernel.rsplit("-", 1)[0], []).append(g)
     big = max(rows)
-    return big, {k: statistics.median(v) * 1e9 for k, v in rows[big].items()}
+    return big, isa, {k: statistics.median(v) * 1e9 for k, v in rows[big].items()}
 
 
 def main():
@@ -42,9 +44,9 @@ def main():
     runs = [a for a in sys.argv[1:] if Path(a).is_dir()]
     if not brute or not runs:
         sys.exit(__doc__)
-    width, rates = anchor_rates(brute)
-    print(f"C kernel rates (median over the anchors' meshes at width {width}), G tests/s: "
-          + ", ".join(f"{k} {v / 1e9:.2f}" for k, v in sorted(rates.items())))
+    width, isa, rates = anchor_rates(brute)
+    print(f"C kernel rates ({isa}; median over the anchors' meshes at width {width}), G tests/s: "
+          + ", ".join(f"{k}-{isa} {v / 1e9:.2f}" for k, v in sorted(rates.items())))
     print("| run | mesh | cell | cull tests | full tests | predicted s | measured median s | ratio |")
     print("|---|---|---|---:|---:|---:|---:|---:|")
     pred_sum = meas_sum = 0.0
@@ -55,9 +57,9 @@ def main():
             if kind in ("bvh", "embree"):
                 print(f"| {Path(run).name} | {r['mesh']} | {r['mode']} | | | (no C kernel) | {measured:.3f} | |")
                 continue
-            pred_rate = {"distance": "dist-avx512", "sphere": "dist-avx512", "angle": "angle-avx512"}.get(kind)
+            pred_rate = {"distance": "dist", "sphere": "dist", "angle": "angle"}.get(kind)
             cull, full = int(r["cull_tests"]), int(r["triangle_tests"])
-            predicted = (cull / rates[pred_rate] if pred_rate else 0.0) + full / rates["mt-avx512"]
+            predicted = (cull / rates[pred_rate] if pred_rate else 0.0) + full / rates["mt"]
             pred_sum += predicted
             meas_sum += measured
             print(f"| {Path(run).name} | {r['mesh']} | {r['mode']} | {cull:.3e} | {full:.3e} | {predicted:.3f} "
