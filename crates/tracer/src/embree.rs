@@ -54,13 +54,13 @@ impl EmbreeMesh {
     }
 }
 
-impl MeshAccel for EmbreeMesh {
-    #[inline]
-    fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, _stats: &mut S) -> Option<TriHit> {
+impl EmbreeMesh {
+    /// One `rtcIntersect1` in context `ctx`.
+    #[inline(always)]
+    fn intersect_in(&self, ctx: &mut IntersectContext, ray: &Ray, t_min: f32, t_max: f32) -> Option<TriHit> {
         let r = embree3::Ray::segment(ray.origin.to_array(), ray.dir.to_array(), t_min, t_max);
         let mut rh = RayHit::from(r);
-        let mut ctx = IntersectContext::incoherent();
-        self.scene.intersect(&mut ctx, &mut rh);
+        self.scene.intersect(ctx, &mut rh);
         // Embree's interval is closed; ours is open at both ends.
         (rh.hit.is_valid() && rh.ray.tfar > t_min && rh.ray.tfar < t_max).then_some((
             rh.ray.tfar,
@@ -70,11 +70,39 @@ impl MeshAccel for EmbreeMesh {
         ))
     }
 
-    #[inline]
-    fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, _stats: &mut S) -> bool {
+    /// One `rtcOccluded1` in context `ctx`.
+    #[inline(always)]
+    fn occluded_in(&self, ctx: &mut IntersectContext, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         let mut r =
             embree3::Ray::segment(ray.origin.to_array(), ray.dir.to_array(), t_min.next_up(), t_max.next_down());
+        self.scene.occluded(ctx, &mut r)
+    }
+}
+
+impl MeshAccel for EmbreeMesh {
+    #[inline]
+    fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, _stats: &mut S) -> Option<TriHit> {
+        self.intersect_in(&mut IntersectContext::incoherent(), ray, t_min, t_max)
+    }
+
+    #[inline]
+    fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, _stats: &mut S) -> bool {
+        self.occluded_in(&mut IntersectContext::incoherent(), ray, t_min, t_max)
+    }
+
+    /// The same `rtcIntersect1` per ray as [`EmbreeMesh::intersect`], in one context per block.
+    fn intersect_many(&self, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [Option<TriHit>]) {
         let mut ctx = IntersectContext::incoherent();
-        self.scene.occluded(&mut ctx, &mut r)
+        for ((ray, &tm), o) in rays.iter().zip(t_max).zip(out.iter_mut()) {
+            *o = self.intersect_in(&mut ctx, ray, t_min, tm);
+        }
+    }
+
+    /// The same `rtcOccluded1` per ray as [`EmbreeMesh::occluded`], in one context per block.
+    fn occluded_many(&self, rays: &[Ray], t_min: f32, t_max: &[f32], out: &mut [bool]) {
+        let mut ctx = IntersectContext::incoherent();
+        for ((ray, &tm), o) in rays.iter().zip(t_max).zip(out.iter_mut()) {
+            *o = self.occluded_in(&mut ctx, ray, t_min, tm);
+        }
     }
 }

@@ -92,26 +92,64 @@ impl Renderer {
         prep.with_accel(mesh, Render { renderer: self, scene, mesh, count })
     }
 
-    fn run<A: MeshAccel>(&self, scene: &Scene, mesh: &Mesh, accel: &A, count: bool) -> Frame {
-        let tracer = Tracer { scene, mesh, accel };
-        if count { self.frame_counted(&tracer) } else { self.frame_timed(&tracer) }
+    /// A timed render (no counters) into `frame`, whose buffers are reused: the image `render`
+    /// gives with `count = false`, whatever `frame` held before (another size, counters). The
+    /// runner times renders this way, so that a fresh image's allocation and first-touch page
+    /// faults (a 640x480 frame is 1.2 MB of RGB and IDs) are not inside the timing.
+    pub fn render_into(&self, scene: &Scene, mesh: &Mesh, prep: &PreparedMesh, frame: &mut Frame) {
+        struct Into<'a> {
+            renderer: &'a Renderer,
+            scene: &'a Scene,
+            mesh: &'a Mesh,
+            frame: &'a mut Frame,
+        }
+        impl AccelVisitor for Into<'_> {
+            type Output = ();
+            fn visit<A: MeshAccel>(self, accel: &A) {
+                let tracer = Tracer { scene: self.scene, mesh: self.mesh, accel };
+                self.renderer.frame_timed(&tracer, self.frame)
+            }
+        }
+        prep.with_accel(mesh, Into { renderer: self, scene, mesh, frame })
     }
 
-    /// A timed render: rows written in place, each worker reusing its buffers (`wavefront.rs`).
-    fn frame_timed<A: MeshAccel>(&self, tracer: &Tracer<'_, A>) -> Frame {
+    fn run<A: MeshAccel>(&self, scene: &Scene, mesh: &Mesh, accel: &A, count: bool) -> Frame {
+        let tracer = Tracer { scene, mesh, accel };
+        if count {
+            return self.frame_counted(&tracer);
+        }
+        let mut frame = Frame {
+            width: 0,
+            height: 0,
+            rgb: Vec::new(),
+            primary_ids: Vec::new(),
+            counters: None,
+            triangle_tests_per_pixel: None,
+        };
+        self.frame_timed(&tracer, &mut frame);
+        frame
+    }
+
+    /// A timed render into `frame`: rows written in place, each worker reusing its buffers
+    /// (`wavefront.rs`). Every byte and ID of the frame is written.
+    fn frame_timed<A: MeshAccel>(&self, tracer: &Tracer<'_, A>, frame: &mut Frame) {
         let cam = tracer.scene.camera;
         let (w, h) = (cam.width, cam.height);
         let basis = cam.basis();
         let n = (w * h) as usize;
-        let (mut rgb, mut primary_ids) = (vec![0u8; 3 * n], vec![0u32; n]);
+        frame.width = w;
+        frame.height = h;
+        frame.rgb.resize(3 * n, 0);
+        frame.primary_ids.resize(n, 0);
+        frame.counters = None;
+        frame.triangle_tests_per_pixel = None;
+        let (rgb, primary_ids) = (&mut frame.rgb, &mut frame.primary_ids);
         self.pool.install(|| {
             let rows = rgb.par_chunks_mut(3 * w as usize).zip(primary_ids.par_chunks_mut(w as usize));
             rows.enumerate().for_each_init(wavefront::Wave::default, |wave, (y, (rgb, ids))| {
                 tracer.row_wavefront(wave, &basis, y as u32, rgb, ids)
             });
         });
-        let (counters, triangle_tests_per_pixel) = (None, None);
-        Frame { width: w, height: h, rgb, primary_ids, counters, triangle_tests_per_pixel }
     }
 
     /// A counting render: every ray traced recursively with exact counters, summed per row in row
@@ -151,12 +189,38 @@ struct Row {
 }
 
 /// Converts a linear colour in [0, 1] to RGB8 (clamped, rounded; no gamma, so the bytes depend
-/// only on the shading arithmetic).
+/// only on the shading arithmetic). NaN gives 0.
 #[inline]
 fn to_rgb8(c: Vec3) -> [u8; 3] {
-    let q = |x: f32| (x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-    [q(c.x), q(c.y), q(c.z)]
+    [quantise(c.x), quantise(c.y), quantise(c.z)]
 }
+
+/// One channel of [`to_rgb8`]: `(x.clamp(0, 1) * 255 + 0.5) as u8` (NaN gives 0), written so
+/// that a loop of it runs in vector registers. `max` then `min` (not `clamp`, which keeps a NaN)
+/// map NaN to 0 and every other value into [0, 1], so the sum lies in [0.5, 255.5] and the
+/// unchecked conversion truncates it as `as u8` would; the saturating `as u8` had been 18 % of
+/// the row loop's profile. tests/render.rs checks it against `as u8` over the `f32` bit patterns.
+#[inline(always)]
+#[allow(clippy::manual_clamp)]
+pub fn quantise(x: f32) -> u8 {
+    let c = x.max(0.0).min(1.0) * 255.0 + 0.5;
+    // SAFETY: `c` is in [0.5, 255.5] (not NaN, see above), and truncates into 0..=255.
+    unsafe { c.to_int_unchecked::<u8>() }
+}
+
+/// Writes `colors` as RGB8 into `rgb` (three bytes per colour), as [`to_rgb8`] does, in one loop
+/// over the channels.
+#[inline]
+fn write_rgb8(colors: &[Vec3], rgb: &mut [u8]) {
+    assert_eq!(rgb.len(), 3 * colors.len(), "write_rgb8: three bytes per colour");
+    // SAFETY: glam's `Vec3` is `#[repr(C)]` of three `f32`s (size 12, align 4, no padding), so
+    // `colors` is `3 * colors.len()` contiguous `f32`s.
+    let flat = unsafe { std::slice::from_raw_parts(colors.as_ptr().cast::<f32>(), 3 * colors.len()) };
+    for (o, &x) in rgb.iter_mut().zip(flat) {
+        *o = quantise(x);
+    }
+}
+const _: () = assert!(std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4);
 
 struct Tracer<'a, A> {
     scene: &'a Scene,
@@ -235,7 +299,10 @@ impl<A: MeshAccel> Tracer<'_, A> {
         with_mesh_hit(best, self.accel.intersect(ray, 0.0, t_best, stats))
     }
 
-    /// Closest hit over the primitive objects (not the mesh) in `(0, t_max)`.
+    /// Closest hit over the primitive objects (not the mesh) in `(0, t_max)`. Inlined: called out
+    /// of line, its `Option<Hit>` came back through memory in pieces and was read whole (a failed
+    /// store forward per ray).
+    #[inline(always)]
     fn intersect_objects<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut t_best = t_max;
@@ -288,8 +355,7 @@ impl<A: MeshAccel> Tracer<'_, A> {
         let scene = self.scene;
         match hit.object {
             ObjectId::Triangle(i) => {
-                let ng = self.mesh.geometric_normal(i as usize);
-                let ns = self.mesh.shading_normal(i as usize, hit.u, hit.v);
+                let (ng, ns) = self.mesh.normals(i as usize, hit.u, hit.v);
                 (ng, ns, scene.mesh_material)
             }
             ObjectId::Sphere(i) => {

@@ -138,6 +138,68 @@ impl TriangleSoA {
     }
 }
 
+/// A triangle as Möller–Trumbore reads it: first vertex and two edges, 36 contiguous bytes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct MtRecord {
+    pub v0: [f32; 3],
+    pub e1: [f32; 3],
+    pub e2: [f32; 3],
+}
+
+/// What the other full tests read besides [`MtRecord`]: the second and third vertices
+/// themselves ([`Watertight`], [`Geometric`]) and the plane normal ([`Geometric`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct ExtRecord {
+    pub v1: [f32; 3],
+    pub v2: [f32; 3],
+    pub nrm: [f32; 3],
+}
+
+/// The triangles of [`TriangleSoA`] as records (array of structures), with the same values: the
+/// layout of the BVH's leaves. A leaf holds a few triangles in a row and a ray tests each whole,
+/// so one record is one or two cache lines where the nine coordinate arrays of the SoA layout
+/// are nine (measured on `bvh` renders of the anchors' workload: see docs/performance.md).
+#[derive(Clone, Debug, Default)]
+pub struct TriangleAoS {
+    pub mt: Vec<MtRecord>,
+    pub ext: Vec<ExtRecord>,
+}
+
+impl TriangleAoS {
+    /// Cold: the records of `indices` over `positions`, in their order, with the values
+    /// [`TriangleSoA::new`] computes (the same operations), built on rayon tasks.
+    pub fn new(positions: &[Vec3], indices: &[[u32; 3]]) -> Self {
+        use rayon::prelude::*;
+        let mt = indices
+            .par_iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| positions[k as usize]);
+                MtRecord { v0: a.to_array(), e1: (b - a).to_array(), e2: (c - a).to_array() }
+            })
+            .collect();
+        let ext = indices
+            .par_iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| positions[k as usize]);
+                ExtRecord { v1: b.to_array(), v2: c.to_array(), nrm: (b - a).cross(c - a).to_array() }
+            })
+            .collect();
+        TriangleAoS { mt, ext }
+    }
+
+    #[inline(always)]
+    pub fn len(&self) -> usize {
+        self.mt.len()
+    }
+
+    #[inline(always)]
+    pub fn is_empty(&self) -> bool {
+        self.mt.is_empty()
+    }
+}
+
 /// A full ray/triangle test, chosen once per render as a type parameter of the kernels.
 pub trait TriTest: Copy + Default + Send + Sync + 'static {
     /// Per-ray values computed once before the triangle loop.
@@ -157,6 +219,17 @@ pub trait TriTest: Copy + Default + Send + Sync + 'static {
         tris: &TriangleSoA,
         i: usize,
         v0: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)>;
+    /// Triangle `i` of `tris` in record layout: the answer [`TriTest::test`] gives on the
+    /// [`TriangleSoA`] the records were made from (the same values, the same operations).
+    fn test_at(
+        r: &Self::Ray,
+        origin: Vec3,
+        dir: Vec3,
+        tris: &TriangleAoS,
+        i: usize,
         t_min: f32,
         t_max: f32,
     ) -> Option<(f32, f32, f32)>;
@@ -186,6 +259,19 @@ impl TriTest for MollerTrumbore {
     ) -> Option<(f32, f32, f32)> {
         intersect_triangle(origin, dir, v0, tris.e1(i), tris.e2(i), t_min, t_max)
     }
+    #[inline(always)]
+    fn test_at(
+        _: &(),
+        origin: Vec3,
+        dir: Vec3,
+        tris: &TriangleAoS,
+        i: usize,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)> {
+        let m = &tris.mt[i];
+        intersect_triangle(origin, dir, m.v0.into(), m.e1.into(), m.e2.into(), t_min, t_max)
+    }
 }
 
 /// Woop, Benthin and Wald's watertight test ([`intersect_watertight`]).
@@ -214,6 +300,19 @@ impl TriTest for Watertight {
     ) -> Option<(f32, f32, f32)> {
         intersect_watertight(r, v0, tris.v1(i), tris.v2(i), t_min, t_max)
     }
+    #[inline(always)]
+    fn test_at(
+        r: &WatertightRay,
+        _: Vec3,
+        _: Vec3,
+        tris: &TriangleAoS,
+        i: usize,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)> {
+        let x = &tris.ext[i];
+        intersect_watertight(r, tris.mt[i].v0.into(), x.v1.into(), x.v2.into(), t_min, t_max)
+    }
 }
 
 /// The plane-then-edges test ([`intersect_geometric`]).
@@ -239,6 +338,20 @@ impl TriTest for Geometric {
         t_max: f32,
     ) -> Option<(f32, f32, f32)> {
         intersect_geometric(origin, dir, v0, tris.v1(i), tris.v2(i), tris.e1(i), tris.nrm(i), t_min, t_max)
+    }
+    #[inline(always)]
+    fn test_at(
+        _: &(),
+        origin: Vec3,
+        dir: Vec3,
+        tris: &TriangleAoS,
+        i: usize,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)> {
+        let (m, x) = (&tris.mt[i], &tris.ext[i]);
+        let (v1, v2, e1, n) = (x.v1.into(), x.v2.into(), m.e1.into(), x.nrm.into());
+        intersect_geometric(origin, dir, m.v0.into(), v1, v2, e1, n, t_min, t_max)
     }
 }
 

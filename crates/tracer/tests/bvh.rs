@@ -247,3 +247,48 @@ fn wide_collapse_keeps_every_triangle_once() {
         assert!(bvh.wide.len() * 4 < bvh.nodes.len(), "{} wide nodes for {} binary", bvh.wide.len(), bvh.nodes.len());
     }
 }
+
+/// The leaves' record layout gives each full test's answer on the structure-of-arrays layout bit
+/// for bit (`TriTest::test_at` against `TriTest::test`), on random triangles and rays, from
+/// outside and from the surface, aimed at vertices and edges.
+#[test]
+fn record_layout_gives_the_soa_answers_for_every_full_test() {
+    use tracer::triangle::{Geometric, TriTest, TriangleAoS, Watertight};
+    fn all<T: TriTest>(soa: &TriangleSoA, aos: &TriangleAoS, rays: &[Ray]) -> usize {
+        let mut hits = 0;
+        for ray in rays {
+            let r = T::prepare(ray.origin, ray.dir);
+            for i in 0..soa.len() {
+                let a = T::test(&r, ray.origin, ray.dir, soa, i, soa.v0(i), 0.0, f32::INFINITY);
+                let b = T::test_at(&r, ray.origin, ray.dir, aos, i, 0.0, f32::INFINITY);
+                let bits = |h: Option<(f32, f32, f32)>| h.map(|(t, u, v)| (t.to_bits(), u.to_bits(), v.to_bits()));
+                assert_eq!(bits(a), bits(b), "{} triangle {i} ray {ray:?}", T::NAME);
+                hits += a.is_some() as usize;
+            }
+        }
+        hits
+    }
+    let mesh = soup(300, 91);
+    let soa = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let aos = TriangleAoS::new(&mesh.positions, &mesh.indices);
+    assert_eq!(aos.len(), soa.len());
+    let (c, size) = centre_and_size(&mesh);
+    let mut rng = SplitMix64::new(5);
+    let mut rays: Vec<Ray> = (0..200).map(|_| ray_from_outside(&mut rng, c, size, 0.5)).collect();
+    for _ in 0..100 {
+        let i = random_triangle(&mut rng, &mesh);
+        let [a, b, _] = mesh.triangle(i);
+        let o = c + 3.0 * size * rng.unit_vec3();
+        rays.push(Ray::new(o, (a - o).normalize()));
+        rays.push(Ray::new(o, (0.5 * (a + b) - o).normalize()));
+    }
+    for name in ["mt", "watertight", "geometric"] {
+        let hits = match name {
+            "mt" => all::<MollerTrumbore>(&soa, &aos, &rays),
+            "watertight" => all::<Watertight>(&soa, &aos, &rays),
+            _ => all::<Geometric>(&soa, &aos, &rays),
+        };
+        // The rays were aimed at the soup: the comparison covered hits, not only misses.
+        assert!(hits > 200, "{name}: {hits} hits");
+    }
+}

@@ -115,6 +115,11 @@ fn one_and_two_threads_and_two_runs_give_identical_frames_and_counters() {
         kernels.push(Kernel::Simd);
         kernels.push(Kernel::Fma);
     }
+    // One frame reused by every `render_into` below; it first holds a larger image with counters.
+    let mut big = scene.clone();
+    (big.camera.width, big.camera.height) = (2 * W + 3, 2 * H + 1);
+    let mut reused = r2.render(&big, &mesh, &PreparedMesh::new(&mesh, CullMode::None), true);
+    assert!(reused.rgb.len() > 3 * (W * H) as usize && reused.counters.is_some());
     let mut checked = 0;
     for mode in modes {
         for &kernel in &kernels {
@@ -133,6 +138,9 @@ fn one_and_two_threads_and_two_runs_give_identical_frames_and_counters() {
                 assert_eq!(a, c, "two runs: {what}");
                 let d = r2.render(&scene, &mesh, &prep, false);
                 assert_eq!((&a.rgb, &a.primary_ids), (&d.rgb, &d.primary_ids), "timed render: {what}");
+                // Into a reused frame (as the runner times renders): the whole frame `render` gives.
+                r2.render_into(&scene, &mesh, &prep, &mut reused);
+                assert_eq!(reused, d, "timed render into a reused frame: {what}");
                 assert!(a.counters.is_some_and(|c| c.rays_total() > 0), "{what}");
                 checked += 1;
             }
@@ -206,4 +214,34 @@ fn rays_from_the_spheres_reach_the_mesh() {
         })
         .count();
     assert!(sphere_pixels_changed > 5, "only {sphere_pixels_changed} sphere pixels show the mesh");
+}
+
+/// The image write's quantisation gives the byte the plain formula gives, `(x.clamp(0, 1) * 255 +
+/// 0.5) as u8` (NaN: 0), on every 61st `f32` bit pattern (both signs, every exponent), on every
+/// value of [0, 1] that is a multiple of 2^-24, and on the special values.
+#[test]
+fn quantisation_gives_the_byte_of_the_saturating_cast() {
+    use tracer::render::quantise;
+    let plain = |x: f32| (x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+    let check = |x: f32| assert_eq!(quantise(x), plain(x), "{x:e} ({:#010x})", x.to_bits());
+    for bits in (0..=u32::MAX).step_by(61) {
+        check(f32::from_bits(bits));
+    }
+    for k in 0..=(1u32 << 24) {
+        check(k as f32 / (1u32 << 24) as f32);
+    }
+    for x in
+        [f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1.0, 1.0f32.next_up(), f32::MIN_POSITIVE]
+    {
+        check(x);
+    }
+    // Every rounding boundary: (k + 0.5) / 255 and its neighbours.
+    for k in 0..255u32 {
+        let b = (k as f32 + 0.5) / 255.0;
+        for x in [b.next_down(), b, b.next_up()] {
+            check(x);
+        }
+    }
+    assert_eq!(quantise(f32::NAN), 0);
+    assert_eq!(quantise(1.0), 255);
 }

@@ -136,11 +136,14 @@ fn prepare_and_count(g: &Group) -> Result<(Preps, Vec<Frame>)> {
 pub fn measure(g: &Group) -> Result<Measured> {
     let (exp, plan, slug) = (g.exp, g.plan, g.slug);
     let (preps, counted) = prepare_and_count(g)?;
+    // One frame for every timed render of the group (`Renderer::render_into`): its buffers are
+    // allocated and touched once, in the warm-up, not inside a timing.
+    let mut frame = counted[0].clone();
     for w in 0..exp.warmup {
         g.progress.msg(format!("{slug}: warm-up {}/{}", w + 1, exp.warmup));
         for (k, (prep, _)) in preps.iter().enumerate() {
             g.progress.detail(format!("{slug} {}: warm-up {}/{}", plan.labels[k], w + 1, exp.warmup));
-            g.renderer.render(g.scene, g.mesh, prep, false);
+            g.renderer.render_into(g.scene, g.mesh, prep, &mut frame);
             g.progress.inc();
         }
     }
@@ -171,9 +174,9 @@ pub fn measure(g: &Group) -> Result<Measured> {
             let label = if slot == m { &control_name } else { &plan.labels[k] };
             g.progress.detail(format!("{slug} {label}: repetition {}", rep + 1));
             let t0 = Instant::now();
-            let f = g.renderer.render(g.scene, g.mesh, &preps[k].0, false);
+            g.renderer.render_into(g.scene, g.mesh, &preps[k].0, &mut frame);
             let dt = t0.elapsed().as_secs_f64();
-            if f.rgb != counted[k].rgb {
+            if frame.rgb != counted[k].rgb {
                 bail!("internal error: {slug} {label}: the timed render differs from the counting render");
             }
             if slot == m {

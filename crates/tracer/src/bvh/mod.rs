@@ -2,9 +2,10 @@
 //!
 //! Layout after madmann91/bvh and tinybvh: flat 32-byte nodes in one array, the two children of an
 //! interior node adjacent (`first`, `first + 1`), triangles reordered into leaf order in their own
-//! [`TriangleSoA`] with the original index of each kept for hit records. Traversal is in
-//! [`traverse`] (the hot file). The renderer traverses the same tree collapsed to 8-wide nodes
-//! ([`wide`], built here too, and [`wide_traverse`]).
+//! [`TriangleSoA`] and, for the leaves to read, as records ([`TriangleAoS`]), with the original
+//! index of each kept for hit records. Traversal is in [`traverse`] (the hot file). The renderer
+//! traverses the same tree collapsed to 8-wide nodes ([`wide`], built here too, and
+//! [`wide_traverse`]).
 //!
 //! Build: top-down, 16 centroid bins per axis (all three binned in one pass over the node's
 //! triangles, which are moved as records so the passes read memory in order), the surface area
@@ -19,7 +20,7 @@ pub mod traverse;
 pub mod wide;
 pub mod wide_traverse;
 
-use crate::triangle::TriangleSoA;
+use crate::triangle::{TriangleAoS, TriangleSoA};
 use glam::{Vec3, Vec3A};
 
 /// A node: its box, and either two children (`count == 0`, children at `first` and `first + 1`)
@@ -38,6 +39,8 @@ pub struct Bvh {
     pub nodes: Vec<Node>,
     /// Triangles in leaf order.
     pub tris: TriangleSoA,
+    /// The same triangles as records, which the traversals' leaves read ([`TriangleAoS`]).
+    pub recs: TriangleAoS,
     /// Original (file-order) index of each leaf-order triangle.
     pub tri_ids: Vec<u32>,
     /// The same tree collapsed to 8-wide nodes ([`wide`]), over the same leaves.
@@ -337,7 +340,9 @@ impl Bvh {
         let nodes = subtree(&mut prims, all, call, 0, 0, pad);
         let order: Vec<u32> = prims.iter().map(|p| p.id).collect();
         let reordered: Vec<[u32; 3]> = order.iter().map(|&t| indices[t as usize]).collect();
-        let mut bvh = Bvh { nodes, tris: TriangleSoA::new(positions, &reordered), tri_ids: order, wide: Vec::new() };
+        let (tris, recs) =
+            rayon::join(|| TriangleSoA::new(positions, &reordered), || TriangleAoS::new(positions, &reordered));
+        let mut bvh = Bvh { nodes, tris, recs, tri_ids: order, wide: Vec::new() };
         bvh.wide = wide::collapse(&bvh);
         bvh
     }

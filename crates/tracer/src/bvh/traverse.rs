@@ -70,7 +70,7 @@ pub(super) fn leaf_closest<T: TriTest, S: Stats>(
         stats.triangle_test();
         let id = bvh.tri_ids[k];
         let limit = if best.is_some() { t_best.next_up() } else { *t_best };
-        if let Some((t, u, v)) = T::test(tr, o, d, &bvh.tris, k, bvh.tris.v0(k), t_min, limit) {
+        if let Some((t, u, v)) = T::test_at(tr, o, d, &bvh.recs, k, t_min, limit) {
             let better = match *best {
                 None => true,
                 Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
@@ -176,7 +176,7 @@ impl<T: TriTest> MeshAccel for BvhWith<'_, T> {
             if n.count > 0 {
                 for k in n.first as usize..(n.first + n.count) as usize {
                     stats.triangle_test();
-                    if T::test(&tr, o, ray.dir, &bvh.tris, k, bvh.tris.v0(k), t_min, t_max).is_some() {
+                    if T::test_at(&tr, o, ray.dir, &bvh.recs, k, t_min, t_max).is_some() {
                         stats.triangle_hit();
                         return true;
                     }

@@ -9,9 +9,10 @@
 //!
 //! Same answers as brute force, by the binary traversal's rules ([`super::traverse`]): the slab
 //! test is the same conservative one (padded boxes, exit distance times `EXIT_SCALE`, best distance
-//! times `PRUNE_SLACK` when pruning), leaves call the same `T::test` with the same inclusive limit,
-//! and among equal distances the lowest file index wins, so the order in which leaves are visited
-//! (near child first here, by entry distance) cannot change the closest hit. The slab test picks
+//! times `PRUNE_SLACK` when pruning), leaves call the same `T::test_at` (on the leaf records)
+//! with the same inclusive limit, and among equal distances the lowest file index wins, so the
+//! order in which leaves are visited (near child first here, by entry distance) cannot change the
+//! closest hit. The slab test picks
 //! each axis's near and far plane by the sign of the ray direction (equal to `min`/`max` of the
 //! two plane distances whenever neither is NaN), so an empty slot's box (min `+inf`, max `-inf`)
 //! is never entered; a NaN plane distance (origin exactly on a plane the ray is parallel to) is
@@ -386,7 +387,7 @@ unsafe fn any<I: WideIsa, T: TriTest, S: Stats>(bvh: &Bvh, ray: &Ray, t_min: f32
             let first = n.child[k] as usize;
             for i in first..first + n.count[k] as usize {
                 stats.triangle_test();
-                if T::test(&tr, o, d, &bvh.tris, i, bvh.tris.v0(i), t_min, t_max).is_some() {
+                if T::test_at(&tr, o, d, &bvh.recs, i, t_min, t_max).is_some() {
                     stats.triangle_hit();
                     return true;
                 }

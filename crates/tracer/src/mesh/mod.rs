@@ -334,15 +334,27 @@ impl Mesh {
     /// Shading normal at barycentrics `(u, v)` of triangle `i`: interpolated from the file's
     /// normals when it has them (falling back to the geometric normal if they cancel out).
     pub fn shading_normal(&self, i: usize, u: f32, v: f32) -> Vec3 {
-        if let Some(n) = &self.normals {
-            let t = self.indices[i];
-            let s = (1.0 - u - v) * n[t[0] as usize] + u * n[t[1] as usize] + v * n[t[2] as usize];
-            let s = s.normalize_or_zero();
-            if s != Vec3::ZERO {
-                return s;
-            }
-        }
-        self.geometric_normal(i)
+        self.interpolated_normal(i, u, v).unwrap_or_else(|| self.geometric_normal(i))
+    }
+
+    /// The geometric and the shading normal of triangle `i` at `(u, v)`, as
+    /// [`Mesh::geometric_normal`] and [`Mesh::shading_normal`] give them, with the geometric
+    /// normal computed once (the shading normal falls back to it).
+    #[inline]
+    pub fn normals(&self, i: usize, u: f32, v: f32) -> (Vec3, Vec3) {
+        let ng = self.geometric_normal(i);
+        (ng, self.interpolated_normal(i, u, v).unwrap_or(ng))
+    }
+
+    /// The file's normals interpolated at `(u, v)` and normalised; `None` without normals or
+    /// where they cancel out.
+    #[inline]
+    fn interpolated_normal(&self, i: usize, u: f32, v: f32) -> Option<Vec3> {
+        let n = self.normals.as_ref()?;
+        let t = self.indices[i];
+        let s = (1.0 - u - v) * n[t[0] as usize] + u * n[t[1] as usize] + v * n[t[2] as usize];
+        let s = s.normalize_or_zero();
+        (s != Vec3::ZERO).then_some(s)
     }
 
     /// Writes the mesh as OBJ text (`v`, optional `vn`, `f` with 1-based indices), with fixed

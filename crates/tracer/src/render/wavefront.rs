@@ -20,7 +20,8 @@
 //! No allocation per ray: each worker keeps its buffers ([`Wave`]) from row to row.
 
 use super::{
-    MAX_SECONDARY_RAYS, Surface, Tracer, add_light, light_ray, reflection_ray, to_rgb8, transmission_ray, with_mesh_hit,
+    MAX_SECONDARY_RAYS, Surface, Tracer, add_light, light_ray, reflection_ray, to_rgb8, transmission_ray,
+    with_mesh_hit, write_rgb8,
 };
 use crate::brute::{MeshAccel, TriHit};
 use crate::camera::CameraBasis;
@@ -179,9 +180,9 @@ impl<A: MeshAccel> Tracer<'_, A> {
             }
             tree.color[i] = color;
         }
-        for (x, c) in tree.color[..w].iter().enumerate() {
-            rgb[3 * x..3 * x + 3].copy_from_slice(&to_rgb8(*c));
-            ids[x] = tree.hits[x].map_or(NO_HIT_ID, |h| h.object.to_id());
+        write_rgb8(&tree.color[..w], rgb);
+        for (id, h) in ids.iter_mut().zip(&tree.hits[..w]) {
+            *id = h.map_or(NO_HIT_ID, |h| h.object.to_id());
         }
     }
 
