@@ -200,25 +200,34 @@ fn split(prims: &mut [Prim], b: &Aabb, cb: &Aabb, depth: usize) -> Option<Split>
         if extent[axis] <= 0.0 {
             continue;
         }
+        // Only the non-empty bins: an empty bin's box is `EMPTY`, whose merge changes nothing, so
+        // every cut between two non-empty bins `i < j` has the cost of the cut at `j`, which the
+        // sweep over all bins (from the top, strictly cheaper wins) would have kept. Same cuts,
+        // same costs, same tree; a node of a few triangles fills few of the 16 bins.
         let (bin_box, bin_n) = (&bins.b[axis], &bins.n[axis]);
+        let mut full = [0usize; BINS];
+        let mut m = 0;
+        for (k, &n) in bin_n.iter().enumerate() {
+            full[m] = k;
+            m += (n > 0) as usize;
+        }
+        let full = &full[..m];
         let mut left_area = [0.0f32; BINS];
         let mut left_n = [0usize; BINS];
         let (mut acc, mut accn) = (Aabb::EMPTY, 0);
-        for k in 0..BINS - 1 {
+        for (p, &k) in full.iter().enumerate().take(m.saturating_sub(1)) {
             acc.merge(&bin_box[k]);
             accn += bin_n[k] as usize;
-            left_area[k] = acc.area();
-            left_n[k] = accn;
+            left_area[p] = acc.area();
+            left_n[p] = accn;
         }
         let (mut acc, mut accn) = (Aabb::EMPTY, 0);
-        for k in (1..BINS).rev() {
+        for p in (1..m).rev() {
+            let k = full[p];
             acc.merge(&bin_box[k]);
             accn += bin_n[k] as usize;
-            let (ln, rn) = (left_n[k - 1], accn);
-            if ln == 0 || rn == 0 {
-                continue;
-            }
-            let cost = left_area[k - 1] * ln as f32 + acc.area() * rn as f32;
+            let (ln, rn) = (left_n[p - 1], accn);
+            let cost = left_area[p - 1] * ln as f32 + acc.area() * rn as f32;
             if cost < best.0 {
                 best = (cost, axis, k);
             }
@@ -253,11 +262,52 @@ fn split(prims: &mut [Prim], b: &Aabb, cb: &Aabb, depth: usize) -> Option<Split>
     Some(Split { cut: i, b: [lb, rb], cb: [lcb, rcb] })
 }
 
+/// A subtree as the parallel build returns it: built serially (its nodes, the root at 0, child
+/// indices relative to the array), or split on two rayon tasks (the root's box and the two
+/// halves). [`Built::place`] lays the pieces out in one array at the end; before, each parallel
+/// level concatenated, and so copied, every node below it.
+enum Built {
+    Flat(Vec<Node>),
+    Split(Node, Box<(Built, Built)>),
+}
+
+impl Built {
+    fn len(&self) -> usize {
+        match self {
+            Built::Flat(v) => v.len(),
+            Built::Split(_, lr) => 1 + lr.0.len() + lr.1.len(),
+        }
+    }
+
+    /// Writes the subtree into `out`: its root at `root`, its other nodes from `rest` on, in the
+    /// order `[root, left root, right root, rest of left, rest of right]` (recursively) with the
+    /// root left out, so relative index `j >= 1` lands at `rest + j - 1`. The layout, and so the
+    /// tree, depends only on the splits: not on the thread count or the scheduling.
+    fn place(self, root: usize, rest: usize, out: &mut [Node]) {
+        let remap =
+            |n: &Node| if n.count > 0 { *n } else { Node { first: (n.first as usize + rest - 1) as u32, ..*n } };
+        match self {
+            Built::Flat(v) => {
+                out[root] = remap(&v[0]);
+                for (o, n) in out[rest..rest + v.len() - 1].iter_mut().zip(&v[1..]) {
+                    *o = remap(n);
+                }
+            }
+            Built::Split(node, lr) => {
+                out[root] = Node { first: rest as u32, ..node };
+                let (l, r) = *lr;
+                let (l_rest, r_rest) = (rest + 2, rest + 2 + l.len() - 1);
+                l.place(rest, l_rest, out);
+                r.place(rest + 1, r_rest, out);
+            }
+        }
+    }
+}
+
 /// Builds the subtree over `prims` (leaf-order triangles `first..first + prims.len()`, box `b`,
-/// centroid box `cb`) into a node array of its own: the root at 0, child indices relative to the
-/// array. Large subtrees build their children in parallel and concatenate them in a fixed order,
-/// so the tree and its layout do not depend on the thread count or the scheduling.
-fn subtree(prims: &mut [Prim], b: Aabb, cb: Aabb, first: usize, depth: usize, pad: f32) -> Vec<Node> {
+/// centroid box `cb`). Large subtrees build their children in parallel ([`Built::Split`]), so
+/// the tree and its layout do not depend on the thread count or the scheduling.
+fn subtree(prims: &mut [Prim], b: Aabb, cb: Aabb, first: usize, depth: usize, pad: f32) -> Built {
     let boxed = |b: &Aabb, first: usize, count: usize| Node {
         bmin: (b.lo - Vec3A::splat(pad)).to_array(),
         first: first as u32,
@@ -265,25 +315,14 @@ fn subtree(prims: &mut [Prim], b: Aabb, cb: Aabb, first: usize, depth: usize, pa
         count: count as u32,
     };
     if prims.len() >= PAR_MIN {
-        let Some(s) = split(prims, &b, &cb, depth) else { return vec![boxed(&b, first, prims.len())] };
+        let Some(s) = split(prims, &b, &cb, depth) else { return Built::Flat(vec![boxed(&b, first, prims.len())]) };
         let cut = s.cut;
         let (lp, rp) = prims.split_at_mut(cut);
         let (l, r) = rayon::join(
             || subtree(lp, s.b[0], s.cb[0], first, depth + 1, pad),
             || subtree(rp, s.b[1], s.cb[1], first + cut, depth + 1, pad),
         );
-        // [root, left root, right root, rest of left, rest of right].
-        let mut out = Vec::with_capacity(1 + l.len() + r.len());
-        out.push(boxed(&b, 1, 0));
-        let (ol, or) = (3usize, 3 + (l.len() - 1));
-        let remap = |n: &Node, offset: usize| {
-            if n.count > 0 { *n } else { Node { first: (n.first as usize - 1 + offset) as u32, ..*n } }
-        };
-        out.push(remap(&l[0], ol));
-        out.push(remap(&r[0], or));
-        out.extend(l[1..].iter().map(|n| remap(n, ol)));
-        out.extend(r[1..].iter().map(|n| remap(n, or)));
-        return out;
+        return Built::Split(boxed(&b, 1, 0), Box::new((l, r)));
     }
     let mut nodes = Vec::with_capacity(prims.len());
     nodes.push(Node::default());
@@ -302,7 +341,7 @@ fn subtree(prims: &mut [Prim], b: Aabb, cb: Aabb, first: usize, depth: usize, pa
         stack.push((left + 1, at + s.cut, count - s.cut, depth + 1, s.b[1], s.cb[1]));
         stack.push((left, at, s.cut, depth + 1, s.b[0], s.cb[0]));
     }
-    nodes
+    Built::Flat(nodes)
 }
 
 impl Bvh {
@@ -337,7 +376,9 @@ impl Bvh {
         };
         let (all, call) = prims.par_chunks(BIN_CHUNK).map(bounds).reduce(|| (Aabb::EMPTY, Aabb::EMPTY), merge);
         let pad = 1e-6 * (all.hi - all.lo).max_element().max(f32::MIN_POSITIVE);
-        let nodes = subtree(&mut prims, all, call, 0, 0, pad);
+        let built = subtree(&mut prims, all, call, 0, 0, pad);
+        let mut nodes = vec![Node::default(); built.len()];
+        built.place(0, 1, &mut nodes);
         let order: Vec<u32> = prims.iter().map(|p| p.id).collect();
         let reordered: Vec<[u32; 3]> = order.iter().map(|&t| indices[t as usize]).collect();
         let (tris, recs) =
