@@ -65,6 +65,12 @@ def main():
         sys.exit(__doc__)
     session = Path(sys.argv[1])
     rounds = sorted(p for p in session.glob("r*") if p.is_dir())
+    # A round still running (or cut short) has not written every run's summary: left out, said.
+    need = ["brute.txt", "embree.txt"] + [f"{n}/summary.csv" for n in ("kernels-320", "kernels-640", "bvh", "embree")]
+    partial = [r for r in rounds if not all((r / f).exists() for f in need)]
+    for r in partial:
+        print(f"anchor-ratios: {r.name} is incomplete (a round still running?); left out", file=sys.stderr)
+    rounds = [r for r in rounds if r not in partial]
     if not rounds:
         sys.exit(f"anchor-ratios: no round folders (r1, r2, ...) in {session}")
     brute, bvh, inside, alone_ratio, build, isas = {}, {}, {}, {}, {}, set()
