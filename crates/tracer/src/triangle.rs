@@ -171,21 +171,22 @@ impl TriangleAoS {
     /// Cold: the records of `indices` over `positions`, in their order, with the values
     /// [`TriangleSoA::new`] computes (the same operations), built on rayon tasks.
     pub fn new(positions: &[Vec3], indices: &[[u32; 3]]) -> Self {
+        Self::reordered(positions, indices, &(0..indices.len() as u32).collect::<Vec<_>>())
+    }
+
+    /// Cold: the records of triangles `order[0], order[1], ...` of `indices`, as [`TriangleAoS::new`]
+    /// makes them (the BVH's leaf order, without a reordered copy of the indices).
+    pub fn reordered(positions: &[Vec3], indices: &[[u32; 3]], order: &[u32]) -> Self {
         use rayon::prelude::*;
-        let mt = indices
+        let (mt, ext) = order
             .par_iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|k| positions[k as usize]);
-                MtRecord { v0: a.to_array(), e1: (b - a).to_array(), e2: (c - a).to_array() }
+            .map(|&t| {
+                let [a, b, c] = indices[t as usize].map(|k| positions[k as usize]);
+                let (e1, e2) = (b - a, c - a);
+                let m = MtRecord { v0: a.to_array(), e1: e1.to_array(), e2: e2.to_array() };
+                (m, ExtRecord { v1: b.to_array(), v2: c.to_array(), nrm: e1.cross(e2).to_array() })
             })
-            .collect();
-        let ext = indices
-            .par_iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|k| positions[k as usize]);
-                ExtRecord { v1: b.to_array(), v2: c.to_array(), nrm: (b - a).cross(c - a).to_array() }
-            })
-            .collect();
+            .unzip();
         TriangleAoS { mt, ext }
     }
 

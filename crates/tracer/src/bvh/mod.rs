@@ -2,8 +2,8 @@
 //!
 //! Layout after madmann91/bvh and tinybvh: flat 32-byte nodes in one array, the two children of an
 //! interior node adjacent (`first`, `first + 1`), triangles reordered into leaf order in their own
-//! [`TriangleSoA`] and, for the leaves to read, as records ([`TriangleAoS`]), with the original
-//! index of each kept for hit records. Traversal is in [`traverse`] (the hot file). The renderer
+//! records ([`TriangleAoS`], what the leaves read), with the original index of each kept for hit
+//! records. Traversal is in [`traverse`] (the hot file). The renderer
 //! traverses the same tree collapsed to 8-wide nodes ([`wide`], built here too, and
 //! [`wide_traverse`]).
 //!
@@ -20,7 +20,7 @@ pub mod traverse;
 pub mod wide;
 pub mod wide_traverse;
 
-use crate::triangle::{TriangleAoS, TriangleSoA};
+use crate::triangle::TriangleAoS;
 use glam::{Vec3, Vec3A};
 
 /// A node: its box, and either two children (`count == 0`, children at `first` and `first + 1`)
@@ -37,9 +37,9 @@ pub struct Node {
 #[derive(Clone, Debug)]
 pub struct Bvh {
     pub nodes: Vec<Node>,
-    /// Triangles in leaf order.
-    pub tris: TriangleSoA,
-    /// The same triangles as records, which the traversals' leaves read ([`TriangleAoS`]).
+    /// Triangles in leaf order, as records: what the traversals' leaves read ([`TriangleAoS`]).
+    /// No structure-of-arrays copy is kept: nothing of the BVH reads one, and its 72 bytes per
+    /// triangle of fresh pages were a page fault per 4 KiB in every build.
     pub recs: TriangleAoS,
     /// Original (file-order) index of each leaf-order triangle.
     pub tri_ids: Vec<u32>,
@@ -379,11 +379,9 @@ impl Bvh {
         let built = subtree(&mut prims, all, call, 0, 0, pad);
         let mut nodes = vec![Node::default(); built.len()];
         built.place(0, 1, &mut nodes);
-        let order: Vec<u32> = prims.iter().map(|p| p.id).collect();
-        let reordered: Vec<[u32; 3]> = order.iter().map(|&t| indices[t as usize]).collect();
-        let (tris, recs) =
-            rayon::join(|| TriangleSoA::new(positions, &reordered), || TriangleAoS::new(positions, &reordered));
-        let mut bvh = Bvh { nodes, tris, recs, tri_ids: order, wide: Vec::new() };
+        let order: Vec<u32> = prims.par_iter().map(|p| p.id).collect();
+        let recs = TriangleAoS::reordered(positions, indices, &order);
+        let mut bvh = Bvh { nodes, recs, tri_ids: order, wide: Vec::new() };
         bvh.wide = wide::collapse(&bvh);
         bvh
     }

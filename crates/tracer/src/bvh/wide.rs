@@ -83,7 +83,7 @@ fn open(nodes: &[Node], root: usize, out: &mut Vec<usize>) {
 pub fn collapse(bvh: &Bvh) -> Vec<WideNode> {
     let nodes = &bvh.nodes;
     let mut wide = vec![WideNode::EMPTY];
-    if nodes.is_empty() || bvh.tris.is_empty() {
+    if nodes.is_empty() || bvh.recs.is_empty() {
         return wide;
     }
     // (wide node index, binary node it covers)
