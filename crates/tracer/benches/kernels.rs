@@ -232,5 +232,41 @@ fn bvh(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, per_test, brute_closest_hit, bvh);
+/// A 640x480 frame's primary rays: one at a time (`CameraBasis::ray`) against a row 8 at a time
+/// (`CameraBasis::row_rays`, bit-identical).
+fn camera_rays(c: &mut Criterion) {
+    let cam = tracer::Camera {
+        look_from: glam::Vec3::new(0.689313, 0.919084, 2.29771),
+        look_at: glam::Vec3::ZERO,
+        up: glam::Vec3::Y,
+        vfov_deg: 45.0,
+        width: 640,
+        height: 480,
+    };
+    let basis = cam.basis();
+    let mut g = c.benchmark_group("camera_rays");
+    g.throughput(Throughput::Elements(640 * 480));
+    let mut rays = Vec::with_capacity(640);
+    g.bench_function("one_at_a_time", |b| {
+        b.iter(|| {
+            for y in 0..480 {
+                rays.clear();
+                rays.extend((0..640).map(|x| basis.ray(x, y)));
+                std::hint::black_box(&rays);
+            }
+        })
+    });
+    g.bench_function("row_rays", |b| {
+        b.iter(|| {
+            for y in 0..480 {
+                rays.clear();
+                basis.row_rays(y, 640, &mut rays);
+                std::hint::black_box(&rays);
+            }
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, per_test, brute_closest_hit, bvh, camera_rays);
 criterion_main!(benches);

@@ -81,4 +81,40 @@ impl CameraBasis {
         let sy = (1.0 - 2.0 * (y as f32 + 0.5) / self.height) * self.half_h;
         Ray::new(self.origin, (self.forward + sx * self.right + sy * self.up).normalize())
     }
+
+    /// Appends the primary rays of row `y` to `out`, pixel `x = 0` first: the rays
+    /// [`CameraBasis::ray`] gives, bit for bit, computed 8 pixels at a time (the same operations
+    /// in the same order, one coordinate array at a time, so that the divisions and square roots
+    /// run in vector registers; IEEE division and square root round the same in every lane).
+    /// Scalar, one division, a square root and a reciprocal per ray, the camera rays were a
+    /// measurable part of an Embree-mode render's row loop.
+    pub fn row_rays(&self, y: u32, width: u32, out: &mut Vec<Ray>) {
+        const B: usize = 8;
+        let sy = (1.0 - 2.0 * (y as f32 + 0.5) / self.height) * self.half_h;
+        let (f, r, u) = (self.forward, self.right, self.up);
+        let (ux, uy, uz) = (sy * u.x, sy * u.y, sy * u.z);
+        let mut x0 = 0u32;
+        while x0 < width {
+            let n = (width - x0).min(B as u32) as usize;
+            let (mut dx, mut dy, mut dz) = ([0f32; B], [0f32; B], [0f32; B]);
+            for k in 0..B {
+                // `x as f32` is exact below 2^24; `as i32` first lets the conversion vectorise.
+                let x = (x0 + k as u32) as i32 as f32;
+                let sx = (2.0 * (x + 0.5) / self.width - 1.0) * self.half_w;
+                // `forward + sx * right + sy * up`, coordinate by coordinate.
+                dx[k] = (f.x + sx * r.x) + ux;
+                dy[k] = (f.y + sx * r.y) + uy;
+                dz[k] = (f.z + sx * r.z) + uz;
+            }
+            for k in 0..B {
+                // `normalize`: times `1 / sqrt(x * x + y * y + z * z)`.
+                let l = 1.0 / ((dx[k] * dx[k] + dy[k] * dy[k]) + dz[k] * dz[k]).sqrt();
+                (dx[k], dy[k], dz[k]) = (dx[k] * l, dy[k] * l, dz[k] * l);
+            }
+            for k in 0..n {
+                out.push(Ray::new(self.origin, Vec3::new(dx[k], dy[k], dz[k])));
+            }
+            x0 += n as u32;
+        }
+    }
 }

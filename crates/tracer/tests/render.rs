@@ -245,3 +245,38 @@ fn quantisation_gives_the_byte_of_the_saturating_cast() {
     assert_eq!(quantise(f32::NAN), 0);
     assert_eq!(quantise(1.0), 255);
 }
+
+/// A row's primary rays computed 8 at a time are the one-ray path's rays bit for bit, on every
+/// pixel of frames of several sizes (rows shorter than, equal to and longer than 8, with tails)
+/// from four cameras.
+#[test]
+fn row_rays_are_the_rays_of_the_one_ray_path() {
+    use tracer::Camera;
+    let cams = [
+        (Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 45.0),
+        (Vec3::new(0.689313, 0.919084, 2.29771), Vec3::ZERO, 45.0),
+        (Vec3::new(-3.0, 7.5, -0.25), Vec3::new(0.5, -1.0, 2.0), 70.0),
+        (Vec3::new(1e3, -2e2, 3e1), Vec3::new(1.0, 1.0, 1.0), 10.0),
+    ];
+    let mut checked = 0;
+    for (look_from, look_at, vfov_deg) in cams {
+        for (width, height) in [(1, 1), (7, 3), (8, 8), (17, 5), (320, 240), (641, 13)] {
+            let cam = Camera { look_from, look_at, up: Vec3::Y, vfov_deg, width, height };
+            let basis = cam.basis();
+            let mut rays = Vec::new();
+            for y in 0..height {
+                rays.clear();
+                basis.row_rays(y, width, &mut rays);
+                assert_eq!(rays.len(), width as usize);
+                for (x, r) in rays.iter().enumerate() {
+                    let one = basis.ray(x as u32, y);
+                    let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+                    assert_eq!(bits(r.origin), bits(one.origin), "{cam:?} ({x}, {y})");
+                    assert_eq!(bits(r.dir), bits(one.dir), "{cam:?} ({x}, {y})");
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 300_000, "{checked}");
+}

@@ -50,10 +50,10 @@ struct Tree {
 }
 
 impl Tree {
-    /// Empties the tree and fills it with the `n` rays `ray(0..n)` (a row's primary rays).
-    fn start(&mut self, n: usize, ray: impl Fn(usize) -> Ray) {
+    /// Empties the tree and fills it with row `y`'s `n` primary rays.
+    fn start(&mut self, n: usize, basis: &CameraBasis, y: u32) {
         self.rays.clear();
-        self.rays.extend((0..n).map(ray));
+        basis.row_rays(y, n as u32, &mut self.rays);
         self.hits.clear();
         self.hits.resize(n, None);
         self.children.clear();
@@ -111,7 +111,7 @@ impl<A: MeshAccel> Tracer<'_, A> {
         let max_depth = scene.max_depth.min(MAX_DEPTH);
         let w = ids.len();
         let Wave { tree, sc } = wave;
-        tree.start(w, |x| basis.ray(x as u32, y));
+        tree.start(w, basis, y);
         if max_depth > MAX_WAVE_DEPTH {
             // Deeper than breadth first serves (see the header): the primary rays as one block,
             // then each pixel shaded recursively, as a counting render shades it.
