@@ -13,8 +13,9 @@
 //! split is cheaper than testing its triangles, when it holds at most [`MIN_LEAF`] triangles, or
 //! when its centroids coincide. Boxes are grown by a relative 1e-6 of the mesh's extent so that
 //! rounding in the slab test can never miss a triangle that touches a box face. Subtrees of at
-//! least `PAR_MIN` triangles build their two children on two rayon tasks and concatenate them in a
-//! fixed order, so the tree and its layout are the same on any number of threads (tests/bvh.rs).
+//! least `PAR_MIN` triangles build their two children on two rayon tasks; the pieces are laid out
+//! in one array at the end in a fixed order (`Built::place`), so the tree and its layout are the
+//! same on any number of threads (tests/bvh.rs).
 
 pub mod traverse;
 pub mod wide;
