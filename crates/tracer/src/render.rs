@@ -38,7 +38,7 @@ pub const MAX_SECONDARY_RAYS: u32 = 2048;
 
 /// A rendered image with its primary-ray ID buffer and, from a counting render, the counters and a
 /// per-pixel count of full triangle tests.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Frame {
     pub width: u32,
     pub height: u32,
@@ -118,14 +118,7 @@ impl Renderer {
         if count {
             return self.frame_counted(&tracer);
         }
-        let mut frame = Frame {
-            width: 0,
-            height: 0,
-            rgb: Vec::new(),
-            primary_ids: Vec::new(),
-            counters: None,
-            triangle_tests_per_pixel: None,
-        };
+        let mut frame = Frame::default();
         self.frame_timed(&tracer, &mut frame);
         frame
     }
@@ -198,8 +191,8 @@ fn to_rgb8(c: Vec3) -> [u8; 3] {
 /// One channel of [`to_rgb8`]: `(x.clamp(0, 1) * 255 + 0.5) as u8` (NaN gives 0), written so
 /// that a loop of it runs in vector registers. `max` then `min` (not `clamp`, which keeps a NaN)
 /// map NaN to 0 and every other value into [0, 1], so the sum lies in [0.5, 255.5] and the
-/// unchecked conversion truncates it as `as u8` would; the saturating `as u8` had been 18 % of
-/// the row loop's profile. tests/render.rs checks it against `as u8` over the `f32` bit patterns.
+/// unchecked conversion truncates it as `as u8` would, without the saturating cast's checks.
+/// tests/render.rs checks it against `as u8` over the `f32` bit patterns.
 #[inline(always)]
 #[allow(clippy::manual_clamp)]
 pub fn quantise(x: f32) -> u8 {
@@ -299,9 +292,8 @@ impl<A: MeshAccel> Tracer<'_, A> {
         with_mesh_hit(best, self.accel.intersect(ray, 0.0, t_best, stats))
     }
 
-    /// Closest hit over the primitive objects (not the mesh) in `(0, t_max)`. Inlined: called out
-    /// of line, its `Option<Hit>` came back through memory in pieces and was read whole (a failed
-    /// store forward per ray).
+    /// Closest hit over the primitive objects (not the mesh) in `(0, t_max)`. Inlined into the
+    /// closest-hit step: out of line, its `Option<Hit>` is returned through memory on every ray.
     #[inline(always)]
     fn intersect_objects<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
         let mut best: Option<Hit> = None;
