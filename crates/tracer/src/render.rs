@@ -77,19 +77,23 @@ impl Renderer {
     /// Renders `scene` with `mesh` under the prepared mode. With `count`, the render also returns
     /// exact counters (a counting render is slower; time renders with `count = false`).
     pub fn render(&self, scene: &Scene, mesh: &Mesh, prep: &PreparedMesh, count: bool) -> Frame {
-        struct Render<'a> {
+        if !count {
+            let mut frame = Frame::default();
+            self.render_into(scene, mesh, prep, &mut frame);
+            return frame;
+        }
+        struct Counted<'a> {
             renderer: &'a Renderer,
             scene: &'a Scene,
             mesh: &'a Mesh,
-            count: bool,
         }
-        impl AccelVisitor for Render<'_> {
+        impl AccelVisitor for Counted<'_> {
             type Output = Frame;
             fn visit<A: MeshAccel>(self, accel: &A) -> Frame {
-                self.renderer.run(self.scene, self.mesh, accel, self.count)
+                self.renderer.frame_counted(&Tracer { scene: self.scene, mesh: self.mesh, accel })
             }
         }
-        prep.with_accel(mesh, Render { renderer: self, scene, mesh, count })
+        prep.with_accel(mesh, Counted { renderer: self, scene, mesh })
     }
 
     /// A timed render (no counters) into `frame`, whose buffers are reused: the image `render`
@@ -111,16 +115,6 @@ impl Renderer {
             }
         }
         prep.with_accel(mesh, Into { renderer: self, scene, mesh, frame })
-    }
-
-    fn run<A: MeshAccel>(&self, scene: &Scene, mesh: &Mesh, accel: &A, count: bool) -> Frame {
-        let tracer = Tracer { scene, mesh, accel };
-        if count {
-            return self.frame_counted(&tracer);
-        }
-        let mut frame = Frame::default();
-        self.frame_timed(&tracer, &mut frame);
-        frame
     }
 
     /// A timed render into `frame`: rows written in place, each worker reusing its buffers

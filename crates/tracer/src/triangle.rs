@@ -67,8 +67,7 @@ impl TriangleSoA {
             let a = positions[tri[0] as usize];
             let b = positions[tri[1] as usize];
             let c = positions[tri[2] as usize];
-            let e1 = b - a;
-            let e2 = c - a;
+            let (e1, e2, nrm) = edges_and_normal(a, b, c);
             s.v0x.push(a.x);
             s.v0y.push(a.y);
             s.v0z.push(a.z);
@@ -78,7 +77,6 @@ impl TriangleSoA {
             s.e2x.push(e2.x);
             s.e2y.push(e2.y);
             s.e2z.push(e2.z);
-            let nrm = e1.cross(e2);
             for k in 0..3 {
                 s.v1[k].push(b[k]);
                 s.v2[k].push(c[k]);
@@ -138,6 +136,15 @@ impl TriangleSoA {
     }
 }
 
+/// The per-triangle values both layouts store besides the vertices: `e1 = b - a`, `e2 = c - a`
+/// and the plane normal `e1 x e2` (not normalised). One function, so that the two layouts hold the
+/// same values bit for bit.
+#[inline]
+fn edges_and_normal(a: Vec3, b: Vec3, c: Vec3) -> (Vec3, Vec3, Vec3) {
+    let (e1, e2) = (b - a, c - a);
+    (e1, e2, e1.cross(e2))
+}
+
 /// A triangle as Möller–Trumbore reads it: first vertex and two edges, 36 contiguous bytes.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C)]
@@ -182,9 +189,9 @@ impl TriangleAoS {
             .par_iter()
             .map(|&t| {
                 let [a, b, c] = indices[t as usize].map(|k| positions[k as usize]);
-                let (e1, e2) = (b - a, c - a);
+                let (e1, e2, nrm) = edges_and_normal(a, b, c);
                 let m = MtRecord { v0: a.to_array(), e1: e1.to_array(), e2: e2.to_array() };
-                (m, ExtRecord { v1: b.to_array(), v2: c.to_array(), nrm: e1.cross(e2).to_array() })
+                (m, ExtRecord { v1: b.to_array(), v2: c.to_array(), nrm: nrm.to_array() })
             })
             .unzip();
         TriangleAoS { mt, ext }
