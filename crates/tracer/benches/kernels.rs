@@ -268,5 +268,87 @@ fn camera_rays(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, per_test, brute_closest_hit, bvh, camera_rays);
+/// The distance kernel (`fma`, AVX2, blocked by rows as timed renders run it) beside a bare loop
+/// that only counts the predicate's passes on the same data (the anchors' dist kernel's form,
+/// written here; no full test, no closest hit): the share of the predicate's own rate that the
+/// kernel keeps. An 11,024-triangle sphere seen from the anchors' camera, 160x120 primary rays.
+#[cfg(target_arch = "x86_64")]
+fn distance_bare(c: &mut Criterion) {
+    use std::arch::x86_64::*;
+    use tracer::simd::Fma;
+    use tracer::triangle::MollerTrumbore;
+    if !tracer::SimdIsa::Avx2.available() {
+        return;
+    }
+    /// Passes of `|d x (v0 - o)|^2 <= reach^2` (d of unit length) over `i0..i1` (a multiple of 8).
+    #[target_feature(enable = "avx2,fma")]
+    fn count(t: &TriangleSoA, reach: &[f32], rays: &[Ray], i0: usize, i1: usize) -> u64 {
+        let mut total = 0;
+        for r in rays {
+            let (o, d) = (r.origin, r.dir / r.dir.length());
+            let (ox, oy, oz) = (_mm256_set1_ps(o.x), _mm256_set1_ps(o.y), _mm256_set1_ps(o.z));
+            let (dx, dy, dz) = (_mm256_set1_ps(d.x), _mm256_set1_ps(d.y), _mm256_set1_ps(d.z));
+            let mut n = _mm256_setzero_si256();
+            for i in (i0..i1).step_by(8) {
+                let load = |a: &[f32]| unsafe { _mm256_loadu_ps(a[i..i + 8].as_ptr()) };
+                let (wx, wy, wz) =
+                    (_mm256_sub_ps(load(&t.v0x), ox), _mm256_sub_ps(load(&t.v0y), oy), _mm256_sub_ps(load(&t.v0z), oz));
+                let cx = _mm256_fmsub_ps(dy, wz, _mm256_mul_ps(dz, wy));
+                let cy = _mm256_fmsub_ps(dz, wx, _mm256_mul_ps(dx, wz));
+                let cz = _mm256_fmsub_ps(dx, wy, _mm256_mul_ps(dy, wx));
+                let c2 = _mm256_fmadd_ps(cx, cx, _mm256_fmadd_ps(cy, cy, _mm256_mul_ps(cz, cz)));
+                n = _mm256_sub_epi32(n, _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LE_OQ>(c2, load(reach))));
+            }
+            let mut lanes = [0i32; 8];
+            unsafe { _mm256_storeu_si256(lanes.as_mut_ptr().cast(), n) };
+            total += lanes.iter().map(|&x| x as u64).sum::<u64>();
+        }
+        total
+    }
+    let mesh = uv_sphere(Vec3::ZERO, 1.0, 106, 53); // 2 * 106 * 52 = 11,024 triangles
+    let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let reach = reach_sq(&mesh.positions, &mesh.indices);
+    let cam = tracer::Camera {
+        look_from: Vec3::new(0.689313, 0.919084, 2.29771),
+        look_at: Vec3::ZERO,
+        up: Vec3::Y,
+        vfov_deg: 45.0,
+        width: 160,
+        height: 120,
+    };
+    let basis = cam.basis();
+    let rows: Vec<Vec<Ray>> = (0..120).map(|y| (0..160).map(|x| basis.ray(x, y)).collect()).collect();
+    let k = SimdBrute::new(&tris, DistanceCull { reach_sq: &reach }, MollerTrumbore, Fma(Avx2)).expect("AVX2");
+    let mut g = c.benchmark_group("distance_bare");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements((tris.len() * 160 * 120) as u64));
+    let (t_max, mut out) = (vec![f32::INFINITY; 160], vec![None; 160]);
+    g.bench_function("kernel_fma_avx2", |b| {
+        b.iter(|| {
+            let mut hits = 0;
+            for row in &rows {
+                k.intersect_many(row, 0.0, &t_max, &mut out);
+                hits += out.iter().filter(|h| h.is_some()).count();
+            }
+            black_box(hits)
+        })
+    });
+    let full = tris.len() / 8 * 8;
+    g.bench_function("bare_count_avx2", |b| {
+        b.iter(|| {
+            let mut passes = 0;
+            for row in &rows {
+                for c0 in (0..full).step_by(1024) {
+                    passes += unsafe { count(&tris, &reach, row, c0, (c0 + 1024).min(full)) };
+                }
+            }
+            black_box(passes)
+        })
+    });
+    g.finish();
+}
+#[cfg(not(target_arch = "x86_64"))]
+fn distance_bare(_: &mut Criterion) {}
+
+criterion_group!(benches, per_test, brute_closest_hit, bvh, camera_rays, distance_bare);
 criterion_main!(benches);

@@ -9,6 +9,7 @@
 //! its first hit, as the scalar one stops there).
 
 use super::chunk_of;
+use super::isa::Isa;
 use super::lanes::{Lanes, V3, load3, splat3, valid_bits};
 use super::predicate::SimdPredicate;
 use super::tritest::{full_test, watertight_ray};
@@ -16,6 +17,44 @@ use crate::brute::TriHit;
 use crate::counters::{NoStats, Stats};
 use crate::ray::Ray;
 use crate::triangle::{TriTest, TriangleSoA, WatertightRay};
+use glam::Vec3;
+
+/// The full test of step `i..i+W` on its `pass` lanes, keeping the closest hit.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn test_passes<L: Lanes, T: TriTest, S: Stats, const TAIL: bool>(
+    tr: &TriangleSoA,
+    (ov, dv, wr): (&V3<L>, &V3<L>, &WatertightRay),
+    v0: &V3<L>,
+    i: usize,
+    pass: u32,
+    t_min: f32,
+    t_best: &mut f32,
+    best: &mut Option<TriHit>,
+    stats: &mut S,
+) {
+    stats.triangle_tests_add(pass.count_ones() as u64);
+    let (u, v, t, hit) = unsafe { full_test::<L, T, TAIL>(wr, ov, dv, tr, i, pass, v0, t_min, *t_best) };
+    let mut m = hit & pass;
+    if m != 0 {
+        let (mut ua, mut va, mut ta) = ([0f32; 16], [0f32; 16], [0f32; 16]);
+        unsafe {
+            L::store(ua.as_mut_ptr(), u);
+            L::store(va.as_mut_ptr(), v);
+            L::store(ta.as_mut_ptr(), t);
+        }
+        // In triangle order with the scalar kernel's strict `<`.
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            if ta[l] < *t_best {
+                stats.triangle_hit();
+                *t_best = ta[l];
+                *best = Some((ta[l], ua[l], va[l], (i + l) as u32));
+            }
+        }
+    }
+}
 
 /// One step of [`scan`]: triangles `i..i+W`.
 #[inline(always)]
@@ -24,7 +63,7 @@ unsafe fn scan_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL
     pred: &P,
     tr: &TriangleSoA,
     rd: &P::RayData,
-    (ov, dv, wr): (&V3<L>, &V3<L>, &WatertightRay),
+    rv: (&V3<L>, &V3<L>, &WatertightRay),
     i: usize,
     t_min: f32,
     t_best: &mut f32,
@@ -33,37 +72,45 @@ unsafe fn scan_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL
 ) {
     let valid = if TAIL { valid_bits::<L>(tr.len(), i) } else { L::FULL };
     let v0 = unsafe { load3::<L, TAIL>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
-    let pass = unsafe { pred.bits::<L, TAIL>(rd, ov, dv, &v0, tr, i) } & valid;
+    let pass = unsafe { pred.bits::<L, TAIL>(rd, rv.0, rv.1, &v0, tr, i) } & valid;
     if pass != 0 {
-        stats.triangle_tests_add(pass.count_ones() as u64);
-        let (u, v, t, hit) = unsafe { full_test::<L, T, TAIL>(wr, ov, dv, tr, i, pass, &v0, t_min, *t_best) };
-        let mut m = hit & pass;
-        if m != 0 {
-            let (mut ua, mut va, mut ta) = ([0f32; 16], [0f32; 16], [0f32; 16]);
-            unsafe {
-                L::store(ua.as_mut_ptr(), u);
-                L::store(va.as_mut_ptr(), v);
-                L::store(ta.as_mut_ptr(), t);
-            }
-            // In triangle order with the scalar kernel's strict `<`.
-            while m != 0 {
-                let l = m.trailing_zeros() as usize;
-                m &= m - 1;
-                if ta[l] < *t_best {
-                    stats.triangle_hit();
-                    *t_best = ta[l];
-                    *best = Some((ta[l], ua[l], va[l], (i + l) as u32));
-                }
-            }
-        }
+        unsafe { test_passes::<L, T, S, TAIL>(tr, rv, &v0, i, pass, t_min, t_best, best, stats) };
     }
+}
+
+/// The first full step `i..i+W` at or after `i` (stepping by `W`, below `end`) with a lane that
+/// passes the predicate, and its pass bits; `(end, 0)` when there is none. The culling scans run
+/// their predicate in this loop, an entry point of its own ([`Isa::next_pass`]): with the full
+/// test in the same loop, its registers pushed the predicate's per-ray vectors onto the stack,
+/// reloaded at every step.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn next_pass<L: Lanes, P: SimdPredicate>(
+    pred: &P,
+    tr: &TriangleSoA,
+    rd: &P::RayData,
+    o: Vec3,
+    d: Vec3,
+    mut i: usize,
+    end: usize,
+) -> (usize, u32) {
+    let (ov, dv) = unsafe { (splat3::<L>(o), splat3::<L>(d)) };
+    while i < end {
+        let v0 = unsafe { load3::<L, false>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
+        let pass = unsafe { pred.bits::<L, false>(rd, &ov, &dv, &v0, tr, i) };
+        if pass != 0 {
+            return (i, pass);
+        }
+        i += L::W;
+    }
+    (end, 0)
 }
 
 /// One ray over triangles `i0..i1` (`i0` a multiple of `W`, `i1 <= n`), carrying its closest
 /// hit so far: full steps with unchecked loads, then at most one padded step at the end.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
+unsafe fn scan<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
     tr: &TriangleSoA,
     ray: &Ray,
@@ -80,6 +127,19 @@ unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     let wr = watertight_ray::<T>(o, d);
     let full_end = i0 + (i1 - i0) / L::W * L::W;
     let mut i = i0;
+    if P::CULLS {
+        while i < full_end {
+            let (j, pass) = unsafe { L::next_pass(pred, tr, &rd, o, d, i, full_end) };
+            if pass == 0 {
+                break;
+            }
+            let v0 = unsafe { load3::<L, false>(&tr.v0x, &tr.v0y, &tr.v0z, j) };
+            let rv = (&ov, &dv, &wr);
+            unsafe { test_passes::<L, T, S, false>(tr, rv, &v0, j, pass, t_min, t_best, best, stats) };
+            i = j + L::W;
+        }
+        i = i.max(full_end);
+    }
     while i < full_end {
         unsafe { scan_step::<L, P, T, S, false>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_best, best, stats) };
         i += L::W;
@@ -90,7 +150,7 @@ unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
 }
 
 #[inline(always)]
-pub(super) unsafe fn intersect<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
+pub(super) unsafe fn intersect<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
     tr: &TriangleSoA,
     ray: &Ray,
@@ -109,7 +169,7 @@ pub(super) unsafe fn intersect<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>
 /// Rays × triangles in chunks of [`super::chunk_of`] triangles: every ray runs over one chunk
 /// before the next chunk is touched.
 #[inline(always)]
-pub(super) unsafe fn intersect_many<L: Lanes, P: SimdPredicate, T: TriTest>(
+pub(super) unsafe fn intersect_many<L: Isa, P: SimdPredicate, T: TriTest>(
     pred: &P,
     tr: &TriangleSoA,
     rays: &[Ray],
@@ -130,26 +190,25 @@ pub(super) unsafe fn intersect_many<L: Lanes, P: SimdPredicate, T: TriTest>(
     }
 }
 
-/// One step of [`occluded`]: whether a triangle of `i..i+W` blocks the ray, counting as the
-/// scalar kernel does (it stops at the first hit).
+/// The full test of step `i..i+W` on its `pass` lanes for an any-hit scan: whether one blocks the
+/// ray, counting as the scalar kernel does (it stops at the first hit; `valid` are the step's
+/// lanes that hold triangles).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn occluded_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL: bool>(
-    pred: &P,
+unsafe fn occluded_passes<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL: bool>(
     tr: &TriangleSoA,
-    rd: &P::RayData,
     (ov, dv, wr): (&V3<L>, &V3<L>, &WatertightRay),
+    v0: &V3<L>,
     i: usize,
+    valid: u32,
+    pass: u32,
     t_min: f32,
     t_max: f32,
     stats: &mut S,
 ) -> bool {
-    let valid = if TAIL { valid_bits::<L>(tr.len(), i) } else { L::FULL };
-    let v0 = unsafe { load3::<L, TAIL>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
-    let pass = unsafe { pred.bits::<L, TAIL>(rd, ov, dv, &v0, tr, i) } & valid;
     let mut hit = 0;
     if pass != 0 {
-        hit = unsafe { full_test::<L, T, TAIL>(wr, ov, dv, tr, i, pass, &v0, t_min, t_max) }.3 & pass;
+        hit = unsafe { full_test::<L, T, TAIL>(wr, ov, dv, tr, i, pass, v0, t_min, t_max) }.3 & pass;
     }
     if hit != 0 {
         let first = hit.trailing_zeros();
@@ -168,11 +227,30 @@ unsafe fn occluded_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const 
     false
 }
 
+/// One step of [`occluded`]: whether a triangle of `i..i+W` blocks the ray.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn occluded_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL: bool>(
+    pred: &P,
+    tr: &TriangleSoA,
+    rd: &P::RayData,
+    rv: (&V3<L>, &V3<L>, &WatertightRay),
+    i: usize,
+    t_min: f32,
+    t_max: f32,
+    stats: &mut S,
+) -> bool {
+    let valid = if TAIL { valid_bits::<L>(tr.len(), i) } else { L::FULL };
+    let v0 = unsafe { load3::<L, TAIL>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
+    let pass = unsafe { pred.bits::<L, TAIL>(rd, rv.0, rv.1, &v0, tr, i) } & valid;
+    unsafe { occluded_passes::<L, P, T, S, TAIL>(tr, rv, &v0, i, valid, pass, t_min, t_max, stats) }
+}
+
 /// Whether a triangle of `i0..i1` blocks the ray (`i0` a multiple of `W`, `i1 <= n`): full
 /// steps with unchecked loads, then at most one padded step at the end; stops at the first hit.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
+unsafe fn occluded_scan<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
     tr: &TriangleSoA,
     ray: &Ray,
@@ -188,6 +266,23 @@ unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     let wr = watertight_ray::<T>(o, d);
     let full_end = i0 + (i1 - i0) / L::W * L::W;
     let mut i = i0;
+    if P::CULLS {
+        while i < full_end {
+            let (j, pass) = unsafe { L::next_pass(pred, tr, &rd, o, d, i, full_end) };
+            // Steps `i..j` had no pass: every lane was tested.
+            stats.cull_tests((j - i) as u64);
+            if pass == 0 {
+                break;
+            }
+            let v0 = unsafe { load3::<L, false>(&tr.v0x, &tr.v0y, &tr.v0z, j) };
+            let rv = (&ov, &dv, &wr);
+            if unsafe { occluded_passes::<L, P, T, S, false>(tr, rv, &v0, j, L::FULL, pass, t_min, t_max, stats) } {
+                return true;
+            }
+            i = j + L::W;
+        }
+        i = i.max(full_end);
+    }
     while i < full_end {
         if unsafe { occluded_step::<L, P, T, S, false>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_max, stats) } {
             return true;
@@ -198,7 +293,7 @@ unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
 }
 
 #[inline(always)]
-pub(super) unsafe fn occluded<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
+pub(super) unsafe fn occluded<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
     tr: &TriangleSoA,
     ray: &Ray,
@@ -214,7 +309,7 @@ pub(super) unsafe fn occluded<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
 /// before the next. Whether a ray is blocked does not depend on the order the triangles are
 /// met in, so each answer is [`occluded`]'s.
 #[inline(always)]
-pub(super) unsafe fn occluded_many<L: Lanes, P: SimdPredicate, T: TriTest>(
+pub(super) unsafe fn occluded_many<L: Isa, P: SimdPredicate, T: TriTest>(
     pred: &P,
     tr: &TriangleSoA,
     rays: &[Ray],
