@@ -14,9 +14,9 @@ use crate::ray::Ray;
 use crate::triangle::TriTest;
 // Used by the entry points, which exist on x86_64 only.
 #[cfg(target_arch = "x86_64")]
-use super::scan::{intersect, intersect_many, next_pass, occluded, occluded_many};
+use super::scan::{intersect, intersect_many, occluded, occluded_many};
+#[cfg(target_arch = "x86_64")]
 use crate::triangle::TriangleSoA;
-use glam::Vec3;
 
 /// An instruction set as a type: its [`Lanes`] and the kernel's entry points compiled for it.
 ///
@@ -42,21 +42,6 @@ pub unsafe trait Isa: Lanes + Default + Send + Sync + 'static {
         t_max: f32,
         stats: &mut S,
     ) -> bool;
-    /// The culling scans' predicate loop ([`super::scan::next_pass`]), compiled on its own.
-    ///
-    /// # Safety
-    /// As [`Isa::intersect`], with `i + W <= tr.len()` for every step below `end`, on a predicate
-    /// that covers the triangles.
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn next_pass<P: SimdPredicate>(
-        pred: &P,
-        tr: &TriangleSoA,
-        rd: &P::RayData,
-        o: Vec3,
-        d: Vec3,
-        i: usize,
-        end: usize,
-    ) -> (usize, u32);
     /// # Safety
     /// As [`Isa::intersect`].
     unsafe fn intersect_many<P: SimdPredicate, T: TriTest>(
@@ -179,32 +164,6 @@ macro_rules! isa_entry_points {
                     unsafe { occluded::<$t, P, T, S>(pred, tr, ray, t_min, t_max, stats) }
                 }
                 unsafe { entry::<P, T, S>(&k.pred, k.tris, ray, t_min, t_max, stats) }
-            }
-            #[inline(always)]
-            unsafe fn next_pass<P: SimdPredicate>(
-                pred: &P,
-                tr: &TriangleSoA,
-                rd: &P::RayData,
-                o: Vec3,
-                d: Vec3,
-                i: usize,
-                end: usize,
-            ) -> (usize, u32) {
-                // Not inlined: the loop gets the registers to itself.
-                #[target_feature(enable = $feature)]
-                #[inline(never)]
-                unsafe fn entry<P: SimdPredicate>(
-                    pred: &P,
-                    tr: &TriangleSoA,
-                    rd: &P::RayData,
-                    o: Vec3,
-                    d: Vec3,
-                    i: usize,
-                    end: usize,
-                ) -> (usize, u32) {
-                    unsafe { next_pass::<$t, P>(pred, tr, rd, o, d, i, end) }
-                }
-                unsafe { entry::<P>(pred, tr, rd, o, d, i, end) }
             }
             unsafe fn intersect_many<P: SimdPredicate, T: TriTest>(
                 k: &SimdBrute<'_, P, T, Self>,

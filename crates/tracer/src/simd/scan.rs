@@ -9,7 +9,6 @@
 //! its first hit, as the scalar one stops there).
 
 use super::chunk_of;
-use super::isa::Isa;
 use super::lanes::{Lanes, V3, load3, splat3, valid_bits};
 use super::predicate::SimdPredicate;
 use super::tritest::{full_test, watertight_ray};
@@ -18,6 +17,22 @@ use crate::counters::{NoStats, Stats};
 use crate::ray::Ray;
 use crate::triangle::{TriTest, TriangleSoA, WatertightRay};
 use glam::Vec3;
+
+/// Step `i..i+W` of a scan: the lanes that hold triangles, their first vertices, and the lanes among
+/// them that pass the predicate.
+#[inline(always)]
+unsafe fn step_bits<L: Lanes, P: SimdPredicate, const TAIL: bool>(
+    pred: &P,
+    tr: &TriangleSoA,
+    rd: &P::RayData,
+    (ov, dv): (&V3<L>, &V3<L>),
+    i: usize,
+) -> (u32, V3<L>, u32) {
+    let valid = if TAIL { valid_bits::<L>(tr.len(), i) } else { L::FULL };
+    let v0 = unsafe { load3::<L, TAIL>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
+    let pass = unsafe { pred.bits::<L, TAIL>(rd, ov, dv, &v0, tr, i) } & valid;
+    (valid, v0, pass)
+}
 
 /// The full test of step `i..i+W` on its `pass` lanes, keeping the closest hit.
 #[inline(always)]
@@ -70,9 +85,7 @@ unsafe fn scan_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL
     best: &mut Option<TriHit>,
     stats: &mut S,
 ) {
-    let valid = if TAIL { valid_bits::<L>(tr.len(), i) } else { L::FULL };
-    let v0 = unsafe { load3::<L, TAIL>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
-    let pass = unsafe { pred.bits::<L, TAIL>(rd, rv.0, rv.1, &v0, tr, i) } & valid;
+    let (_, v0, pass) = unsafe { step_bits::<L, P, TAIL>(pred, tr, rd, (rv.0, rv.1), i) };
     if pass != 0 {
         unsafe { test_passes::<L, T, S, TAIL>(tr, rv, &v0, i, pass, t_min, t_best, best, stats) };
     }
@@ -80,12 +93,13 @@ unsafe fn scan_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const TAIL
 
 /// The first full step `i..i+W` at or after `i` (stepping by `W`, below `end`) with a lane that
 /// passes the predicate, and its pass bits; `(end, 0)` when there is none. The culling scans run
-/// their predicate in this loop, an entry point of its own ([`Isa::next_pass`]): with the full
-/// test in the same loop, its registers pushed the predicate's per-ray vectors onto the stack,
-/// reloaded at every step.
+/// their predicate in this loop, which splats the ray's vectors itself, and run the full test
+/// outside it. With the predicate and the full test in one loop, the full test's registers pushed
+/// the predicate's per-ray vectors onto the stack, reloaded at every step; in a loop of its own
+/// (inlined like the rest) the compiler keeps them in registers.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) unsafe fn next_pass<L: Lanes, P: SimdPredicate>(
+unsafe fn next_pass<L: Lanes, P: SimdPredicate>(
     pred: &P,
     tr: &TriangleSoA,
     rd: &P::RayData,
@@ -96,8 +110,7 @@ pub(super) unsafe fn next_pass<L: Lanes, P: SimdPredicate>(
 ) -> (usize, u32) {
     let (ov, dv) = unsafe { (splat3::<L>(o), splat3::<L>(d)) };
     while i < end {
-        let v0 = unsafe { load3::<L, false>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
-        let pass = unsafe { pred.bits::<L, false>(rd, &ov, &dv, &v0, tr, i) };
+        let (_, _, pass) = unsafe { step_bits::<L, P, false>(pred, tr, rd, (&ov, &dv), i) };
         if pass != 0 {
             return (i, pass);
         }
@@ -110,7 +123,7 @@ pub(super) unsafe fn next_pass<L: Lanes, P: SimdPredicate>(
 /// hit so far: full steps with unchecked loads, then at most one padded step at the end.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn scan<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
+unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
     tr: &TriangleSoA,
     ray: &Ray,
@@ -129,7 +142,7 @@ unsafe fn scan<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
     let mut i = i0;
     if P::CULLS {
         while i < full_end {
-            let (j, pass) = unsafe { L::next_pass(pred, tr, &rd, o, d, i, full_end) };
+            let (j, pass) = unsafe { next_pass::<L, P>(pred, tr, &rd, o, d, i, full_end) };
             if pass == 0 {
                 break;
             }
@@ -150,7 +163,7 @@ unsafe fn scan<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
 }
 
 #[inline(always)]
-pub(super) unsafe fn intersect<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
+pub(super) unsafe fn intersect<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
     tr: &TriangleSoA,
     ray: &Ray,
@@ -169,7 +182,7 @@ pub(super) unsafe fn intersect<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
 /// Rays × triangles in chunks of [`super::chunk_of`] triangles: every ray runs over one chunk
 /// before the next chunk is touched.
 #[inline(always)]
-pub(super) unsafe fn intersect_many<L: Isa, P: SimdPredicate, T: TriTest>(
+pub(super) unsafe fn intersect_many<L: Lanes, P: SimdPredicate, T: TriTest>(
     pred: &P,
     tr: &TriangleSoA,
     rays: &[Ray],
@@ -240,9 +253,7 @@ unsafe fn occluded_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const 
     t_max: f32,
     stats: &mut S,
 ) -> bool {
-    let valid = if TAIL { valid_bits::<L>(tr.len(), i) } else { L::FULL };
-    let v0 = unsafe { load3::<L, TAIL>(&tr.v0x, &tr.v0y, &tr.v0z, i) };
-    let pass = unsafe { pred.bits::<L, TAIL>(rd, rv.0, rv.1, &v0, tr, i) } & valid;
+    let (valid, v0, pass) = unsafe { step_bits::<L, P, TAIL>(pred, tr, rd, (rv.0, rv.1), i) };
     unsafe { occluded_passes::<L, P, T, S, TAIL>(tr, rv, &v0, i, valid, pass, t_min, t_max, stats) }
 }
 
@@ -250,7 +261,7 @@ unsafe fn occluded_step<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats, const 
 /// steps with unchecked loads, then at most one padded step at the end; stops at the first hit.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn occluded_scan<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
+unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
     tr: &TriangleSoA,
     ray: &Ray,
@@ -268,7 +279,7 @@ unsafe fn occluded_scan<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
     let mut i = i0;
     if P::CULLS {
         while i < full_end {
-            let (j, pass) = unsafe { L::next_pass(pred, tr, &rd, o, d, i, full_end) };
+            let (j, pass) = unsafe { next_pass::<L, P>(pred, tr, &rd, o, d, i, full_end) };
             // Steps `i..j` had no pass: every lane was tested.
             stats.cull_tests((j - i) as u64);
             if pass == 0 {
@@ -293,7 +304,7 @@ unsafe fn occluded_scan<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
 }
 
 #[inline(always)]
-pub(super) unsafe fn occluded<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
+pub(super) unsafe fn occluded<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     pred: &P,
     tr: &TriangleSoA,
     ray: &Ray,
@@ -309,7 +320,7 @@ pub(super) unsafe fn occluded<L: Isa, P: SimdPredicate, T: TriTest, S: Stats>(
 /// before the next. Whether a ray is blocked does not depend on the order the triangles are
 /// met in, so each answer is [`occluded`]'s.
 #[inline(always)]
-pub(super) unsafe fn occluded_many<L: Isa, P: SimdPredicate, T: TriTest>(
+pub(super) unsafe fn occluded_many<L: Lanes, P: SimdPredicate, T: TriTest>(
     pred: &P,
     tr: &TriangleSoA,
     rays: &[Ray],
