@@ -143,6 +143,7 @@ unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     if P::CULLS {
         while i < full_end {
             let (j, pass) = unsafe { next_pass::<L, P>(pred, tr, &rd, o, d, i, full_end) };
+            i = j; // `full_end` when no step passes
             if pass == 0 {
                 break;
             }
@@ -151,7 +152,6 @@ unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
             unsafe { test_passes::<L, T, S, false>(tr, rv, &v0, j, pass, t_min, t_best, best, stats) };
             i = j + L::W;
         }
-        i = i.max(full_end);
     }
     while i < full_end {
         unsafe { scan_step::<L, P, T, S, false>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_best, best, stats) };
@@ -282,6 +282,7 @@ unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
             let (j, pass) = unsafe { next_pass::<L, P>(pred, tr, &rd, o, d, i, full_end) };
             // Steps `i..j` had no pass: every lane was tested.
             stats.cull_tests((j - i) as u64);
+            i = j; // `full_end` when no step passes
             if pass == 0 {
                 break;
             }
@@ -292,7 +293,6 @@ unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
             }
             i = j + L::W;
         }
-        i = i.max(full_end);
     }
     while i < full_end {
         if unsafe { occluded_step::<L, P, T, S, false>(pred, tr, &rd, (&ov, &dv, &wr), i, t_min, t_max, stats) } {
