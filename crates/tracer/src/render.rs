@@ -90,7 +90,7 @@ impl Renderer {
         impl AccelVisitor for Counted<'_> {
             type Output = Frame;
             fn visit<A: MeshAccel>(self, accel: &A) -> Frame {
-                self.renderer.frame_counted(&Tracer { scene: self.scene, mesh: self.mesh, accel })
+                self.renderer.frame_counted(&Tracer { world: World { scene: self.scene, mesh: self.mesh }, accel })
             }
         }
         prep.with_accel(mesh, Counted { renderer: self, scene, mesh })
@@ -110,7 +110,7 @@ impl Renderer {
         impl AccelVisitor for Into<'_> {
             type Output = ();
             fn visit<A: MeshAccel>(self, accel: &A) {
-                let tracer = Tracer { scene: self.scene, mesh: self.mesh, accel };
+                let tracer = Tracer { world: World { scene: self.scene, mesh: self.mesh }, accel };
                 self.renderer.frame_timed(&tracer, self.frame)
             }
         }
@@ -120,7 +120,7 @@ impl Renderer {
     /// A timed render into `frame`: rows written in place, each worker reusing its buffers
     /// (`wavefront.rs`). Every byte and ID of the frame is written.
     fn frame_timed<A: MeshAccel>(&self, tracer: &Tracer<'_, A>, frame: &mut Frame) {
-        let cam = tracer.scene.camera;
+        let cam = tracer.world.scene.camera;
         let (w, h) = (cam.width, cam.height);
         let basis = cam.basis();
         let n = (w * h) as usize;
@@ -130,43 +130,58 @@ impl Renderer {
         frame.primary_ids.resize(n, 0);
         frame.counters = None;
         frame.triangle_tests_per_pixel = None;
-        let (rgb, primary_ids) = (&mut frame.rgb, &mut frame.primary_ids);
+        self.timed_rows(w as usize, &mut frame.rgb, &mut frame.primary_ids, &|wave, y, rgb, ids| {
+            tracer.row_wavefront(wave, &basis, y, rgb, ids)
+        });
+    }
+
+    /// The parallel loop of a timed render: `row` called once per row, with the worker's buffers
+    /// and the row's pixels and IDs. Not generic over the kernel: `row` is a `dyn` call per row
+    /// (of `w` pixels), so rayon's machinery is compiled once instead of once per kernel (81 of
+    /// them; it was 40 % of the tracer's code, and most of its build time).
+    fn timed_rows(&self, w: usize, rgb: &mut [u8], ids: &mut [u32], row: &RowFn<'_>) {
         self.pool.install(|| {
-            let rows = rgb.par_chunks_mut(3 * w as usize).zip(primary_ids.par_chunks_mut(w as usize));
-            rows.enumerate().for_each_init(wavefront::Wave::default, |wave, (y, (rgb, ids))| {
-                tracer.row_wavefront(wave, &basis, y as u32, rgb, ids)
-            });
+            let rows = rgb.par_chunks_mut(3 * w).zip(ids.par_chunks_mut(w));
+            rows.enumerate()
+                .for_each_init(wavefront::Wave::default, |wave, (y, (rgb, ids))| row(wave, y as u32, rgb, ids));
         });
     }
 
     /// A counting render: every ray traced recursively with exact counters, summed per row in row
     /// order.
     fn frame_counted<A: MeshAccel>(&self, tracer: &Tracer<'_, A>) -> Frame {
-        let cam = tracer.scene.camera;
+        let cam = tracer.world.scene.camera;
         let (w, h) = (cam.width, cam.height);
         let basis = cam.basis();
-        let rows: Vec<Row> = self.pool.install(|| (0..h).into_par_iter().map(|y| tracer.row(&basis, y, w)).collect());
-        let n = (w * h) as usize;
-        let mut rgb = Vec::with_capacity(3 * n);
-        let mut primary_ids = Vec::with_capacity(n);
-        let mut per_pixel = Vec::with_capacity(n);
-        let mut total = Counters::default();
-        for row in rows {
-            rgb.extend_from_slice(&row.rgb);
-            primary_ids.extend_from_slice(&row.ids);
-            per_pixel.extend_from_slice(&row.tests);
-            total += row.counters;
-        }
-        Frame {
-            width: w,
-            height: h,
-            rgb,
-            primary_ids,
-            counters: Some(total),
-            triangle_tests_per_pixel: Some(per_pixel),
-        }
+        let rows = self.counted_rows(h, &|y| tracer.row(&basis, y, w));
+        counted_frame(w, h, rows)
+    }
+
+    /// The parallel loop of a counting render: rows `0..h`, each from `row`, in row order (not
+    /// generic over the kernel, as [`Renderer::timed_rows`]).
+    fn counted_rows(&self, h: u32, row: &(dyn Fn(u32) -> Row + Sync)) -> Vec<Row> {
+        self.pool.install(|| (0..h).into_par_iter().map(row).collect())
     }
 }
+
+/// A counting render's frame from its rows, in row order, with the counters summed in that order.
+fn counted_frame(w: u32, h: u32, rows: Vec<Row>) -> Frame {
+    let n = (w * h) as usize;
+    let mut rgb = Vec::with_capacity(3 * n);
+    let mut primary_ids = Vec::with_capacity(n);
+    let mut per_pixel = Vec::with_capacity(n);
+    let mut total = Counters::default();
+    for row in rows {
+        rgb.extend_from_slice(&row.rgb);
+        primary_ids.extend_from_slice(&row.ids);
+        per_pixel.extend_from_slice(&row.tests);
+        total += row.counters;
+    }
+    Frame { width: w, height: h, rgb, primary_ids, counters: Some(total), triangle_tests_per_pixel: Some(per_pixel) }
+}
+
+/// A timed render's row: worker buffers, row index, the row's RGB8 bytes and primary IDs.
+type RowFn<'a> = dyn Fn(&mut wavefront::Wave, u32, &mut [u8], &mut [u32]) + Sync + 'a;
 
 struct Row {
     rgb: Vec<u8>,
@@ -210,9 +225,107 @@ fn write_rgb8(colors: &[Vec3], rgb: &mut [u8]) {
 const _: () = assert!(std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4);
 
 struct Tracer<'a, A> {
+    world: World<'a>,
+    accel: &'a A,
+}
+
+/// What shading needs of the scene besides the mesh's kernel: the primitive objects' queries and
+/// the surface at a hit. Not generic over the kernel, so compiled once, not once per kernel.
+#[derive(Clone, Copy)]
+struct World<'a> {
     scene: &'a Scene,
     mesh: &'a Mesh,
-    accel: &'a A,
+}
+
+impl World<'_> {
+    /// Closest hit over the primitive objects (not the mesh) in `(0, t_max)`. Inlined into the
+    /// closest-hit step: out of line, its `Option<Hit>` is returned through memory on every ray.
+    #[inline(always)]
+    fn intersect_objects<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut t_best = t_max;
+        for (i, s) in self.scene.spheres.iter().enumerate() {
+            stats.object_test();
+            if let Some(t) = intersect_sphere(ray, s.center, s.radius, 0.0, t_best) {
+                t_best = t;
+                best = Some(Hit { t, u: 0.0, v: 0.0, object: ObjectId::Sphere(i as u32) });
+            }
+        }
+        for (i, p) in self.scene.planes.iter().enumerate() {
+            stats.object_test();
+            if let Some(t) = intersect_plane(ray, p.point, p.normal, 0.0, t_best) {
+                t_best = t;
+                best = Some(Hit { t, u: 0.0, v: 0.0, object: ObjectId::Plane(i as u32) });
+            }
+        }
+        best
+    }
+
+    /// Whether a primitive object (not the mesh) lies on the ray in `(0, t_max)`.
+    fn objects_occlude_counted<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> bool {
+        for s in &self.scene.spheres {
+            stats.object_test();
+            if intersect_sphere(ray, s.center, s.radius, 0.0, t_max).is_some() {
+                return true;
+            }
+        }
+        for p in &self.scene.planes {
+            stats.object_test();
+            if intersect_plane(ray, p.point, p.normal, 0.0, t_max).is_some() {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// As [`World::objects_occlude_counted`], uncounted (timed renders).
+    fn objects_occlude(&self, ray: &Ray, t_max: f32) -> bool {
+        self.objects_occlude_counted(ray, t_max, &mut NoStats)
+    }
+
+    /// Geometric normal, shading normal and material index at a hit.
+    fn surface(&self, hit: &Hit, p: Vec3) -> (Vec3, Vec3, u32) {
+        let scene = self.scene;
+        match hit.object {
+            ObjectId::Triangle(i) => {
+                let (ng, ns) = self.mesh.normals(i as usize, hit.u, hit.v);
+                (ng, ns, scene.mesh_material)
+            }
+            ObjectId::Sphere(i) => {
+                let s = &scene.spheres[i as usize];
+                let n = (p - s.center) / s.radius;
+                (n, n, s.material)
+            }
+            ObjectId::Plane(i) => {
+                let pl = &scene.planes[i as usize];
+                let m = match pl.checker {
+                    Some((size, m2)) => {
+                        let t1 = pl.normal.any_orthonormal_vector();
+                        let t2 = pl.normal.cross(t1);
+                        let d = p - pl.point;
+                        let (a, b) = ((d.dot(t1) / size).floor() as i64, (d.dot(t2) / size).floor() as i64);
+                        if (a + b).rem_euclid(2) == 0 { pl.material } else { m2 }
+                    }
+                    None => pl.material,
+                };
+                (pl.normal, pl.normal, m)
+            }
+        }
+    }
+
+    /// The surface point of a hit as shading sees it (normals facing the ray).
+    pub(crate) fn surface_point(&self, ray: &Ray, hit: &Hit) -> Surface {
+        let p = ray.at(hit.t);
+        let (ng, ns, mat) = self.surface(hit, p);
+        // Face the normals towards the ray; `front` says whether the ray enters the surface.
+        let front = ray.dir.dot(ng) < 0.0;
+        let (ng, mut ns) = if front { (ng, ns) } else { (-ng, -ns) };
+        if ns.dot(ng) <= 0.0 {
+            ns = ng;
+        }
+        let p_out = p + self.scene.epsilon * ng;
+        Surface { p, p_out, ng, ns, front, mat }
+    }
 }
 
 /// The closest hit given the primitives' closest hit and the mesh's, found within it.
@@ -265,7 +378,7 @@ impl<A: MeshAccel> Tracer<'_, A> {
     fn shade_primary<S: Stats>(&self, ray: &Ray, hit: Option<Hit>, stats: &mut S) -> (Vec3, u32) {
         match hit {
             Some(hit) => (self.shade(ray, &hit, 0, &mut { MAX_SECONDARY_RAYS }, stats), hit.object.to_id()),
-            None => (self.scene.background, NO_HIT_ID),
+            None => (self.world.scene.background, NO_HIT_ID),
         }
     }
 
@@ -275,114 +388,25 @@ impl<A: MeshAccel> Tracer<'_, A> {
         stats.ray(kind);
         match self.intersect(ray, f32::INFINITY, stats) {
             Some(hit) => self.shade(ray, &hit, depth, budget, stats),
-            None => self.scene.background,
+            None => self.world.scene.background,
         }
     }
 
     /// Closest hit over every object in `(0, t_max)`.
     fn intersect<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
-        let best = self.intersect_objects(ray, t_max, stats);
+        let best = self.world.intersect_objects(ray, t_max, stats);
         let t_best = best.map_or(t_max, |h| h.t);
         with_mesh_hit(best, self.accel.intersect(ray, 0.0, t_best, stats))
     }
 
-    /// Closest hit over the primitive objects (not the mesh) in `(0, t_max)`. Inlined into the
-    /// closest-hit step: out of line, its `Option<Hit>` is returned through memory on every ray.
-    #[inline(always)]
-    fn intersect_objects<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> Option<Hit> {
-        let mut best: Option<Hit> = None;
-        let mut t_best = t_max;
-        for (i, s) in self.scene.spheres.iter().enumerate() {
-            stats.object_test();
-            if let Some(t) = intersect_sphere(ray, s.center, s.radius, 0.0, t_best) {
-                t_best = t;
-                best = Some(Hit { t, u: 0.0, v: 0.0, object: ObjectId::Sphere(i as u32) });
-            }
-        }
-        for (i, p) in self.scene.planes.iter().enumerate() {
-            stats.object_test();
-            if let Some(t) = intersect_plane(ray, p.point, p.normal, 0.0, t_best) {
-                t_best = t;
-                best = Some(Hit { t, u: 0.0, v: 0.0, object: ObjectId::Plane(i as u32) });
-            }
-        }
-        best
-    }
-
     /// Whether anything lies on the ray in `(0, t_max)`: the cheap objects first, then the mesh.
     fn occluded<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> bool {
-        self.objects_occlude_counted(ray, t_max, stats) || self.accel.occluded(ray, 0.0, t_max, stats)
-    }
-
-    /// Whether a primitive object (not the mesh) lies on the ray in `(0, t_max)`.
-    fn objects_occlude_counted<S: Stats>(&self, ray: &Ray, t_max: f32, stats: &mut S) -> bool {
-        for s in &self.scene.spheres {
-            stats.object_test();
-            if intersect_sphere(ray, s.center, s.radius, 0.0, t_max).is_some() {
-                return true;
-            }
-        }
-        for p in &self.scene.planes {
-            stats.object_test();
-            if intersect_plane(ray, p.point, p.normal, 0.0, t_max).is_some() {
-                return true;
-            }
-        }
-        false
-    }
-
-    /// As [`Tracer::objects_occlude_counted`], uncounted (timed renders).
-    fn objects_occlude(&self, ray: &Ray, t_max: f32) -> bool {
-        self.objects_occlude_counted(ray, t_max, &mut NoStats)
-    }
-
-    /// Geometric normal, shading normal and material index at a hit.
-    fn surface(&self, hit: &Hit, p: Vec3) -> (Vec3, Vec3, u32) {
-        let scene = self.scene;
-        match hit.object {
-            ObjectId::Triangle(i) => {
-                let (ng, ns) = self.mesh.normals(i as usize, hit.u, hit.v);
-                (ng, ns, scene.mesh_material)
-            }
-            ObjectId::Sphere(i) => {
-                let s = &scene.spheres[i as usize];
-                let n = (p - s.center) / s.radius;
-                (n, n, s.material)
-            }
-            ObjectId::Plane(i) => {
-                let pl = &scene.planes[i as usize];
-                let m = match pl.checker {
-                    Some((size, m2)) => {
-                        let t1 = pl.normal.any_orthonormal_vector();
-                        let t2 = pl.normal.cross(t1);
-                        let d = p - pl.point;
-                        let (a, b) = ((d.dot(t1) / size).floor() as i64, (d.dot(t2) / size).floor() as i64);
-                        if (a + b).rem_euclid(2) == 0 { pl.material } else { m2 }
-                    }
-                    None => pl.material,
-                };
-                (pl.normal, pl.normal, m)
-            }
-        }
-    }
-
-    /// The surface point of a hit as shading sees it (normals facing the ray).
-    pub(crate) fn surface_point(&self, ray: &Ray, hit: &Hit) -> Surface {
-        let p = ray.at(hit.t);
-        let (ng, ns, mat) = self.surface(hit, p);
-        // Face the normals towards the ray; `front` says whether the ray enters the surface.
-        let front = ray.dir.dot(ng) < 0.0;
-        let (ng, mut ns) = if front { (ng, ns) } else { (-ng, -ns) };
-        if ns.dot(ng) <= 0.0 {
-            ns = ng;
-        }
-        let p_out = p + self.scene.epsilon * ng;
-        Surface { p, p_out, ng, ns, front, mat }
+        self.world.objects_occlude_counted(ray, t_max, stats) || self.accel.occluded(ray, 0.0, t_max, stats)
     }
 
     fn shade<S: Stats>(&self, ray: &Ray, hit: &Hit, depth: u32, budget: &mut u32, stats: &mut S) -> Vec3 {
-        let scene = self.scene;
-        let s = self.surface_point(ray, hit);
+        let scene = self.world.scene;
+        let s = self.world.surface_point(ray, hit);
         let mat = &scene.materials[s.mat as usize];
         let mut local = scene.ambient_light * mat.ambient;
         for light in &scene.lights {

@@ -20,7 +20,7 @@
 //! No allocation per ray: each worker keeps its buffers ([`Wave`]) from row to row.
 
 use super::{
-    MAX_SECONDARY_RAYS, Surface, Tracer, add_light, light_ray, reflection_ray, to_rgb8, transmission_ray,
+    MAX_SECONDARY_RAYS, Surface, Tracer, World, add_light, light_ray, reflection_ray, to_rgb8, transmission_ray,
     with_mesh_hit, write_rgb8,
 };
 use crate::brute::{MeshAccel, TriHit};
@@ -105,10 +105,11 @@ pub(crate) struct Wave {
 
 impl<A: MeshAccel> Tracer<'_, A> {
     /// Row `y` of a timed render (no counters): its RGB8 pixels into `rgb` and its primary IDs
-    /// into `ids` (one row each).
+    /// into `ids` (one row each). Only the mesh queries are generic over the kernel; the rest of
+    /// each level is [`World`]'s, compiled once.
     pub(super) fn row_wavefront(&self, wave: &mut Wave, basis: &CameraBasis, y: u32, rgb: &mut [u8], ids: &mut [u32]) {
-        let scene = self.scene;
-        let max_depth = scene.max_depth.min(MAX_DEPTH);
+        let world = self.world;
+        let max_depth = world.scene.max_depth.min(MAX_DEPTH);
         let w = ids.len();
         let Wave { tree, sc } = wave;
         tree.start(w, basis, y);
@@ -127,68 +128,31 @@ impl<A: MeshAccel> Tracer<'_, A> {
         let mut depth = 0;
         while !level.is_empty() {
             self.closest_hits(tree, level.clone(), sc);
-            sc.surfaces.clear();
-            for i in level.clone() {
-                if let Some(h) = tree.hits[i] {
-                    sc.surfaces.push((i as u32, self.surface_point(&tree.rays[i], &h)));
-                }
-            }
-            self.shadow_block(sc);
-            let next = tree.rays.len();
-            let mut k = 0;
-            for (i, s) in &sc.surfaces {
-                let i = *i as usize;
-                let mat = &scene.materials[s.mat as usize];
-                let view = -tree.rays[i].dir;
-                let mut local = scene.ambient_light * mat.ambient;
-                while k < sc.shadows.len() && sc.shadows[k].node as usize == i {
-                    let sh = &sc.shadows[k];
-                    k += 1;
-                    if !sh.blocked {
-                        add_light(&mut local, mat, &scene.lights[sh.light as usize], sh.l, sh.n_dot_l, s.ns, view);
-                    }
-                }
-                let (kr, kt) = (mat.reflectivity, mat.transparency);
-                tree.color[i] = local * (1.0 - kr - kt).max(0.0);
-                if depth < max_depth {
-                    let ray = tree.rays[i];
-                    if kr > 0.0 {
-                        tree.children[i][0] = tree.push(reflection_ray(&ray, s));
-                        tree.weights[i][0] = kr;
-                    }
-                    if kt > 0.0 {
-                        tree.children[i][1] = tree.push(transmission_ray(&ray, s, mat, scene.epsilon).0);
-                        tree.weights[i][1] = kt;
-                    }
-                }
-            }
-            level = next..tree.rays.len();
+            world.shadow_rays(tree, level.clone(), sc);
+            sc.blocked.clear();
+            sc.blocked.resize(sc.shadow_rays.len(), false);
+            self.accel.occluded_many(&sc.shadow_rays, 0.0, &sc.shadow_dists, &mut sc.blocked);
+            level = world.shade_level(tree, depth < max_depth, sc);
             depth += 1;
         }
-        // Children come after their parents: walking back, every child is final before its parent.
-        for i in (0..tree.rays.len()).rev() {
-            if tree.hits[i].is_none() {
-                tree.color[i] = scene.background;
-                continue;
-            }
-            let mut color = tree.color[i];
-            for c in 0..2 {
-                let child = tree.children[i][c];
-                if child != NONE {
-                    color += tree.weights[i][c] * tree.color[child as usize];
-                }
-            }
-            tree.color[i] = color;
-        }
-        write_rgb8(&tree.color[..w], rgb);
-        for (id, h) in ids.iter_mut().zip(&tree.hits[..w]) {
-            *id = h.map_or(NO_HIT_ID, |h| h.object.to_id());
-        }
+        world.finish_row(tree, rgb, ids);
     }
 
     /// Closest hits of a level's rays: the primitive objects ray by ray, then the mesh as one
     /// block within each ray's nearest object.
     fn closest_hits(&self, tree: &mut Tree, level: std::ops::Range<usize>, sc: &mut Scratch) {
+        self.world.object_hits(tree, level.clone(), sc);
+        self.accel.intersect_many(&tree.rays[level.clone()], 0.0, &sc.t_max, &mut sc.mesh_hits);
+        for (h, m) in tree.hits[level].iter_mut().zip(&sc.mesh_hits) {
+            *h = with_mesh_hit(*h, *m);
+        }
+    }
+}
+
+impl World<'_> {
+    /// The primitive objects' closest hits of a level's rays into the tree, their distances into
+    /// `sc.t_max`, and `sc.mesh_hits` emptied for the mesh's answers.
+    fn object_hits(&self, tree: &mut Tree, level: std::ops::Range<usize>, sc: &mut Scratch) {
         sc.t_max.clear();
         for i in level.clone() {
             let hit = self.intersect_objects(&tree.rays[i], f32::INFINITY, &mut NoStats);
@@ -197,15 +161,18 @@ impl<A: MeshAccel> Tracer<'_, A> {
         }
         sc.mesh_hits.clear();
         sc.mesh_hits.resize(level.len(), None);
-        self.accel.intersect_many(&tree.rays[level.clone()], 0.0, &sc.t_max, &mut sc.mesh_hits);
-        for (h, m) in tree.hits[level].iter_mut().zip(&sc.mesh_hits) {
-            *h = with_mesh_hit(*h, *m);
-        }
     }
 
-    /// The level's shadow rays, ray by ray and light by light, answered as one block: the
-    /// primitive objects ray by ray, then the mesh for the rays they do not block.
-    fn shadow_block(&self, sc: &mut Scratch) {
+    /// The surfaces of a level's hits, and their shadow rays, ray by ray and light by light: the
+    /// primitive objects answer each; the rays they do not block go to `sc.shadow_rays` for the
+    /// mesh, as one block.
+    fn shadow_rays(&self, tree: &Tree, level: std::ops::Range<usize>, sc: &mut Scratch) {
+        sc.surfaces.clear();
+        for i in level {
+            if let Some(h) = tree.hits[i] {
+                sc.surfaces.push((i as u32, self.surface_point(&tree.rays[i], &h)));
+            }
+        }
         sc.shadows.clear();
         sc.shadow_rays.clear();
         sc.shadow_dists.clear();
@@ -221,12 +188,70 @@ impl<A: MeshAccel> Tracer<'_, A> {
                 }
             }
         }
-        sc.blocked.clear();
-        sc.blocked.resize(sc.shadow_rays.len(), false);
-        self.accel.occluded_many(&sc.shadow_rays, 0.0, &sc.shadow_dists, &mut sc.blocked);
+    }
+
+    /// With the mesh's shadow answers in `sc.blocked`: each hit's local colour summed over its
+    /// lights in light order, and (when `spawn`) its reflection and transmission rays pushed as
+    /// the next level, whose range is returned.
+    fn shade_level(&self, tree: &mut Tree, spawn: bool, sc: &mut Scratch) -> std::ops::Range<usize> {
+        let scene = self.scene;
         let mut it = sc.blocked.iter();
         for sh in sc.shadows.iter_mut().filter(|sh| !sh.blocked) {
             sh.blocked = *it.next().expect("one answer per mesh query");
+        }
+        let next = tree.rays.len();
+        let mut k = 0;
+        for (i, s) in &sc.surfaces {
+            let i = *i as usize;
+            let mat = &scene.materials[s.mat as usize];
+            let view = -tree.rays[i].dir;
+            let mut local = scene.ambient_light * mat.ambient;
+            while k < sc.shadows.len() && sc.shadows[k].node as usize == i {
+                let sh = &sc.shadows[k];
+                k += 1;
+                if !sh.blocked {
+                    add_light(&mut local, mat, &scene.lights[sh.light as usize], sh.l, sh.n_dot_l, s.ns, view);
+                }
+            }
+            let (kr, kt) = (mat.reflectivity, mat.transparency);
+            tree.color[i] = local * (1.0 - kr - kt).max(0.0);
+            if spawn {
+                let ray = tree.rays[i];
+                if kr > 0.0 {
+                    tree.children[i][0] = tree.push(reflection_ray(&ray, s));
+                    tree.weights[i][0] = kr;
+                }
+                if kt > 0.0 {
+                    tree.children[i][1] = tree.push(transmission_ray(&ray, s, mat, scene.epsilon).0);
+                    tree.weights[i][1] = kt;
+                }
+            }
+        }
+        next..tree.rays.len()
+    }
+
+    /// The row's colours combined from the deepest rays up, written as RGB8 into `rgb`, with the
+    /// primary rays' IDs into `ids`.
+    fn finish_row(&self, tree: &mut Tree, rgb: &mut [u8], ids: &mut [u32]) {
+        let w = ids.len();
+        // Children come after their parents: walking back, every child is final before its parent.
+        for i in (0..tree.rays.len()).rev() {
+            if tree.hits[i].is_none() {
+                tree.color[i] = self.scene.background;
+                continue;
+            }
+            let mut color = tree.color[i];
+            for c in 0..2 {
+                let child = tree.children[i][c];
+                if child != NONE {
+                    color += tree.weights[i][c] * tree.color[child as usize];
+                }
+            }
+            tree.color[i] = color;
+        }
+        write_rgb8(&tree.color[..w], rgb);
+        for (id, h) in ids.iter_mut().zip(&tree.hits[..w]) {
+            *id = h.map_or(NO_HIT_ID, |h| h.object.to_id());
         }
     }
 }
