@@ -10,7 +10,9 @@ fn emit_git_info(prefix: &str) {
     use std::process::Command;
     let dir = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into()));
     let git = |args: &[&str]| -> Option<String> {
-        let o = Command::new("git").arg("-C").arg(&dir).args(args).output().ok()?;
+        // `--no-optional-locks`: `git status` would otherwise refresh and rewrite the index,
+        // which this script watches, so that every build reran it and rebuilt both crates.
+        let o = Command::new("git").arg("--no-optional-locks").arg("-C").arg(&dir).args(args).output().ok()?;
         o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
     let commit = git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
