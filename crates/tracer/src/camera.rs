@@ -111,9 +111,9 @@ impl CameraBasis {
                 let l = 1.0 / ((dx[k] * dx[k] + dy[k] * dy[k]) + dz[k] * dz[k]).sqrt();
                 (dx[k], dy[k], dz[k]) = (dx[k] * l, dy[k] * l, dz[k] * l);
             }
-            for k in 0..n {
-                out.push(Ray::new(self.origin, Vec3::new(dx[k], dy[k], dz[k])));
-            }
+            // `extend` over zipped slices knows its length: no capacity check per ray.
+            let dirs = dx[..n].iter().zip(&dy[..n]).zip(&dz[..n]);
+            out.extend(dirs.map(|((&x, &y), &z)| Ray::new(self.origin, Vec3::new(x, y, z))));
             x0 += n as u32;
         }
     }

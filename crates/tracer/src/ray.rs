@@ -44,12 +44,25 @@ pub enum ObjectId {
 impl ObjectId {
     /// A compact id for ID buffers: triangle index, or `0xF000_0000 | i` for spheres and
     /// `0xF800_0000 | i` for planes. [`NO_HIT_ID`] is the background.
+    #[inline]
     pub fn to_id(self) -> u32 {
-        match self {
-            ObjectId::Triangle(i) => i,
-            ObjectId::Sphere(i) => 0xF000_0000 | i,
-            ObjectId::Plane(i) => 0xF800_0000 | i,
-        }
+        // A prefix per variant or'ed onto the index: LLVM makes the match a table lookup, not
+        // a jump per pixel (a timed render writes one ID per pixel).
+        let (prefix, i) = match self {
+            ObjectId::Triangle(i) => (0, i),
+            ObjectId::Sphere(i) => (0xF000_0000, i),
+            ObjectId::Plane(i) => (0xF800_0000, i),
+        };
+        prefix | i
+    }
+}
+
+/// The ID-buffer value of a primary ray's closest hit: [`ObjectId::to_id`], or [`NO_HIT_ID`].
+#[inline]
+pub fn hit_id(hit: &Option<Hit>) -> u32 {
+    match hit {
+        Some(h) => h.object.to_id(),
+        None => NO_HIT_ID,
     }
 }
 

@@ -26,7 +26,7 @@ use super::{
 use crate::brute::{MeshAccel, TriHit};
 use crate::camera::CameraBasis;
 use crate::counters::NoStats;
-use crate::ray::{Hit, NO_HIT_ID, Ray};
+use crate::ray::{Hit, Ray, hit_id};
 use crate::scene::MAX_DEPTH;
 use glam::Vec3;
 
@@ -144,7 +144,11 @@ impl<A: MeshAccel> Tracer<'_, A> {
         self.world.object_hits(tree, level.clone(), sc);
         self.accel.intersect_many(&tree.rays[level.clone()], 0.0, &sc.t_max, &mut sc.mesh_hits);
         for (h, m) in tree.hits[level].iter_mut().zip(&sc.mesh_hits) {
-            *h = with_mesh_hit(*h, *m);
+            // Only a mesh hit changes the entry (read-modify-write of the 20-byte hits skipped
+            // for the rest, most of a frame's primary rays).
+            if m.is_some() {
+                *h = with_mesh_hit(*h, *m);
+            }
         }
     }
 }
@@ -154,13 +158,19 @@ impl World<'_> {
     /// `sc.t_max`, and `sc.mesh_hits` emptied for the mesh's answers.
     fn object_hits(&self, tree: &mut Tree, level: std::ops::Range<usize>, sc: &mut Scratch) {
         sc.t_max.clear();
+        sc.mesh_hits.clear();
+        sc.mesh_hits.resize(level.len(), None);
+        if self.scene.spheres.is_empty() && self.scene.planes.is_empty() {
+            // Nothing but the mesh (the anchors' scene): the level's hits are `None` already
+            // (`Tree::start`, `Tree::push`), and every ray is open to infinity.
+            sc.t_max.resize(level.len(), f32::INFINITY);
+            return;
+        }
         for i in level.clone() {
             let hit = self.intersect_objects(&tree.rays[i], f32::INFINITY, &mut NoStats);
             tree.hits[i] = hit;
             sc.t_max.push(hit.map_or(f32::INFINITY, |h| h.t));
         }
-        sc.mesh_hits.clear();
-        sc.mesh_hits.resize(level.len(), None);
     }
 
     /// The surfaces of a level's hits, and their shadow rays, ray by ray and light by light: the
@@ -234,24 +244,34 @@ impl World<'_> {
     /// primary rays' IDs into `ids`.
     fn finish_row(&self, tree: &mut Tree, rgb: &mut [u8], ids: &mut [u32]) {
         let w = ids.len();
-        // Children come after their parents: walking back, every child is final before its parent.
-        for i in (0..tree.rays.len()).rev() {
-            if tree.hits[i].is_none() {
-                tree.color[i] = self.scene.background;
-                continue;
+        let bg = self.scene.background;
+        if tree.rays.len() == w {
+            // No secondary rays: a hit's colour is its local colour, a miss's the background
+            // (what the loop below gives without children), in one pass without its branches.
+            for (c, h) in tree.color.iter_mut().zip(&tree.hits) {
+                *c = if h.is_some() { *c } else { bg };
             }
-            let mut color = tree.color[i];
-            for c in 0..2 {
-                let child = tree.children[i][c];
-                if child != NONE {
-                    color += tree.weights[i][c] * tree.color[child as usize];
+        } else {
+            // Children come after their parents: walking back, every child is final before its
+            // parent.
+            for i in (0..tree.rays.len()).rev() {
+                if tree.hits[i].is_none() {
+                    tree.color[i] = bg;
+                    continue;
                 }
+                let mut color = tree.color[i];
+                for c in 0..2 {
+                    let child = tree.children[i][c];
+                    if child != NONE {
+                        color += tree.weights[i][c] * tree.color[child as usize];
+                    }
+                }
+                tree.color[i] = color;
             }
-            tree.color[i] = color;
         }
         write_rgb8(&tree.color[..w], rgb);
         for (id, h) in ids.iter_mut().zip(&tree.hits[..w]) {
-            *id = h.map_or(NO_HIT_ID, |h| h.object.to_id());
+            *id = hit_id(h);
         }
     }
 }
