@@ -129,8 +129,6 @@ impl<A: MeshAccel> Tracer<'_, A> {
         while !level.is_empty() {
             self.closest_hits(tree, level.clone(), sc);
             world.shadow_rays(tree, level.clone(), sc);
-            sc.blocked.clear();
-            sc.blocked.resize(sc.shadow_rays.len(), false);
             self.accel.occluded_many(&sc.shadow_rays, 0.0, &sc.shadow_dists, &mut sc.blocked);
             level = world.shade_level(tree, depth < max_depth, sc);
             depth += 1;
@@ -175,7 +173,7 @@ impl World<'_> {
 
     /// The surfaces of a level's hits, and their shadow rays, ray by ray and light by light: the
     /// primitive objects answer each; the rays they do not block go to `sc.shadow_rays` for the
-    /// mesh, as one block.
+    /// mesh, as one block, with `sc.blocked` sized for its answers.
     fn shadow_rays(&self, tree: &Tree, level: std::ops::Range<usize>, sc: &mut Scratch) {
         sc.surfaces.clear();
         for i in level {
@@ -198,6 +196,8 @@ impl World<'_> {
                 }
             }
         }
+        sc.blocked.clear();
+        sc.blocked.resize(sc.shadow_rays.len(), false);
     }
 
     /// With the mesh's shadow answers in `sc.blocked`: each hit's local colour summed over its
