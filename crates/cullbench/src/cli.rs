@@ -266,6 +266,9 @@ pub enum KernelArg {
     /// The SIMD kernel with fused multiply-adds and a division-free Möller–Trumbore (faster; not
     /// bit-identical with the scalar kernel)
     Fma,
+    /// The fma kernel with the distance comparison in its shared-origin form for primary rays
+    /// (one dot product per triangle; a different computation from the paper's and the C loop's)
+    Eye,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -353,6 +356,7 @@ impl From<KernelArg> for Kernel {
             KernelArg::Scalar => Kernel::Scalar,
             KernelArg::Simd => Kernel::Simd,
             KernelArg::Fma => Kernel::Fma,
+            KernelArg::Eye => Kernel::Eye,
         }
     }
 }

@@ -324,6 +324,95 @@ impl Predicate for DistanceCull<'_> {
     }
 }
 
+/// Slack of the shared-origin form ([`EyeTable`]), relative to `|w|^2`: `(d . w)^2` with a unit
+/// `d` in f32 (its length off 1 by a rounding or two, the dot product's and the square's
+/// roundings, `w`'s own and `k`'s) is within about `12 * 2^-24 |w|^2` of the exact
+/// `|w|^2 - dist^2`; the threshold is lowered by `32 * 2^-24 |w|^2`, so the form passes every
+/// triangle the exact comparison passes (tests/cull.rs aims lines just inside the reach of
+/// vertices up to 10^4 reaches away) and a few more, which the full test then rejects.
+pub const EYE_SLACK: f64 = 32.0 / (1u64 << 24) as f64;
+
+/// The distance comparison's per-triangle data for rays from one point (the `eye` kernel,
+/// [`DistanceEye`]): with `w = v0 - eye` and a unit direction `d`, Lagrange's identity gives
+/// `|d x w|^2 = |w|^2 - (d . w)^2`, so "distance from `v0` to the ray's line at most the reach" is
+/// `(d . w)^2 >= |w|^2 - reach^2`: one dot product per triangle instead of a subtraction, a cross
+/// product and its squared length. `w` and `k = |w|^2 - reach^2` (lowered by [`EYE_SLACK`]) are
+/// computed once per eye, in f64 for `k`; a pinhole camera's primary rays all start at the eye.
+/// The form subtracts two close numbers when the line passes near a far vertex, which the slack
+/// covers; it is not bit-identical to [`distance_pass`] and is never run by the `scalar` or
+/// `simd` kernels.
+#[derive(Clone, Debug, Default)]
+pub struct EyeTable {
+    /// The shared origin; a table with no triangles (`k` empty) matches no ray.
+    pub eye: Vec3,
+    pub wx: Vec<f32>,
+    pub wy: Vec<f32>,
+    pub wz: Vec<f32>,
+    pub k: Vec<f32>,
+}
+
+impl EyeTable {
+    /// Cold: the table for rays from `eye` over first vertices `v0` and squared reaches `reach_sq`.
+    pub fn new(v0: [&[f32]; 3], reach_sq: &[f32], eye: Vec3) -> Self {
+        let n = reach_sq.len();
+        assert!(v0.iter().all(|a| a.len() == n), "EyeTable: arrays of different lengths");
+        let (wx, wy, wz): (Vec<f32>, Vec<f32>, Vec<f32>) = (
+            v0[0].iter().map(|x| x - eye.x).collect(),
+            v0[1].iter().map(|y| y - eye.y).collect(),
+            v0[2].iter().map(|z| z - eye.z).collect(),
+        );
+        let k = (0..n)
+            .map(|i| {
+                let ww = (wx[i] as f64).powi(2) + (wy[i] as f64).powi(2) + (wz[i] as f64).powi(2);
+                (ww - reach_sq[i] as f64 - EYE_SLACK * ww) as f32
+            })
+            .collect();
+        EyeTable { eye, wx, wy, wz, k }
+    }
+
+    /// Whether a ray from `origin` takes this table's form.
+    #[inline(always)]
+    pub fn matches(&self, origin: Vec3) -> bool {
+        !self.k.is_empty() && origin == self.eye
+    }
+}
+
+/// `(d . w)^2 >= k` for a unit `d` ([`EyeTable`]).
+#[inline(always)]
+pub fn eye_pass(du: Vec3, w: Vec3, k: f32) -> bool {
+    let dt = du.dot(w);
+    dt * dt >= k
+}
+
+/// Mode `distance` in the `eye` kernel: the shared-origin form ([`EyeTable`]) for rays from the
+/// table's eye, the cross-product form with the ray's direction scaled to unit length (the `fma`
+/// kernel's) for every other ray and for the padded last step of a scan.
+#[derive(Clone, Copy, Debug)]
+pub struct DistanceEye<'a> {
+    pub reach_sq: &'a [f32],
+    pub table: &'a EyeTable,
+}
+
+impl Predicate for DistanceEye<'_> {
+    const CULLS: bool = true;
+    /// Origin, direction, `|dir|^2`, the unit direction and whether the ray starts at the eye.
+    type RayData = (Vec3, Vec3, f32, Vec3, bool);
+    #[inline(always)]
+    fn ray_data(&self, ray: &Ray) -> Self::RayData {
+        let dd = ray.dir.length_squared();
+        (ray.origin, ray.dir, dd, ray.dir * (1.0 / dd.sqrt()), self.table.matches(ray.origin))
+    }
+    #[inline(always)]
+    fn pass(&self, rd: &Self::RayData, i: usize, v0: Vec3) -> bool {
+        if rd.4 {
+            let t = self.table;
+            eye_pass(rd.3, Vec3::new(t.wx[i], t.wy[i], t.wz[i]), t.k[i])
+        } else {
+            rd.3.cross(v0 - rd.0).length_squared() <= self.reach_sq[i]
+        }
+    }
+}
+
 /// Mode `sphere`; per-triangle centres and radii from [`bounding_spheres_soa`], one array per
 /// coordinate.
 #[derive(Clone, Copy, Debug)]

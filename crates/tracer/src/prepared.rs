@@ -14,11 +14,13 @@ use crate::bvh::Bvh;
 use crate::bvh::wide_traverse::Avx2x8;
 use crate::bvh::wide_traverse::{Scalar8, WideBvhWith, WideIsa};
 use crate::cull::{
-    AngleAcos, AngleCosine, AngleForm, CullMode, DistanceCull, NoCull, SphereCull, bounding_spheres_soa, reach_sq,
+    AngleAcos, AngleCosine, AngleForm, CullMode, DistanceCull, DistanceEye, EyeTable, NoCull, SphereCull,
+    bounding_spheres_soa, reach_sq,
 };
 use crate::mesh::Mesh;
 use crate::simd::{SimdBrute, SimdIsa, SimdPredicate};
 use crate::triangle::{Geometric, MollerTrumbore, TriTest, TriangleSoA, Watertight};
+use glam::Vec3;
 
 /// Which brute-force kernel runs: one triangle at a time (the paper's algorithm) or 16 (AVX-512)
 /// or 8 (AVX2) per step ([`crate::simd`]; the instruction set is `PreparedMesh::simd_isa`). Those
@@ -26,13 +28,18 @@ use crate::triangle::{Geometric, MollerTrumbore, TriTest, TriangleSoA, Watertigh
 /// fastest form (fused multiply-adds, Möller–Trumbore without a division until a lane hits, and
 /// the acos angle form computed as the cosine form): the same tests in exact arithmetic, rounded
 /// differently, so its images can differ from the scalar kernel's in edge pixels (the runner's
-/// diff reports them). The BVH has one kernel and ignores this.
+/// diff reports them). `Eye` is the `fma` kernel with the distance comparison in its
+/// shared-origin form for rays from the camera's eye ([`crate::cull::EyeTable`]: one dot product
+/// per triangle instead of a cross product; other rays and modes as `fma`), a different
+/// computation from the anchors' C loop, which `fma` matches operation for operation. The BVH has
+/// one kernel and ignores this.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Kernel {
     #[default]
     Scalar,
     Simd,
     Fma,
+    Eye,
 }
 
 impl Kernel {
@@ -41,12 +48,13 @@ impl Kernel {
             Kernel::Scalar => "scalar",
             Kernel::Simd => "simd",
             Kernel::Fma => "fma",
+            Kernel::Eye => "eye",
         }
     }
 
     /// Whether the kernel runs on SIMD lanes (and so has an instruction set).
     pub fn is_simd(self) -> bool {
-        matches!(self, Kernel::Simd | Kernel::Fma)
+        matches!(self, Kernel::Simd | Kernel::Fma | Kernel::Eye)
     }
 }
 
@@ -177,7 +185,7 @@ impl PreparedMesh {
     /// this CPU lacks it or the kernel is not `simd`.
     pub fn set_simd_isa(&mut self, isa: SimdIsa) -> Result<(), String> {
         if !self.kernel.is_simd() {
-            return Err(format!("a SIMD instruction set ({}) needs the simd or fma kernel", isa.name()));
+            return Err(format!("a SIMD instruction set ({}) needs the simd, fma or eye kernel", isa.name()));
         }
         if !isa.available() {
             return Err(format!("this CPU does not have {}", isa.name()));
@@ -190,26 +198,41 @@ impl PreparedMesh {
     /// `CullMode` becomes a concrete, monomorphised [`MeshAccel`] (once per render or query batch,
     /// never per ray). `mesh` must be the mesh this was prepared from.
     pub fn with_accel<V: AccelVisitor>(&self, mesh: &Mesh, v: V) -> V::Output {
+        self.with_accel_at(mesh, None, v)
+    }
+
+    /// As [`PreparedMesh::with_accel`] for rays of which many start at `eye` (a camera's primary
+    /// rays): the `eye` kernel's distance comparison builds its [`EyeTable`] for that point here,
+    /// once per call (O(triangles)); every other kernel and mode ignores `eye`.
+    pub fn with_accel_at<V: AccelVisitor>(&self, mesh: &Mesh, eye: Option<Vec3>, v: V) -> V::Output {
         match self.test {
-            TriangleTest::MollerTrumbore => self.with_accel_for::<MollerTrumbore, V>(mesh, v),
-            TriangleTest::Watertight => self.with_accel_for::<Watertight, V>(mesh, v),
-            TriangleTest::Geometric => self.with_accel_for::<Geometric, V>(mesh, v),
+            TriangleTest::MollerTrumbore => self.with_accel_for::<MollerTrumbore, V>(mesh, eye, v),
+            TriangleTest::Watertight => self.with_accel_for::<Watertight, V>(mesh, eye, v),
+            TriangleTest::Geometric => self.with_accel_for::<Geometric, V>(mesh, eye, v),
         }
     }
 
     /// The mode's kernel with full test `T`: the accelerators have one kernel; a brute-force
     /// mode's predicate goes to [`PreparedMesh::brute_visit`], which picks the kernel.
-    fn with_accel_for<T: TriTest, V: AccelVisitor>(&self, mesh: &Mesh, v: V) -> V::Output {
+    fn with_accel_for<T: TriTest, V: AccelVisitor>(&self, mesh: &Mesh, eye: Option<Vec3>, v: V) -> V::Output {
         let test = T::default();
         match self.mode {
             CullMode::None => self.brute_visit(NoCull, test, v),
-            // The fma kernel computes the acos form as the cosine form (see `Kernel`).
-            CullMode::Angle { angle_deg, form: AngleForm::Acos } if self.kernel == Kernel::Fma => {
+            // The fma and eye kernels compute the acos form as the cosine form (see `Kernel`).
+            CullMode::Angle { angle_deg, form: AngleForm::Acos }
+                if matches!(self.kernel, Kernel::Fma | Kernel::Eye) =>
+            {
                 self.brute_visit(AngleCosine::new(angle_deg), test, v)
             }
             CullMode::Angle { angle_deg, form: AngleForm::Acos } => self.brute_visit(AngleAcos { angle_deg }, test, v),
             CullMode::Angle { angle_deg, form: AngleForm::Cosine } => {
                 self.brute_visit(AngleCosine::new(angle_deg), test, v)
+            }
+            CullMode::Distance if self.kernel == Kernel::Eye => {
+                let t = &self.tris;
+                let table =
+                    eye.map_or_else(EyeTable::default, |e| EyeTable::new([&t.v0x, &t.v0y, &t.v0z], &self.reach_sq, e));
+                self.brute_visit(DistanceEye { reach_sq: &self.reach_sq, table: &table }, test, v)
             }
             CullMode::Distance => self.brute_visit(DistanceCull { reach_sq: &self.reach_sq }, test, v),
             CullMode::Sphere => {
@@ -237,9 +260,9 @@ impl PreparedMesh {
         let tris = &self.tris;
         match self.kernel {
             Kernel::Scalar => v.visit(&BruteForce { tris, pred, test }),
-            Kernel::Simd | Kernel::Fma => {
+            Kernel::Simd | Kernel::Fma | Kernel::Eye => {
                 let isa = self.simd_isa.expect("PreparedMesh::with_options sets the SIMD instruction set");
-                simd_visit(tris, pred, test, isa, self.kernel == Kernel::Fma, v)
+                simd_visit(tris, pred, test, isa, self.kernel != Kernel::Simd, v)
             }
         }
     }

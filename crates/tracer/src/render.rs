@@ -93,7 +93,7 @@ impl Renderer {
                 self.renderer.frame_counted(&Tracer { world: World { scene: self.scene, mesh: self.mesh }, accel })
             }
         }
-        prep.with_accel(mesh, Counted { renderer: self, scene, mesh })
+        prep.with_accel_at(mesh, Some(scene.camera.look_from), Counted { renderer: self, scene, mesh })
     }
 
     /// A timed render (no counters) into `frame`, whose buffers are reused: the image `render`
@@ -114,7 +114,7 @@ impl Renderer {
                 self.renderer.frame_timed(&tracer, self.frame)
             }
         }
-        prep.with_accel(mesh, Into { renderer: self, scene, mesh, frame })
+        prep.with_accel_at(mesh, Some(scene.camera.look_from), Into { renderer: self, scene, mesh, frame })
     }
 
     /// A timed render into `frame`: rows written in place, each worker reusing its buffers

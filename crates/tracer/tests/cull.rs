@@ -3,7 +3,9 @@
 //! aimed exactly at a vertex (the paper's worst case, its Figure 3 (c)).
 
 use glam::Vec3;
-use tracer::cull::{angle_acos_pass, angle_cos_pass, bounding_spheres, distance_pass, reach_sq, sphere_pass};
+use tracer::cull::{
+    EyeTable, angle_acos_pass, angle_cos_pass, bounding_spheres, distance_pass, eye_pass, reach_sq, sphere_pass,
+};
 use tracer::rng::SplitMix64;
 use tracer::triangle::intersect_triangle;
 
@@ -69,6 +71,80 @@ fn distance_never_rejects_a_hit() {
     // The table is not vacuous: many hits, and the test does reject many misses.
     assert!(hits > 40_000, "only {hits} hits");
     assert!(rejected_misses > 10_000, "only {rejected_misses} rejections");
+}
+
+/// The `eye` kernel's shared-origin form (`(d . w)^2 >= |w|^2 - reach^2`, from a table built for
+/// the ray's origin) never rejects a hit, and passes every triangle the exact comparison (in f64)
+/// passes: its slack covers the cancellation. It rejects misses too, and on these cases (origins
+/// up to 10^4 triangle sizes away) it decides as the cross-product form does but for a few.
+#[test]
+fn eye_form_never_rejects_a_hit_or_what_the_exact_comparison_passes() {
+    let cs = cases(200_000, 7);
+    let (mut hits, mut rejected_misses, mut differ) = (0, 0, 0);
+    for c in &cs {
+        let r2 = reach_sq(&c.v, &[[0, 1, 2]])[0];
+        let [x, y, z] = [[c.v[0].x], [c.v[0].y], [c.v[0].z]];
+        let table = EyeTable::new([&x, &y, &z], &[r2], c.origin);
+        assert!(table.matches(c.origin) && !table.matches(c.origin + Vec3::X));
+        let du = c.dir * (1.0 / c.dir.length_squared().sqrt());
+        let w = Vec3::new(table.wx[0], table.wy[0], table.wz[0]);
+        let pass = eye_pass(du, w, table.k[0]);
+        // The exact distance of v0 from the line, from the same f32 inputs.
+        let (o, d, v) = (c.origin.as_dvec3(), c.dir.as_dvec3(), c.v[0].as_dvec3());
+        let exact = d.cross(v - o).length_squared() / d.length_squared() <= r2 as f64;
+        assert!(pass || !exact, "eye form rejected an exact pass: origin {} dir {} tri {:?}", c.origin, c.dir, c.v);
+        if full_hit(c) {
+            hits += 1;
+            assert!(pass, "eye form rejected a hit: origin {} dir {} tri {:?}", c.origin, c.dir, c.v);
+        } else if !pass {
+            rejected_misses += 1;
+        }
+        differ += (pass != distance_pass(c.origin, c.dir, c.dir.length_squared(), c.v[0], r2)) as usize;
+    }
+    assert!(hits > 40_000, "only {hits} hits");
+    assert!(rejected_misses > 10_000, "only {rejected_misses} rejections");
+    assert!(differ <= cs.len() / 1000, "{differ} of {} decisions differ from the cross-product form", cs.len());
+}
+
+/// Where the shared-origin form cancels: lines that pass just inside a vertex's reach (by 1e-5 of
+/// it down to 1e-3) from eyes 10 to 10^4 reaches away. The exact comparison passes them all, so
+/// the form must too: without its slack it rejects many of them.
+#[test]
+fn eye_form_slack_covers_lines_just_inside_the_reach_of_far_vertices() {
+    let mut rng = SplitMix64::new(3);
+    let mut checked = 0;
+    for k in 0..100_000 {
+        let r = 10f32.powf(rng.range(-3.0, 1.0));
+        let v0 = Vec3::new(rng.range(-50.0, 50.0), rng.range(-50.0, 50.0), rng.range(-50.0, 50.0));
+        let dist = 10f32.powf(rng.range(1.0, 4.0)) * r;
+        let eye = v0 + dist * rng.unit_vec3();
+        // A point at `inside * r` from v0, square to the line of sight: the line through it.
+        let sight = (v0 - eye).normalize();
+        let side = sight.cross(rng.unit_vec3()).normalize();
+        let inside = 1.0 - 10f32.powf(rng.range(-5.0, -3.0));
+        let target = v0 + inside * r * side;
+        let dir = if k % 2 == 0 { (target - eye).normalize() } else { target - eye };
+        let r2 = r * r;
+        let (o, d, v) = (eye.as_dvec3(), dir.as_dvec3(), v0.as_dvec3());
+        if d.cross(v - o).length_squared() / d.length_squared() > r2 as f64 {
+            continue; // rounding of the inputs put it outside
+        }
+        let table = EyeTable::new([&[v0.x], &[v0.y], &[v0.z]], &[r2], eye);
+        let du = dir * (1.0 / dir.length_squared().sqrt());
+        let w = Vec3::new(table.wx[0], table.wy[0], table.wz[0]);
+        assert!(eye_pass(du, w, table.k[0]), "rejected: v0 {v0} eye {eye} dir {dir} reach {r}");
+        checked += 1;
+    }
+    assert!(checked > 90_000, "only {checked} cases inside the reach");
+}
+
+/// An empty table matches no ray, whatever its eye.
+#[test]
+fn eye_table_without_triangles_matches_nothing() {
+    let t = EyeTable::default();
+    assert!(!t.matches(Vec3::ZERO) && !t.matches(t.eye));
+    let t = EyeTable::new([&[], &[], &[]], &[], Vec3::ONE);
+    assert!(!t.matches(Vec3::ONE));
 }
 
 #[test]

@@ -114,6 +114,7 @@ fn one_and_two_threads_and_two_runs_give_identical_frames_and_counters() {
     if tracer::simd::simd_available() {
         kernels.push(Kernel::Simd);
         kernels.push(Kernel::Fma);
+        kernels.push(Kernel::Eye);
     }
     // One frame reused by every `render_into` below; it first holds a larger image with counters.
     let mut big = scene.clone();
@@ -123,7 +124,8 @@ fn one_and_two_threads_and_two_runs_give_identical_frames_and_counters() {
     let mut checked = 0;
     for mode in modes {
         for &kernel in &kernels {
-            if kernel.is_simd() && mode.is_accelerator() {
+            // The eye kernel differs from fma only in the distance comparison.
+            if kernel.is_simd() && mode.is_accelerator() || kernel == Kernel::Eye && mode != CullMode::Distance {
                 continue;
             }
             for test in [TriangleTest::MollerTrumbore, TriangleTest::Watertight, TriangleTest::Geometric] {

@@ -7,7 +7,10 @@ use common::{centre_and_size, hit_bits, random_triangle, ray_from_outside, scene
 use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
 use tracer::counters::{Counters, NoStats};
-use tracer::cull::{AngleAcos, AngleCosine, DistanceCull, NoCull, SphereCull, bounding_spheres_soa, reach_sq};
+use tracer::cull::{
+    AngleAcos, AngleCosine, DistanceCull, DistanceEye, EyeTable, NoCull, Predicate, SphereCull, bounding_spheres_soa,
+    reach_sq,
+};
 use tracer::procedural::torus;
 use tracer::rng::SplitMix64;
 use tracer::simd::{Avx2, Avx512, Isa, SimdBrute, SimdIsa, SimdPredicate, simd_available};
@@ -194,13 +197,78 @@ fn fma_kernel_agrees_with_scalar_up_to_rounding() {
     }
 }
 
+/// The eye kernel (the fma kernel with the distance comparison's shared-origin form for rays from
+/// the table's eye) against the scalar kernel's distance mode, up to rounding as for fma: on rays
+/// from the eye towards the mesh, which take the form, and on the other rays, which do not. Its
+/// blocked queries equal its one-ray ones bit for bit; and on the eye's rays it passes no fewer
+/// triangles than the scalar comparison, less than 1 % more (its slack).
+#[test]
+fn eye_kernel_agrees_with_scalar_up_to_rounding() {
+    if !SimdIsa::Avx2.available() {
+        eprintln!("no AVX2 on this CPU: the SIMD kernel is not available, nothing to compare");
+        return;
+    }
+    let mesh = torus(Vec3::ZERO, 1.0, 0.4, 27, 28);
+    let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let reach = reach_sq(&mesh.positions, &mesh.indices);
+    let (c, size) = centre_and_size(&mesh);
+    let eye = c + Vec3::new(0.3, 0.5, 2.5) * size;
+    let table = EyeTable::new([&tris.v0x, &tris.v0y, &tris.v0z], &reach, eye);
+    let mut rng = SplitMix64::new(11);
+    let from_eye: Vec<(Ray, f32)> = (0..3000)
+        .map(|k| {
+            let tri = mesh.triangle(random_triangle(&mut rng, &mesh));
+            let target = tri[0] + 0.3 * (tri[1] - tri[0]) + 0.3 * (tri[2] - tri[0]) + 0.2 * size * rng.unit_vec3();
+            (Ray::new(eye, (target - eye).normalize()), if k % 3 == 0 { 2.0 * size } else { f32::INFINITY })
+        })
+        .collect();
+    let exact = DistanceCull { reach_sq: &reach };
+    let eye_form = DistanceEye { reach_sq: &reach, table: &table };
+    let others = rays(&mesh, 3000, 5);
+    for (rays, what) in [(&from_eye, "rays from the eye"), (&others, "other rays")] {
+        fma_against_scalar_on(&tris, exact, eye_form, tracer::simd::Fma(Avx2), rays, &format!("eye avx2, {what}"));
+        if SimdIsa::Avx512.available() {
+            let isa = tracer::simd::Fma(Avx512);
+            fma_against_scalar_on(&tris, exact, eye_form, isa, rays, &format!("eye avx512, {what}"));
+        }
+    }
+    // Every ray from the eye takes the form; the counters count its decisions.
+    let b = SimdBrute::new(&tris, eye_form, MollerTrumbore, tracer::simd::Fma(Avx2)).unwrap();
+    let a = BruteForce { tris: &tris, pred: exact, test: MollerTrumbore };
+    let (mut ca, mut cb) = (Counters::default(), Counters::default());
+    for (r, t) in &from_eye {
+        assert!(eye_form.at_eye(&eye_form.ray_data(r)));
+        a.intersect(r, 1e-4, *t, &mut ca);
+        b.intersect(r, 1e-4, *t, &mut cb);
+    }
+    assert_eq!(ca.cull_tests, cb.cull_tests);
+    assert!(cb.triangle_tests >= ca.triangle_tests, "{} < {}", cb.triangle_tests, ca.triangle_tests);
+    assert!(
+        cb.triangle_tests <= ca.triangle_tests + ca.triangle_tests / 100,
+        "{} against {}",
+        cb.triangle_tests,
+        ca.triangle_tests
+    );
+}
+
 fn fma_against_scalar<P: SimdPredicate + Copy, I: Isa>(mesh: &Mesh, tris: &TriangleSoA, pred: P, isa: I, what: &str) {
-    let a = BruteForce { tris, pred, test: MollerTrumbore };
-    let b = SimdBrute::new(tris, pred, MollerTrumbore, isa).expect("the instruction set was checked");
+    fma_against_scalar_on(tris, pred, pred, isa, &rays(mesh, 3000, 5), what);
+}
+
+/// The scalar kernel with predicate `pa` against the SIMD kernel `isa` with `pb` on `rays`.
+fn fma_against_scalar_on<P: SimdPredicate + Copy, Q: SimdPredicate + Copy, I: Isa>(
+    tris: &TriangleSoA,
+    pa: P,
+    pb: Q,
+    isa: I,
+    rays: &[(Ray, f32)],
+    what: &str,
+) {
+    let a = BruteForce { tris, pred: pa, test: MollerTrumbore };
+    let b = SimdBrute::new(tris, pb, MollerTrumbore, isa).expect("the instruction set was checked");
     // Half the rays start on a triangle: at t = 0 the two roundings can disagree about
     // hitting it (the renderer lifts its origins off the surface), so both start a little out.
     const T_MIN: f32 = 1e-4;
-    let rays = rays(mesh, 3000, 5);
     let (mut differ, mut hits) = (0, 0);
     for (k, (r, t_max)) in rays.iter().enumerate() {
         let (ha, hb) =

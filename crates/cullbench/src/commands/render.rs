@@ -150,7 +150,7 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
         kernel: prep.kernel.name(),
         triangle_test: prep.test.name(),
         simd_isa: match (prep.kernel, prep.mode) {
-            (Kernel::Simd | Kernel::Fma, m) if !m.is_accelerator() => prep.simd_isa.map(SimdIsa::name),
+            (Kernel::Simd | Kernel::Fma | Kernel::Eye, m) if !m.is_accelerator() => prep.simd_isa.map(SimdIsa::name),
             _ => None,
         },
         width: a.width,

@@ -448,7 +448,7 @@ fn parse_kernels(path: &Path, names: Option<&[String]>) -> Result<Vec<Kernel>> {
     let default = [String::from("scalar")];
     for (i, k) in names.unwrap_or(&default).iter().enumerate() {
         let kernel = labels::parse_kernel(k)
-            .ok_or_else(|| anyhow!("{p}: key `kernels[{i}]`: unknown kernel {k:?} (scalar, simd or fma)"))?;
+            .ok_or_else(|| anyhow!("{p}: key `kernels[{i}]`: unknown kernel {k:?} (scalar, simd, fma or eye)"))?;
         if kernels.contains(&kernel) {
             bail!("{p}: key `kernels`: {k} is listed twice");
         }
@@ -472,7 +472,9 @@ fn parse_simd_isa(path: &Path, s: Option<&str>, kernels: &[Kernel]) -> Result<Op
             let isa = SimdIsa::parse(s)
                 .ok_or_else(|| anyhow!("{p}: key `simd_isa`: unknown instruction set {s:?} (auto, avx2 or avx512)"))?;
             if !kernels.iter().any(|k| k.is_simd()) {
-                bail!("{p}: key `simd_isa`: no cell runs a SIMD kernel (add \"simd\" or \"fma\" to `kernels`)");
+                bail!(
+                    "{p}: key `simd_isa`: no cell runs a SIMD kernel (add \"simd\", \"fma\" or \"eye\" to `kernels`)"
+                );
             }
             if !isa.available() {
                 bail!("{p}: key `simd_isa`: this CPU does not have {s}");

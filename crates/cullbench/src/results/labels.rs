@@ -26,9 +26,9 @@ pub fn parse_angle_form(s: &str) -> Option<AngleForm> {
     [AngleForm::Acos, AngleForm::Cosine].into_iter().find(|f| f.name() == s)
 }
 
-/// `scalar`, `simd` or `fma`.
+/// `scalar`, `simd`, `fma` or `eye`.
 pub fn parse_kernel(s: &str) -> Option<Kernel> {
-    [Kernel::Scalar, Kernel::Simd, Kernel::Fma].into_iter().find(|k| k.name() == s)
+    [Kernel::Scalar, Kernel::Simd, Kernel::Fma, Kernel::Eye].into_iter().find(|k| k.name() == s)
 }
 
 /// A cell's label: the mode's, with `-simd` for the SIMD kernel (`distance-simd`).
@@ -36,6 +36,7 @@ pub fn cell_label(m: &CullMode, k: Kernel) -> String {
     match (k, m) {
         (Kernel::Simd, m) if !m.is_accelerator() => format!("{}-simd", mode_label(m)),
         (Kernel::Fma, m) if !m.is_accelerator() => format!("{}-fma", mode_label(m)),
+        (Kernel::Eye, m) if !m.is_accelerator() => format!("{}-eye", mode_label(m)),
         _ => mode_label(m),
     }
 }

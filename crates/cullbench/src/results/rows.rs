@@ -220,9 +220,10 @@ impl SummaryRow {
         self.kernel == Kernel::Simd.name()
     }
 
-    /// Whether the cell ran the SIMD kernel's fma form.
+    /// Whether the cell ran the SIMD kernel's fma form (or its eye variant, which differs only in
+    /// the distance comparison of primary rays).
     pub fn is_fma(&self) -> bool {
-        self.kernel == Kernel::Fma.name()
+        self.kernel == Kernel::Fma.name() || self.kernel == Kernel::Eye.name()
     }
 
     /// Whether the cell ran the scalar kernel (the paper's algorithm; the BVH reports as scalar).

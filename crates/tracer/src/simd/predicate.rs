@@ -10,7 +10,7 @@
 //! `fma` kernel runs the acos cells with the cosine form's predicate (`crate::prepared`).
 
 use super::lanes::{Lanes, V3, cross, cross_fma, dot, dot_fma, load1, load3, splat3, sub3};
-use crate::cull::{ACOS_COEFFS, AngleAcos, AngleCosine, DistanceCull, NoCull, Predicate, SphereCull};
+use crate::cull::{ACOS_COEFFS, AngleAcos, AngleCosine, DistanceCull, DistanceEye, NoCull, Predicate, SphereCull};
 use crate::triangle::TriangleSoA;
 use glam::Vec3;
 
@@ -35,6 +35,32 @@ pub trait SimdPredicate: Predicate {
         tris: &TriangleSoA,
         i: usize,
     ) -> u32;
+
+    /// Whether ray `rd` takes the predicate's shared-origin form ([`SimdPredicate::eye_bits`]);
+    /// only [`DistanceEye`] has one. Asked once per run of steps, never per step.
+    #[inline(always)]
+    fn at_eye(&self, _rd: &Self::RayData) -> bool {
+        false
+    }
+
+    /// The ray's vector for [`SimdPredicate::eye_bits`] (its unit direction), splatted by the
+    /// caller once per run of steps.
+    #[inline(always)]
+    fn eye_dir(&self, rd: &Self::RayData) -> Vec3 {
+        let _ = rd;
+        Vec3::ZERO
+    }
+
+    /// Pass bits of full step `i..i+W` in the shared-origin form, for a ray that is
+    /// [`at_eye`](SimdPredicate::at_eye) with unit direction `du` (splatted).
+    ///
+    /// # Safety
+    /// As [`SimdPredicate::bits`] with `TAIL = false`; call only when `at_eye` holds.
+    #[inline(always)]
+    unsafe fn eye_bits<L: Lanes>(&self, du: &V3<L>, i: usize) -> u32 {
+        let _ = (du, i);
+        0
+    }
 }
 
 impl SimdPredicate for NoCull {
@@ -154,6 +180,49 @@ impl SimdPredicate for DistanceCull<'_> {
             let lhs = dot(&c, &c);
             let rhs = L::mul(load1::<L, TAIL>(self.reach_sq, i), L::splat(rd.2));
             L::bits(L::le(lhs, rhs))
+        }
+    }
+}
+
+impl SimdPredicate for DistanceEye<'_> {
+    fn covers(&self, n: usize) -> bool {
+        let t = self.table;
+        self.reach_sq.len() >= n && (t.k.is_empty() || [&t.wx, &t.wy, &t.wz, &t.k].iter().all(|a| a.len() >= n))
+    }
+    /// Rays not from the eye, and the padded last step: the `fma` kernel's cross-product form.
+    #[inline(always)]
+    unsafe fn bits<L: Lanes, const TAIL: bool>(
+        &self,
+        rd: &(Vec3, Vec3, f32, Vec3, bool),
+        ov: &V3<L>,
+        _: &V3<L>,
+        v0: &V3<L>,
+        _: &TriangleSoA,
+        i: usize,
+    ) -> u32 {
+        unsafe {
+            let a = sub3(v0, ov);
+            let c = cross_fma(&splat3::<L>(rd.3), &a);
+            L::bits(L::le(dot_fma(&c, &c), load1::<L, TAIL>(self.reach_sq, i)))
+        }
+    }
+    #[inline(always)]
+    fn at_eye(&self, rd: &(Vec3, Vec3, f32, Vec3, bool)) -> bool {
+        rd.4
+    }
+    #[inline(always)]
+    fn eye_dir(&self, rd: &(Vec3, Vec3, f32, Vec3, bool)) -> Vec3 {
+        rd.3
+    }
+    /// `(d . w)^2 >= k` lane by lane ([`crate::cull::EyeTable`]): three loads of `w`, one of `k`,
+    /// a dot product, a square and a compare.
+    #[inline(always)]
+    unsafe fn eye_bits<L: Lanes>(&self, du: &V3<L>, i: usize) -> u32 {
+        unsafe {
+            let t = self.table;
+            let w = load3::<L, false>(&t.wx, &t.wy, &t.wz, i);
+            let dt = dot_fma(du, &w);
+            L::bits(L::ge(L::mul(dt, dt), load1::<L, false>(&t.k, i)))
         }
     }
 }

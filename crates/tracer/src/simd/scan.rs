@@ -119,6 +119,45 @@ unsafe fn next_pass<L: Lanes, P: SimdPredicate>(
     (end, 0)
 }
 
+/// [`next_pass`] in the predicate's shared-origin form ([`SimdPredicate::eye_bits`]), for a ray
+/// that is [`at_eye`](SimdPredicate::at_eye).
+#[inline(always)]
+unsafe fn next_pass_eye<L: Lanes, P: SimdPredicate>(
+    pred: &P,
+    rd: &P::RayData,
+    mut i: usize,
+    end: usize,
+) -> (usize, u32) {
+    let du = unsafe { splat3::<L>(pred.eye_dir(rd)) };
+    while i < end {
+        let pass = unsafe { pred.eye_bits::<L>(&du, i) };
+        if pass != 0 {
+            return (i, pass);
+        }
+        i += L::W;
+    }
+    (end, 0)
+}
+
+/// The next step with a pass, in the form ray `rd` takes (chosen once per run of steps).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn next_pass_any<L: Lanes, P: SimdPredicate>(
+    pred: &P,
+    tr: &TriangleSoA,
+    rd: &P::RayData,
+    o: Vec3,
+    d: Vec3,
+    i: usize,
+    end: usize,
+) -> (usize, u32) {
+    if pred.at_eye(rd) {
+        unsafe { next_pass_eye::<L, P>(pred, rd, i, end) }
+    } else {
+        unsafe { next_pass::<L, P>(pred, tr, rd, o, d, i, end) }
+    }
+}
+
 /// One ray over triangles `i0..i1` (`i0` a multiple of `W`, `i1 <= n`), carrying its closest
 /// hit so far: full steps with unchecked loads, then at most one padded step at the end.
 #[inline(always)]
@@ -142,7 +181,7 @@ unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     let mut i = i0;
     if P::CULLS {
         while i < full_end {
-            let (j, pass) = unsafe { next_pass::<L, P>(pred, tr, &rd, o, d, i, full_end) };
+            let (j, pass) = unsafe { next_pass_any::<L, P>(pred, tr, &rd, o, d, i, full_end) };
             i = j; // `full_end` when no step passes
             if pass == 0 {
                 break;
@@ -279,7 +318,7 @@ unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     let mut i = i0;
     if P::CULLS {
         while i < full_end {
-            let (j, pass) = unsafe { next_pass::<L, P>(pred, tr, &rd, o, d, i, full_end) };
+            let (j, pass) = unsafe { next_pass_any::<L, P>(pred, tr, &rd, o, d, i, full_end) };
             // Steps `i..j` had no pass: every lane was tested.
             stats.cull_tests((j - i) as u64);
             i = j; // `full_end` when no step passes
