@@ -110,10 +110,16 @@ def main():
     if len(isas) > 1:
         sys.exit(f"anchor-ratios: the rounds ran different C kernels ({sorted(isas)}); one session, one machine")
     isa = isas.pop()
+    # `eye` is `fma` but for the distance comparison of primary rays (a shared-origin form with
+    # one dot product per triangle, not the C loop's computation): only its distance cells.
     for kind, ck in (("none", f"mt-{isa}"), ("distance", f"dist-{isa}")):
-        for kernel in ("simd", "fma"):
+        for kernel in ("simd", "fma", "eye"):
+            if kernel == "eye" and kind == "none":
+                continue
             for w in (320, 640):
                 cells = [spread(brute.get((kind, kernel, w, n), [])) for n in (1692, 3966, 11002)]
+                if kernel == "eye" and not any(brute.get((kind, kernel, w, n)) for n in (1692, 3966, 11002)):
+                    continue  # sessions before the eye kernel
                 print(f"| {kind}-{kernel} / C {ck} | {w}x{w * 3 // 4} | " + " | ".join(cells) + " |")
     sizes = sorted(set(bvh) | set(inside))
     print("\n| 640x480 | " + " | ".join(f"{n:,}" for n in sizes) + " |")
