@@ -110,7 +110,7 @@ def main():
     if len(isas) > 1:
         sys.exit(f"anchor-ratios: the rounds ran different C kernels ({sorted(isas)}); one session, one machine")
     isa = isas.pop()
-    # `eye` is `fma` but for the distance comparison of primary rays (a shared-origin form with
+    # `eye` is `fma` but for the distance comparison of primary and shadow rays (a shared-point form with
     # one dot product per triangle, not the C loop's computation): only its distance cells.
     for kind, ck in (("none", f"mt-{isa}"), ("distance", f"dist-{isa}")):
         for kernel in ("simd", "fma", "eye"):

@@ -266,8 +266,8 @@ pub enum KernelArg {
     /// The SIMD kernel with fused multiply-adds and a division-free Möller–Trumbore (faster; not
     /// bit-identical with the scalar kernel)
     Fma,
-    /// The fma kernel with the distance comparison in its shared-origin form for primary rays
-    /// (one dot product per triangle; a different computation from the paper's and the C loop's)
+    /// The fma kernel with the distance comparison in a shared-point form for primary and shadow
+    /// rays (one dot product per triangle; a different computation from the paper's and the C loop's)
     Eye,
 }
 

@@ -332,19 +332,29 @@ impl Predicate for DistanceCull<'_> {
 /// vertices up to 10^4 reaches away) and a few more, which the full test then rejects.
 pub const EYE_SLACK: f64 = 32.0 / (1u64 << 24) as f64;
 
-/// The distance comparison's per-triangle data for rays from one point (the `eye` kernel,
+/// The width of a light's [`EyeTable`] band ([`EyeTable::toward`]), relative to the distance
+/// from the world origin to the light plus the farthest vertex from it: a shadow ray's line passes
+/// within a few roundings of that of its light (`p + dist * l` against the light's position), far
+/// inside this band.
+pub const LIGHT_BAND: f32 = 1e-5;
+
+/// The distance comparison's per-triangle data for rays through one point (the `eye` kernel,
 /// [`DistanceEye`]): with `w = v0 - eye` and a unit direction `d`, Lagrange's identity gives
-/// `|d x w|^2 = |w|^2 - (d . w)^2`, so "distance from `v0` to the ray's line at most the reach" is
-/// `(d . w)^2 >= |w|^2 - reach^2`: one dot product per triangle instead of a subtraction, a cross
-/// product and its squared length. `w` and `k = |w|^2 - reach^2` (lowered by [`EYE_SLACK`]) are
-/// computed once per eye, in f64 for `k`; a pinhole camera's primary rays all start at the eye.
-/// The form subtracts two close numbers when the line passes near a far vertex, which the slack
-/// covers; it is not bit-identical to [`distance_pass`] and is never run by the `scalar` or
-/// `simd` kernels.
+/// `|d x w|^2 = |w|^2 - (d . w)^2`, so "distance from `v0` to the line through `eye` at most the
+/// reach" is `(d . w)^2 >= |w|^2 - reach^2`: one dot product per triangle instead of a
+/// subtraction, a cross product and its squared length. `w` and `k` are computed once per point,
+/// `k` in f64. A pinhole camera's primary rays all start at the eye ([`EyeTable::new`]); a shadow
+/// ray's line passes through its light up to rounding ([`EyeTable::toward`], whose band `delta`
+/// widens the reach: a line within `delta` of the point is within `reach + delta` of `v0` when
+/// the ray's own line is within `reach`). So `k = |w|^2 - (reach + delta)^2`, lowered by
+/// [`EYE_SLACK`] for the cancellation when the line passes near a far vertex. Not bit-identical
+/// to [`distance_pass`]; never run by the `scalar` or `simd` kernels.
 #[derive(Clone, Debug, Default)]
 pub struct EyeTable {
-    /// The shared origin; a table with no triangles (`k` empty) matches no ray.
+    /// The shared point; a table with no triangles (`k` empty) matches no ray.
     pub eye: Vec3,
+    /// How far from `eye` a ray's line may pass and take the table (0: rays from `eye` only).
+    pub delta: f32,
     pub wx: Vec<f32>,
     pub wy: Vec<f32>,
     pub wz: Vec<f32>,
@@ -354,8 +364,23 @@ pub struct EyeTable {
 impl EyeTable {
     /// Cold: the table for rays from `eye` over first vertices `v0` and squared reaches `reach_sq`.
     pub fn new(v0: [&[f32]; 3], reach_sq: &[f32], eye: Vec3) -> Self {
+        Self::with_band(v0, reach_sq, eye, 0.0)
+    }
+
+    /// Cold: the table for rays towards a light at `light` (their segments end there): band
+    /// [`LIGHT_BAND`] times `|light| + max |v0 - light|`.
+    pub fn toward(v0: [&[f32]; 3], reach_sq: &[f32], light: Vec3) -> Self {
+        let far = (0..reach_sq.len())
+            .map(|i| (Vec3::new(v0[0][i], v0[1][i], v0[2][i]) - light).length())
+            .fold(0.0f32, f32::max);
+        Self::with_band(v0, reach_sq, light, LIGHT_BAND * (light.length() + far))
+    }
+
+    /// Cold: the table for lines that pass within `delta` of `eye`.
+    pub fn with_band(v0: [&[f32]; 3], reach_sq: &[f32], eye: Vec3, delta: f32) -> Self {
         let n = reach_sq.len();
         assert!(v0.iter().all(|a| a.len() == n), "EyeTable: arrays of different lengths");
+        assert!(delta >= 0.0 && delta.is_finite(), "EyeTable: band {delta}");
         let (wx, wy, wz): (Vec<f32>, Vec<f32>, Vec<f32>) = (
             v0[0].iter().map(|x| x - eye.x).collect(),
             v0[1].iter().map(|y| y - eye.y).collect(),
@@ -364,16 +389,31 @@ impl EyeTable {
         let k = (0..n)
             .map(|i| {
                 let ww = (wx[i] as f64).powi(2) + (wy[i] as f64).powi(2) + (wz[i] as f64).powi(2);
-                (ww - reach_sq[i] as f64 - EYE_SLACK * ww) as f32
+                let r = (reach_sq[i] as f64).sqrt() + delta as f64;
+                (ww - r * r - EYE_SLACK * ww) as f32
             })
             .collect();
-        EyeTable { eye, wx, wy, wz, k }
+        EyeTable { eye, delta, wx, wy, wz, k }
     }
 
-    /// Whether a ray from `origin` takes this table's form.
+    /// Whether a ray from `origin` along `dir` whose segment ends at `t_end` takes this table:
+    /// it starts at the eye, or (a finite `t_end`, a band) its end is within the band of it, with
+    /// room for the rounding of the end point. Either way its line passes within `delta`.
     #[inline(always)]
-    pub fn matches(&self, origin: Vec3) -> bool {
-        !self.k.is_empty() && origin == self.eye
+    pub fn matches(&self, origin: Vec3, dir: Vec3, t_end: f32) -> bool {
+        if self.k.is_empty() {
+            return false;
+        }
+        if origin == self.eye {
+            return true;
+        }
+        if self.delta == 0.0 || !t_end.is_finite() {
+            return false;
+        }
+        let end = origin + t_end * dir;
+        // |end - eye| plus a bound on the rounding of `end` (a few units of 2^-24 of its terms).
+        let err = 1e-6 * (origin.abs().max_element() + t_end * dir.abs().max_element());
+        (end - self.eye).length() + err <= self.delta
     }
 }
 
@@ -384,32 +424,36 @@ pub fn eye_pass(du: Vec3, w: Vec3, k: f32) -> bool {
     dt * dt >= k
 }
 
-/// Mode `distance` in the `eye` kernel: the shared-origin form ([`EyeTable`]) for rays from the
-/// table's eye, the cross-product form with the ray's direction scaled to unit length (the `fma`
-/// kernel's) for every other ray and for the padded last step of a scan.
+/// Mode `distance` in the `eye` kernel: the shared-point form ([`EyeTable`]) for a ray that one
+/// of `tables` matches (the camera's eye, each light), the cross-product form with the ray's
+/// direction scaled to unit length (the `fma` kernel's) for every other ray and for the padded
+/// last step of a scan. The scalar [`Predicate::pass`] is that cross-product form.
 #[derive(Clone, Copy, Debug)]
 pub struct DistanceEye<'a> {
     pub reach_sq: &'a [f32],
-    pub table: &'a EyeTable,
+    pub tables: &'a [EyeTable],
+}
+
+impl DistanceEye<'_> {
+    /// The first table that ray (`origin`, `dir`) with segment end `t_end` takes, if any.
+    #[inline(always)]
+    pub fn table_of(&self, origin: Vec3, dir: Vec3, t_end: f32) -> Option<usize> {
+        self.tables.iter().position(|t| t.matches(origin, dir, t_end))
+    }
 }
 
 impl Predicate for DistanceEye<'_> {
     const CULLS: bool = true;
-    /// Origin, direction, `|dir|^2`, the unit direction and whether the ray starts at the eye.
-    type RayData = (Vec3, Vec3, f32, Vec3, bool);
+    /// Origin, direction, `|dir|^2` and the unit direction.
+    type RayData = (Vec3, Vec3, f32, Vec3);
     #[inline(always)]
     fn ray_data(&self, ray: &Ray) -> Self::RayData {
         let dd = ray.dir.length_squared();
-        (ray.origin, ray.dir, dd, ray.dir * (1.0 / dd.sqrt()), self.table.matches(ray.origin))
+        (ray.origin, ray.dir, dd, ray.dir * (1.0 / dd.sqrt()))
     }
     #[inline(always)]
     fn pass(&self, rd: &Self::RayData, i: usize, v0: Vec3) -> bool {
-        if rd.4 {
-            let t = self.table;
-            eye_pass(rd.3, Vec3::new(t.wx[i], t.wy[i], t.wz[i]), t.k[i])
-        } else {
-            rd.3.cross(v0 - rd.0).length_squared() <= self.reach_sq[i]
-        }
+        rd.3.cross(v0 - rd.0).length_squared() <= self.reach_sq[i]
     }
 }
 

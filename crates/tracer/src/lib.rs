@@ -59,7 +59,7 @@ pub use counters::Counters;
 pub use cull::{AngleForm, CullMode};
 pub use material::{Light, Material};
 pub use mesh::{Mesh, MeshError};
-pub use prepared::{AccelVisitor, Kernel, PreparedMesh, TriangleTest};
+pub use prepared::{AccelVisitor, Kernel, PreparedMesh, TriangleTest, Viewpoints};
 pub use ray::Ray;
 pub use render::{Frame, Renderer};
 pub use scene::{Plane, Scene, Sphere};

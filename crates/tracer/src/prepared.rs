@@ -28,8 +28,8 @@ use glam::Vec3;
 /// fastest form (fused multiply-adds, Möller–Trumbore without a division until a lane hits, and
 /// the acos angle form computed as the cosine form): the same tests in exact arithmetic, rounded
 /// differently, so its images can differ from the scalar kernel's in edge pixels (the runner's
-/// diff reports them). `Eye` is the `fma` kernel with the distance comparison in its
-/// shared-origin form for rays from the camera's eye ([`crate::cull::EyeTable`]: one dot product
+/// diff reports them). `Eye` is the `fma` kernel with the distance comparison in a shared-point
+/// form for rays from the camera's eye and to a light ([`crate::cull::EyeTable`]: one dot product
 /// per triangle instead of a cross product; other rays and modes as `fma`), a different
 /// computation from the anchors' C loop, which `fma` matches operation for operation. The BVH has
 /// one kernel and ignores this.
@@ -198,23 +198,31 @@ impl PreparedMesh {
     /// `CullMode` becomes a concrete, monomorphised [`MeshAccel`] (once per render or query batch,
     /// never per ray). `mesh` must be the mesh this was prepared from.
     pub fn with_accel<V: AccelVisitor>(&self, mesh: &Mesh, v: V) -> V::Output {
-        self.with_accel_at(mesh, None, v)
+        self.with_accel_at(mesh, &Viewpoints::default(), v)
     }
 
-    /// As [`PreparedMesh::with_accel`] for rays of which many start at `eye` (a camera's primary
-    /// rays): the `eye` kernel's distance comparison builds its [`EyeTable`] for that point here,
-    /// once per call (O(triangles)); every other kernel and mode ignores `eye`.
-    pub fn with_accel_at<V: AccelVisitor>(&self, mesh: &Mesh, eye: Option<Vec3>, v: V) -> V::Output {
+    /// As [`PreparedMesh::with_accel`] for rays of which many start at a camera's eye or end at
+    /// a light (`at`): the `eye` kernel's distance comparison builds an [`EyeTable`] for each
+    /// point here, once per call (O(triangles) each); every other kernel and mode ignores `at`.
+    pub fn with_accel_at<V: AccelVisitor>(&self, mesh: &Mesh, at: &Viewpoints, v: V) -> V::Output {
         match self.test {
-            TriangleTest::MollerTrumbore => self.with_accel_for::<MollerTrumbore, V>(mesh, eye, v),
-            TriangleTest::Watertight => self.with_accel_for::<Watertight, V>(mesh, eye, v),
-            TriangleTest::Geometric => self.with_accel_for::<Geometric, V>(mesh, eye, v),
+            TriangleTest::MollerTrumbore => self.with_accel_for::<MollerTrumbore, V>(mesh, at, v),
+            TriangleTest::Watertight => self.with_accel_for::<Watertight, V>(mesh, at, v),
+            TriangleTest::Geometric => self.with_accel_for::<Geometric, V>(mesh, at, v),
         }
+    }
+
+    /// The `eye` kernel's tables for `at`: the eye's first, then one per light.
+    fn eye_tables(&self, at: &Viewpoints) -> Vec<EyeTable> {
+        let t = &self.tris;
+        let v0 = [&t.v0x[..], &t.v0y[..], &t.v0z[..]];
+        let eye = at.eye.map(|e| EyeTable::new(v0, &self.reach_sq, e));
+        eye.into_iter().chain(at.lights.iter().map(|&l| EyeTable::toward(v0, &self.reach_sq, l))).collect()
     }
 
     /// The mode's kernel with full test `T`: the accelerators have one kernel; a brute-force
     /// mode's predicate goes to [`PreparedMesh::brute_visit`], which picks the kernel.
-    fn with_accel_for<T: TriTest, V: AccelVisitor>(&self, mesh: &Mesh, eye: Option<Vec3>, v: V) -> V::Output {
+    fn with_accel_for<T: TriTest, V: AccelVisitor>(&self, mesh: &Mesh, at: &Viewpoints, v: V) -> V::Output {
         let test = T::default();
         match self.mode {
             CullMode::None => self.brute_visit(NoCull, test, v),
@@ -229,10 +237,8 @@ impl PreparedMesh {
                 self.brute_visit(AngleCosine::new(angle_deg), test, v)
             }
             CullMode::Distance if self.kernel == Kernel::Eye => {
-                let t = &self.tris;
-                let table =
-                    eye.map_or_else(EyeTable::default, |e| EyeTable::new([&t.v0x, &t.v0y, &t.v0z], &self.reach_sq, e));
-                self.brute_visit(DistanceEye { reach_sq: &self.reach_sq, table: &table }, test, v)
+                let tables = self.eye_tables(at);
+                self.brute_visit(DistanceEye { reach_sq: &self.reach_sq, tables: &tables }, test, v)
             }
             CullMode::Distance => self.brute_visit(DistanceCull { reach_sq: &self.reach_sq }, test, v),
             CullMode::Sphere => {
@@ -266,6 +272,14 @@ impl PreparedMesh {
             }
         }
     }
+}
+
+/// The points many of a render's rays start from or go to, for [`PreparedMesh::with_accel_at`]:
+/// the camera's eye (its primary rays start there) and the lights (shadow rays end there).
+#[derive(Clone, Debug, Default)]
+pub struct Viewpoints {
+    pub eye: Option<Vec3>,
+    pub lights: Vec<Vec3>,
 }
 
 /// The SIMD kernel for predicate `P` and test `T` on instruction set `isa` (its `fma` form when

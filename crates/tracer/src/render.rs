@@ -19,7 +19,7 @@ use crate::camera::CameraBasis;
 use crate::counters::{Counters, NoStats, Stats};
 use crate::material::{Light, Material};
 use crate::mesh::Mesh;
-use crate::prepared::{AccelVisitor, PreparedMesh};
+use crate::prepared::{AccelVisitor, PreparedMesh, Viewpoints};
 use crate::ray::{Hit, NO_HIT_ID, ObjectId, Ray, RayKind};
 use crate::scene::{MAX_DEPTH, Scene};
 use crate::shapes::{intersect_plane, intersect_sphere};
@@ -93,7 +93,7 @@ impl Renderer {
                 self.renderer.frame_counted(&Tracer { world: World { scene: self.scene, mesh: self.mesh }, accel })
             }
         }
-        prep.with_accel_at(mesh, Some(scene.camera.look_from), Counted { renderer: self, scene, mesh })
+        prep.with_accel_at(mesh, &viewpoints(scene), Counted { renderer: self, scene, mesh })
     }
 
     /// A timed render (no counters) into `frame`, whose buffers are reused: the image `render`
@@ -114,7 +114,7 @@ impl Renderer {
                 self.renderer.frame_timed(&tracer, self.frame)
             }
         }
-        prep.with_accel_at(mesh, Some(scene.camera.look_from), Into { renderer: self, scene, mesh, frame })
+        prep.with_accel_at(mesh, &viewpoints(scene), Into { renderer: self, scene, mesh, frame })
     }
 
     /// A timed render into `frame`: rows written in place, each worker reusing its buffers
@@ -450,6 +450,11 @@ pub(crate) struct Surface {
 /// The shadow ray towards `light` with its length and `n . l`, or `None` when the light sits on
 /// the point or behind the surface (no shadow ray is sent then).
 #[inline]
+/// The scene's camera eye and light positions (the `eye` kernel's tables).
+fn viewpoints(scene: &Scene) -> Viewpoints {
+    Viewpoints { eye: Some(scene.camera.look_from), lights: scene.lights.iter().map(|l| l.position).collect() }
+}
+
 pub(crate) fn light_ray(s: &Surface, light: &Light) -> Option<(Ray, f32, f32)> {
     let to_light = light.position - s.p_out;
     let dist = to_light.length();

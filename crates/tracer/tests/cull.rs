@@ -85,7 +85,8 @@ fn eye_form_never_rejects_a_hit_or_what_the_exact_comparison_passes() {
         let r2 = reach_sq(&c.v, &[[0, 1, 2]])[0];
         let [x, y, z] = [[c.v[0].x], [c.v[0].y], [c.v[0].z]];
         let table = EyeTable::new([&x, &y, &z], &[r2], c.origin);
-        assert!(table.matches(c.origin) && !table.matches(c.origin + Vec3::X));
+        let inf = f32::INFINITY;
+        assert!(table.matches(c.origin, c.dir, inf) && !table.matches(c.origin + Vec3::X, c.dir, inf));
         let du = c.dir * (1.0 / c.dir.length_squared().sqrt());
         let w = Vec3::new(table.wx[0], table.wy[0], table.wz[0]);
         let pass = eye_pass(du, w, table.k[0]);
@@ -138,13 +139,61 @@ fn eye_form_slack_covers_lines_just_inside_the_reach_of_far_vertices() {
     assert!(checked > 90_000, "only {checked} cases inside the reach");
 }
 
+/// A light's table, on shadow rays as the renderer makes them (from a point `p` of the mesh,
+/// direction `(light - p) / dist`, segment end `dist`): each takes the table (its end is within
+/// the band of the light), and the form passes every triangle the exact comparison with the ray's
+/// own line passes, for lines just inside the reach; with no band (a table for rays from the
+/// light only) the same form on the same lines rejects some of them. Rays that end elsewhere or
+/// have no end do not take it.
+#[test]
+fn light_table_takes_shadow_rays_and_its_band_covers_them() {
+    let mut rng = SplitMix64::new(5);
+    let (mut checked, mut rejected_without_band) = (0, 0);
+    for k in 0..50_000 {
+        let r = 10f32.powf(rng.range(-3.0, 0.0));
+        let v0 = Vec3::new(rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), rng.range(-20.0, 20.0));
+        // A line along `u` passing just inside v0's reach at `c`; the light on it a few reaches
+        // from v0 or far away, the shadow ray's origin far back along it (where the rounding of
+        // the ray's end point, not the slack, decides).
+        let u = rng.unit_vec3();
+        let side = u.cross(rng.unit_vec3()).normalize();
+        let c = v0 + (1.0 - 10f32.powf(rng.range(-4.0, -2.0))) * r * side;
+        let ahead = if k % 2 == 0 { rng.range(1.0, 5.0) * r } else { rng.range(1.0, 200.0) };
+        let light = c + ahead * u;
+        let p = c - rng.range(1.0, 200.0) * u;
+        let to_light = light - p;
+        let dist = to_light.length();
+        let dir = to_light / dist;
+        let r2 = r * r;
+        let (o, d, v) = (p.as_dvec3(), dir.as_dvec3(), v0.as_dvec3());
+        if d.cross(v - o).length_squared() / d.length_squared() > r2 as f64 {
+            continue;
+        }
+        // Shadow rays start on the mesh: its second vertex is the ray's origin (the band is
+        // relative to the mesh's extent from the light).
+        let v0s = [&[v0.x, p.x][..], &[v0.y, p.y][..], &[v0.z, p.z][..]];
+        let table = EyeTable::toward(v0s, &[r2, r2], light);
+        assert!(table.matches(p, dir, dist), "shadow ray from {p} to {light} not taken");
+        assert!(!table.matches(p, dir, f32::INFINITY) && !table.matches(p, dir, 0.5 * dist));
+        let w = Vec3::new(table.wx[0], table.wy[0], table.wz[0]);
+        assert!(eye_pass(dir, w, table.k[0]), "rejected: v0 {v0} light {light} p {p} reach {r}");
+        let bare = EyeTable::with_band(v0s, &[r2, r2], light, 0.0);
+        rejected_without_band += !eye_pass(dir, w, bare.k[0]) as usize;
+        checked += 1;
+    }
+    assert!(checked > 40_000, "only {checked} cases inside the reach");
+    assert!(rejected_without_band > 100, "the band was never needed ({rejected_without_band})");
+}
+
 /// An empty table matches no ray, whatever its eye.
 #[test]
 fn eye_table_without_triangles_matches_nothing() {
     let t = EyeTable::default();
-    assert!(!t.matches(Vec3::ZERO) && !t.matches(t.eye));
+    assert!(!t.matches(Vec3::ZERO, Vec3::X, 1.0) && !t.matches(t.eye, Vec3::X, f32::INFINITY));
     let t = EyeTable::new([&[], &[], &[]], &[], Vec3::ONE);
-    assert!(!t.matches(Vec3::ONE));
+    assert!(!t.matches(Vec3::ONE, Vec3::X, f32::INFINITY));
+    let t = EyeTable::toward([&[], &[], &[]], &[], Vec3::ONE);
+    assert!(!t.matches(Vec3::ZERO, Vec3::ONE, 1.0));
 }
 
 #[test]

@@ -8,8 +8,7 @@ use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
 use tracer::counters::{Counters, NoStats};
 use tracer::cull::{
-    AngleAcos, AngleCosine, DistanceCull, DistanceEye, EyeTable, NoCull, Predicate, SphereCull, bounding_spheres_soa,
-    reach_sq,
+    AngleAcos, AngleCosine, DistanceCull, DistanceEye, EyeTable, NoCull, SphereCull, bounding_spheres_soa, reach_sq,
 };
 use tracer::procedural::torus;
 use tracer::rng::SplitMix64;
@@ -197,11 +196,12 @@ fn fma_kernel_agrees_with_scalar_up_to_rounding() {
     }
 }
 
-/// The eye kernel (the fma kernel with the distance comparison's shared-origin form for rays from
-/// the table's eye) against the scalar kernel's distance mode, up to rounding as for fma: on rays
-/// from the eye towards the mesh, which take the form, and on the other rays, which do not. Its
-/// blocked queries equal its one-ray ones bit for bit; and on the eye's rays it passes no fewer
-/// triangles than the scalar comparison, less than 1 % more (its slack).
+/// The eye kernel (the fma kernel with the distance comparison's shared-point form for rays from
+/// the camera's eye or to a light) against the scalar kernel's distance mode, up to rounding as
+/// for fma: on rays from the eye towards the mesh and on shadow rays to the light, which take the
+/// form, and on other rays, which do not. Its blocked queries equal its one-ray ones bit for bit;
+/// and on the eye's and the light's rays it passes no fewer triangles than the scalar comparison,
+/// at most 1 % more (its slack and band).
 #[test]
 fn eye_kernel_agrees_with_scalar_up_to_rounding() {
     if !SimdIsa::Avx2.available() {
@@ -223,32 +223,55 @@ fn eye_kernel_agrees_with_scalar_up_to_rounding() {
         })
         .collect();
     let exact = DistanceCull { reach_sq: &reach };
-    let eye_form = DistanceEye { reach_sq: &reach, table: &table };
+    let light = c + Vec3::new(-1.5, 2.0, 1.0) * size;
+    let v0 = [&tris.v0x[..], &tris.v0y[..], &tris.v0z[..]];
+    let tables = [table, EyeTable::toward(v0, &reach, light)];
+    let eye_form = DistanceEye { reach_sq: &reach, tables: &tables };
+    // Shadow rays as the renderer makes them: from a point of the mesh, lifted off it, to the
+    // light, the segment ending there.
+    let to_light: Vec<(Ray, f32)> = (0..3000)
+        .map(|_| {
+            let tri = mesh.triangle(random_triangle(&mut rng, &mesh));
+            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+            let p = tri[0] + 0.3 * (tri[1] - tri[0]) + 0.3 * (tri[2] - tri[0]) + 1e-3 * size * n;
+            let (dist, dir) = ((light - p).length(), (light - p) / (light - p).length());
+            (Ray::new(p, dir), dist)
+        })
+        .collect();
     let others = rays(&mesh, 3000, 5);
-    for (rays, what) in [(&from_eye, "rays from the eye"), (&others, "other rays")] {
+    let sets = [(&from_eye, "rays from the eye"), (&to_light, "shadow rays"), (&others, "other rays")];
+    for (rays, what) in sets {
         fma_against_scalar_on(&tris, exact, eye_form, tracer::simd::Fma(Avx2), rays, &format!("eye avx2, {what}"));
         if SimdIsa::Avx512.available() {
             let isa = tracer::simd::Fma(Avx512);
             fma_against_scalar_on(&tris, exact, eye_form, isa, rays, &format!("eye avx512, {what}"));
         }
     }
-    // Every ray from the eye takes the form; the counters count its decisions.
+    // Every ray from the eye takes the eye's table and every shadow ray the light's; the
+    // counters count the forms' decisions.
     let b = SimdBrute::new(&tris, eye_form, MollerTrumbore, tracer::simd::Fma(Avx2)).unwrap();
     let a = BruteForce { tris: &tris, pred: exact, test: MollerTrumbore };
-    let (mut ca, mut cb) = (Counters::default(), Counters::default());
-    for (r, t) in &from_eye {
-        assert!(eye_form.at_eye(&eye_form.ray_data(r)));
-        a.intersect(r, 1e-4, *t, &mut ca);
-        b.intersect(r, 1e-4, *t, &mut cb);
+    for (set, table) in [(&from_eye, 0), (&to_light, 1)] {
+        let (mut ca, mut cb) = (Counters::default(), Counters::default());
+        for (r, t) in set.iter() {
+            assert_eq!(eye_form.eye_of(r.origin, r.dir, *t), Some(table));
+            if table == 0 {
+                a.intersect(r, 1e-4, *t, &mut ca);
+                b.intersect(r, 1e-4, *t, &mut cb);
+            } else {
+                a.occluded(r, 1e-4, *t, &mut ca);
+                b.occluded(r, 1e-4, *t, &mut cb);
+            }
+        }
+        let what = format!("table {table}");
+        assert_eq!(ca.cull_tests, cb.cull_tests, "{what}");
+        assert!(cb.triangle_tests >= ca.triangle_tests, "{what}: {} < {}", cb.triangle_tests, ca.triangle_tests);
+        let most = ca.triangle_tests + ca.triangle_tests / 100;
+        assert!(cb.triangle_tests <= most, "{what}: {} against {}", cb.triangle_tests, ca.triangle_tests);
     }
-    assert_eq!(ca.cull_tests, cb.cull_tests);
-    assert!(cb.triangle_tests >= ca.triangle_tests, "{} < {}", cb.triangle_tests, ca.triangle_tests);
-    assert!(
-        cb.triangle_tests <= ca.triangle_tests + ca.triangle_tests / 100,
-        "{} against {}",
-        cb.triangle_tests,
-        ca.triangle_tests
-    );
+    for (r, t) in &others {
+        assert_eq!(eye_form.eye_of(r.origin, r.dir, *t), None, "a ray from {} along {}", r.origin, r.dir);
+    }
 }
 
 fn fma_against_scalar<P: SimdPredicate + Copy, I: Isa>(mesh: &Mesh, tris: &TriangleSoA, pred: P, isa: I, what: &str) {

@@ -36,11 +36,13 @@ pub trait SimdPredicate: Predicate {
         i: usize,
     ) -> u32;
 
-    /// Whether ray `rd` takes the predicate's shared-origin form ([`SimdPredicate::eye_bits`]);
-    /// only [`DistanceEye`] has one. Asked once per run of steps, never per step.
+    /// Which of the predicate's shared-point tables ([`SimdPredicate::eye_bits`]) the ray from
+    /// `origin` along `dir` with segment end `t_end` takes, if any; only [`DistanceEye`] has them.
+    /// Asked once per scan of a ray, never per step.
     #[inline(always)]
-    fn at_eye(&self, _rd: &Self::RayData) -> bool {
-        false
+    fn eye_of(&self, origin: Vec3, dir: Vec3, t_end: f32) -> Option<usize> {
+        let _ = (origin, dir, t_end);
+        None
     }
 
     /// The ray's vector for [`SimdPredicate::eye_bits`] (its unit direction), splatted by the
@@ -51,14 +53,14 @@ pub trait SimdPredicate: Predicate {
         Vec3::ZERO
     }
 
-    /// Pass bits of full step `i..i+W` in the shared-origin form, for a ray that is
-    /// [`at_eye`](SimdPredicate::at_eye) with unit direction `du` (splatted).
+    /// Pass bits of full step `i..i+W` in the shared-point form of table `table`, for a ray that
+    /// [`eye_of`](SimdPredicate::eye_of) gave it, with unit direction `du` (splatted).
     ///
     /// # Safety
-    /// As [`SimdPredicate::bits`] with `TAIL = false`; call only when `at_eye` holds.
+    /// As [`SimdPredicate::bits`] with `TAIL = false`; `table` from `eye_of`.
     #[inline(always)]
-    unsafe fn eye_bits<L: Lanes>(&self, du: &V3<L>, i: usize) -> u32 {
-        let _ = (du, i);
+    unsafe fn eye_bits<L: Lanes>(&self, table: usize, du: &V3<L>, i: usize) -> u32 {
+        let _ = (table, du, i);
         0
     }
 }
@@ -186,14 +188,14 @@ impl SimdPredicate for DistanceCull<'_> {
 
 impl SimdPredicate for DistanceEye<'_> {
     fn covers(&self, n: usize) -> bool {
-        let t = self.table;
-        self.reach_sq.len() >= n && (t.k.is_empty() || [&t.wx, &t.wy, &t.wz, &t.k].iter().all(|a| a.len() >= n))
+        let full = |t: &crate::cull::EyeTable| [&t.wx, &t.wy, &t.wz, &t.k].iter().all(|a| a.len() >= n);
+        self.reach_sq.len() >= n && self.tables.iter().all(|t| t.k.is_empty() || full(t))
     }
-    /// Rays not from the eye, and the padded last step: the `fma` kernel's cross-product form.
+    /// Rays no table takes, and the padded last step: the `fma` kernel's cross-product form.
     #[inline(always)]
     unsafe fn bits<L: Lanes, const TAIL: bool>(
         &self,
-        rd: &(Vec3, Vec3, f32, Vec3, bool),
+        rd: &(Vec3, Vec3, f32, Vec3),
         ov: &V3<L>,
         _: &V3<L>,
         v0: &V3<L>,
@@ -207,19 +209,19 @@ impl SimdPredicate for DistanceEye<'_> {
         }
     }
     #[inline(always)]
-    fn at_eye(&self, rd: &(Vec3, Vec3, f32, Vec3, bool)) -> bool {
-        rd.4
+    fn eye_of(&self, origin: Vec3, dir: Vec3, t_end: f32) -> Option<usize> {
+        self.table_of(origin, dir, t_end)
     }
     #[inline(always)]
-    fn eye_dir(&self, rd: &(Vec3, Vec3, f32, Vec3, bool)) -> Vec3 {
+    fn eye_dir(&self, rd: &(Vec3, Vec3, f32, Vec3)) -> Vec3 {
         rd.3
     }
     /// `(d . w)^2 >= k` lane by lane ([`crate::cull::EyeTable`]): three loads of `w`, one of `k`,
     /// a dot product, a square and a compare.
     #[inline(always)]
-    unsafe fn eye_bits<L: Lanes>(&self, du: &V3<L>, i: usize) -> u32 {
+    unsafe fn eye_bits<L: Lanes>(&self, table: usize, du: &V3<L>, i: usize) -> u32 {
         unsafe {
-            let t = self.table;
+            let t = self.tables.get_unchecked(table);
             let w = load3::<L, false>(&t.wx, &t.wy, &t.wz, i);
             let dt = dot_fma(du, &w);
             L::bits(L::ge(L::mul(dt, dt), load1::<L, false>(&t.k, i)))

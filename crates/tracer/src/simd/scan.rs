@@ -119,18 +119,19 @@ unsafe fn next_pass<L: Lanes, P: SimdPredicate>(
     (end, 0)
 }
 
-/// [`next_pass`] in the predicate's shared-origin form ([`SimdPredicate::eye_bits`]), for a ray
-/// that is [`at_eye`](SimdPredicate::at_eye).
+/// [`next_pass`] in the predicate's shared-point form ([`SimdPredicate::eye_bits`]) of table
+/// `table`.
 #[inline(always)]
 unsafe fn next_pass_eye<L: Lanes, P: SimdPredicate>(
     pred: &P,
     rd: &P::RayData,
+    table: usize,
     mut i: usize,
     end: usize,
 ) -> (usize, u32) {
     let du = unsafe { splat3::<L>(pred.eye_dir(rd)) };
     while i < end {
-        let pass = unsafe { pred.eye_bits::<L>(&du, i) };
+        let pass = unsafe { pred.eye_bits::<L>(table, &du, i) };
         if pass != 0 {
             return (i, pass);
         }
@@ -139,22 +140,22 @@ unsafe fn next_pass_eye<L: Lanes, P: SimdPredicate>(
     (end, 0)
 }
 
-/// The next step with a pass, in the form ray `rd` takes (chosen once per run of steps).
+/// The next step with a pass, in the form the ray takes (`eye`: its table, chosen once per scan).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn next_pass_any<L: Lanes, P: SimdPredicate>(
     pred: &P,
     tr: &TriangleSoA,
     rd: &P::RayData,
+    eye: Option<usize>,
     o: Vec3,
     d: Vec3,
     i: usize,
     end: usize,
 ) -> (usize, u32) {
-    if pred.at_eye(rd) {
-        unsafe { next_pass_eye::<L, P>(pred, rd, i, end) }
-    } else {
-        unsafe { next_pass::<L, P>(pred, tr, rd, o, d, i, end) }
+    match eye {
+        Some(t) => unsafe { next_pass_eye::<L, P>(pred, rd, t, i, end) },
+        None => unsafe { next_pass::<L, P>(pred, tr, rd, o, d, i, end) },
     }
 }
 
@@ -180,8 +181,11 @@ unsafe fn scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     let full_end = i0 + (i1 - i0) / L::W * L::W;
     let mut i = i0;
     if P::CULLS {
+        // The segment's end is the best hit so far (or the query's limit): a table the ray takes
+        // holds for any point of its line.
+        let eye = pred.eye_of(o, d, *t_best);
         while i < full_end {
-            let (j, pass) = unsafe { next_pass_any::<L, P>(pred, tr, &rd, o, d, i, full_end) };
+            let (j, pass) = unsafe { next_pass_any::<L, P>(pred, tr, &rd, eye, o, d, i, full_end) };
             i = j; // `full_end` when no step passes
             if pass == 0 {
                 break;
@@ -317,8 +321,9 @@ unsafe fn occluded_scan<L: Lanes, P: SimdPredicate, T: TriTest, S: Stats>(
     let full_end = i0 + (i1 - i0) / L::W * L::W;
     let mut i = i0;
     if P::CULLS {
+        let eye = pred.eye_of(o, d, t_max);
         while i < full_end {
-            let (j, pass) = unsafe { next_pass_any::<L, P>(pred, tr, &rd, o, d, i, full_end) };
+            let (j, pass) = unsafe { next_pass_any::<L, P>(pred, tr, &rd, eye, o, d, i, full_end) };
             // Steps `i..j` had no pass: every lane was tested.
             stats.cull_tests((j - i) as u64);
             i = j; // `full_end` when no step passes
