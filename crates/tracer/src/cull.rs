@@ -368,12 +368,17 @@ impl EyeTable {
     }
 
     /// Cold: the table for rays towards a light at `light` (their segments end there): band
-    /// [`LIGHT_BAND`] times `|light| + max |v0 - light|`.
+    /// [`LIGHT_BAND`] times `|light| + max |v0 - light|`. Coordinates so large that the band is
+    /// not finite give an empty table, which no ray takes (they keep the cross-product form).
     pub fn toward(v0: [&[f32]; 3], reach_sq: &[f32], light: Vec3) -> Self {
         let far = (0..reach_sq.len())
-            .map(|i| (Vec3::new(v0[0][i], v0[1][i], v0[2][i]) - light).length())
-            .fold(0.0f32, f32::max);
-        Self::with_band(v0, reach_sq, light, LIGHT_BAND * (light.length() + far))
+            .map(|i| (Vec3::new(v0[0][i], v0[1][i], v0[2][i]) - light).as_dvec3().length())
+            .fold(0.0f64, f64::max);
+        let band = (LIGHT_BAND as f64 * (light.as_dvec3().length() + far)) as f32;
+        if !band.is_finite() {
+            return EyeTable::default();
+        }
+        Self::with_band(v0, reach_sq, light, band)
     }
 
     /// Cold: the table for lines that pass within `delta` of `eye`.

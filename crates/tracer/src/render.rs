@@ -447,14 +447,14 @@ pub(crate) struct Surface {
     pub mat: u32,
 }
 
-/// The shadow ray towards `light` with its length and `n . l`, or `None` when the light sits on
-/// the point or behind the surface (no shadow ray is sent then).
-#[inline]
 /// The scene's camera eye and light positions (the `eye` kernel's tables).
 fn viewpoints(scene: &Scene) -> Viewpoints {
     Viewpoints { eye: Some(scene.camera.look_from), lights: scene.lights.iter().map(|l| l.position).collect() }
 }
 
+/// The shadow ray towards `light` with its length and `n . l`, or `None` when the light sits on
+/// the point or behind the surface (no shadow ray is sent then).
+#[inline]
 pub(crate) fn light_ray(s: &Surface, light: &Light) -> Option<(Ray, f32, f32)> {
     let to_light = light.position - s.p_out;
     let dist = to_light.length();

@@ -185,7 +185,7 @@ fn light_table_takes_shadow_rays_and_its_band_covers_them() {
     assert!(rejected_without_band > 100, "the band was never needed ({rejected_without_band})");
 }
 
-/// An empty table matches no ray, whatever its eye.
+/// An empty table matches no ray, whatever its eye; a light whose band overflows gets one.
 #[test]
 fn eye_table_without_triangles_matches_nothing() {
     let t = EyeTable::default();
@@ -194,6 +194,10 @@ fn eye_table_without_triangles_matches_nothing() {
     assert!(!t.matches(Vec3::ONE, Vec3::X, f32::INFINITY));
     let t = EyeTable::toward([&[], &[], &[]], &[], Vec3::ONE);
     assert!(!t.matches(Vec3::ZERO, Vec3::ONE, 1.0));
+    // A light or a vertex so far out that the band overflows: no table, no panic.
+    let big = [&[-3e38f32][..], &[0.0][..], &[0.0][..]];
+    let t = EyeTable::toward(big, &[1.0], Vec3::new(3e38, 0.0, 0.0));
+    assert!(t.k.is_empty() && !t.matches(Vec3::new(-3e38, 0.0, 0.0), Vec3::X, 3e38));
 }
 
 #[test]
