@@ -191,22 +191,20 @@ impl SimdPredicate for DistanceEye<'_> {
         let full = |t: &crate::cull::EyeTable| [&t.wx, &t.wy, &t.wz, &t.k].iter().all(|a| a.len() >= n);
         self.reach_sq.len() >= n && self.tables.iter().all(|t| t.k.is_empty() || full(t))
     }
-    /// Rays no table takes, and the padded last step: the `fma` kernel's cross-product form.
+    /// Rays no table takes, and the padded last step: [`DistanceCull`]'s form on the same ray
+    /// (the eye kernel's lanes are the `fma` kernel's).
     #[inline(always)]
     unsafe fn bits<L: Lanes, const TAIL: bool>(
         &self,
         rd: &(Vec3, Vec3, f32, Vec3),
         ov: &V3<L>,
-        _: &V3<L>,
+        dv: &V3<L>,
         v0: &V3<L>,
-        _: &TriangleSoA,
+        tris: &TriangleSoA,
         i: usize,
     ) -> u32 {
-        unsafe {
-            let a = sub3(v0, ov);
-            let c = cross_fma(&splat3::<L>(rd.3), &a);
-            L::bits(L::le(dot_fma(&c, &c), load1::<L, TAIL>(self.reach_sq, i)))
-        }
+        let cross_form = DistanceCull { reach_sq: self.reach_sq };
+        unsafe { cross_form.bits::<L, TAIL>(&(rd.0, rd.1, rd.2), ov, dv, v0, tris, i) }
     }
     #[inline(always)]
     fn eye_of(&self, origin: Vec3, dir: Vec3, t_end: f32) -> Option<usize> {
