@@ -8,6 +8,9 @@
 //! same formulas with fused multiply-adds instead (its decisions may differ from the scalar ones
 //! for a vertex within a rounding of the threshold); the acos form has no such variant: the
 //! `fma` kernel runs the acos cells with the cosine form's predicate (`crate::prepared`).
+//! [`DistanceEye`] (the `eye` kernel) is the exception: its `eye_bits` evaluate the shared-point
+//! form of [`crate::cull::EyeTable`] (as [`crate::cull::eye_pass`] does for one triangle), which no
+//! scalar kernel runs; its `bits` are [`DistanceCull`]'s `fma` form.
 
 use super::lanes::{Lanes, V3, cross, cross_fma, dot, dot_fma, load1, load3, splat3, sub3};
 use crate::cull::{ACOS_COEFFS, AngleAcos, AngleCosine, DistanceCull, DistanceEye, NoCull, Predicate, SphereCull};
