@@ -295,6 +295,34 @@ impl<T: TriTest, I: WideIsa> MeshAccel for WideBvhWith<'_, T, I> {
     }
 }
 
+/// Asks the cache for what a pushed child will read when it is popped: an interior child's 256-byte
+/// node (4 lines), a leaf's first Möller–Trumbore record and its file index. Only a hint: no
+/// fault, no effect on any answer. At 100,000 triangles and more the traversal's time is its cache
+/// misses (`perf`: the first box load of a node and a leaf's first record load were a third of a
+/// primary-ray profile at 1,000,000 triangles), and a child pushed behind a nearer one has the
+/// nearer one's work to hide its latency under.
+#[inline(always)]
+fn prefetch_child(bvh: &Bvh, r: u32, count: u32) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        // SAFETY: a prefetch of any address is defined (it never faults); these are in bounds.
+        unsafe {
+            if count == 0 {
+                let p = bvh.wide.as_ptr().wrapping_add(r as usize) as *const i8;
+                for line in 0..4 {
+                    _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line));
+                }
+            } else {
+                _mm_prefetch::<_MM_HINT_T0>(bvh.recs.mt.as_ptr().wrapping_add(r as usize) as *const i8);
+                _mm_prefetch::<_MM_HINT_T0>(bvh.tri_ids.as_ptr().wrapping_add(r as usize) as *const i8);
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (bvh, r, count);
+}
+
 /// Closest hit: children near to far by entry distance, popped ones skipped once the best hit is
 /// nearer than their entry.
 #[inline(always)]
@@ -327,6 +355,7 @@ unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
             let k = mask.trailing_zeros() as usize;
             mask &= mask - 1;
             let e = Entry { r: n.child[k], n: n.count[k], t: enter[k] };
+            prefetch_child(bvh, e.r, e.n);
             let mut j = sp;
             // SAFETY (the `assume_init`s): `base <= j - 1 < sp`, written.
             while j > base && unsafe { stack[j - 1].assume_init() }.t < e.t {
@@ -379,6 +408,7 @@ unsafe fn any<I: WideIsa, T: TriTest, S: Stats>(bvh: &Bvh, ray: &Ray, t_min: f32
             let k = mask.trailing_zeros() as usize;
             mask &= mask - 1;
             if n.count[k] == 0 {
+                prefetch_child(bvh, n.child[k], 0);
                 stack[sp].write(n.child[k]);
                 sp += 1;
                 continue;
