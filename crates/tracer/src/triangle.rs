@@ -154,6 +154,26 @@ pub struct MtRecord {
     pub e2: [f32; 3],
 }
 
+/// Triangles per [`MtBlock`].
+pub const BLOCK: usize = 8;
+
+/// Up to [`BLOCK`] triangles as Möller–Trumbore reads them, in lanes (a BVH leaf's, see
+/// `bvh::wide`): first vertex and the two edges (the values of [`MtRecord`]), and the file index
+/// of each. Lanes past the last triangle are zero and never tested (the leaf's count masks them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct MtBlock {
+    pub v0: [[f32; BLOCK]; 3],
+    pub e1: [[f32; BLOCK]; 3],
+    pub e2: [[f32; BLOCK]; 3],
+    pub id: [u32; BLOCK],
+}
+
+impl MtBlock {
+    pub const EMPTY: MtBlock =
+        MtBlock { v0: [[0.0; BLOCK]; 3], e1: [[0.0; BLOCK]; 3], e2: [[0.0; BLOCK]; 3], id: [0; BLOCK] };
+}
+
 /// What the other full tests read besides [`MtRecord`]: the second and third vertices
 /// themselves ([`Watertight`], [`Geometric`]) and the plane normal ([`Geometric`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -8,13 +8,15 @@ use common::{centre_and_size, hit_bits, random_triangle, ray_from_outside};
 use glam::Vec3;
 use tracer::brute::{BruteForce, MeshAccel};
 use tracer::bvh::Bvh;
+use tracer::bvh::traverse::BvhWith;
 use tracer::bvh::wide::{WIDTH, WideNode};
 use tracer::bvh::wide_traverse::{Avx2x8, Scalar8, WideBvhWith, WideIsa};
-use tracer::counters::NoStats;
+use tracer::counters::{Counters, NoStats};
 use tracer::cull::NoCull;
 use tracer::procedural::{torus, uv_sphere};
 use tracer::rng::SplitMix64;
-use tracer::triangle::{MollerTrumbore, TriangleSoA};
+use tracer::triangle::BLOCK;
+use tracer::triangle::{Geometric, MollerTrumbore, TriTest, TriangleSoA, Watertight};
 use tracer::{Mesh, Ray};
 
 fn soup(n: usize, seed: u64) -> Mesh {
@@ -37,12 +39,37 @@ fn soup(n: usize, seed: u64) -> Mesh {
 /// triangle that can win; the tie rule makes the order irrelevant), on each instruction set.
 fn check_wide(bvh: &Bvh, ray: &Ray, t_max: f32, hit: Option<(f32, f32, f32, u32)>, occ: bool, k: usize) {
     let scalar = WideBvhWith::new(bvh, MollerTrumbore, Scalar8).unwrap();
-    assert_eq!(hit_bits(hit), hit_bits(scalar.intersect(ray, 0.0, t_max, &mut NoStats)), "wide scalar, ray {k}");
-    assert_eq!(occ, scalar.occluded(ray, 0.0, t_max, &mut NoStats), "wide scalar occluded, ray {k}");
+    let (mut cs, mut ca) = (Counters::default(), Counters::default());
+    assert_eq!(hit_bits(hit), hit_bits(scalar.intersect(ray, 0.0, t_max, &mut cs)), "wide scalar, ray {k}");
+    assert_eq!(occ, scalar.occluded(ray, 0.0, t_max, &mut cs), "wide scalar occluded, ray {k}");
     if Avx2x8::available() {
         let avx = WideBvhWith::new(bvh, MollerTrumbore, Avx2x8).unwrap();
-        assert_eq!(hit_bits(hit), hit_bits(avx.intersect(ray, 0.0, t_max, &mut NoStats)), "wide avx2, ray {k}");
-        assert_eq!(occ, avx.occluded(ray, 0.0, t_max, &mut NoStats), "wide avx2 occluded, ray {k}");
+        assert_eq!(hit_bits(hit), hit_bits(avx.intersect(ray, 0.0, t_max, &mut ca)), "wide avx2, ray {k}");
+        assert_eq!(occ, avx.occluded(ray, 0.0, t_max, &mut ca), "wide avx2 occluded, ray {k}");
+        // The leaf blocks' AVX2 lanes decide as the scalar lanes do, triangle for triangle.
+        assert_eq!(cs, ca, "wide scalar and avx2 counters, ray {k}");
+    }
+    // The other full tests read the leaf-order records (through `block_first`), not the blocks:
+    // the wide traversal gives the binary one's answer with them too.
+    fn other<T: TriTest + Copy>(bvh: &Bvh, test: T, ray: &Ray, t_max: f32, k: usize) {
+        let binary = BvhWith { bvh, test };
+        let (h, o) = (binary.intersect(ray, 0.0, t_max, &mut NoStats), binary.occluded(ray, 0.0, t_max, &mut NoStats));
+        let scalar = WideBvhWith::new(bvh, test, Scalar8).unwrap();
+        assert_eq!(hit_bits(h), hit_bits(scalar.intersect(ray, 0.0, t_max, &mut NoStats)), "{} wide, ray {k}", T::NAME);
+        assert_eq!(o, scalar.occluded(ray, 0.0, t_max, &mut NoStats), "{} wide occluded, ray {k}", T::NAME);
+        if let Some(avx) = WideBvhWith::new(bvh, test, Avx2x8) {
+            assert_eq!(
+                hit_bits(h),
+                hit_bits(avx.intersect(ray, 0.0, t_max, &mut NoStats)),
+                "{} avx2, ray {k}",
+                T::NAME
+            );
+            assert_eq!(o, avx.occluded(ray, 0.0, t_max, &mut NoStats), "{} avx2 occluded, ray {k}", T::NAME);
+        }
+    }
+    if k.is_multiple_of(4) {
+        other(bvh, Watertight, ray, t_max, k);
+        other(bvh, Geometric, ray, t_max, k);
     }
 }
 
@@ -211,13 +238,15 @@ fn parallel_build_is_deterministic_and_well_formed() {
 }
 
 /// The collapse keeps every triangle in exactly one wide leaf, every used slot's box inside the
-/// binary root's, and each wide node reached once.
+/// binary root's, each wide node and each leaf block reached once, and every block lane equal to
+/// its leaf-order record.
 #[test]
 fn wide_collapse_keeps_every_triangle_once() {
     for mesh in [soup(40_000, 7), soup(3000, 8), torus(Vec3::ZERO, 1.0, 0.35, 48, 24)] {
         let bvh = Bvh::build(&mesh.positions, &mesh.indices);
         let mut seen = vec![0u32; mesh.triangle_count()];
         let mut reached = vec![0u32; bvh.wide.len()];
+        let mut blocks_reached = vec![0u32; bvh.blocks.len()];
         let mut stack = vec![0usize];
         while let Some(i) = stack.pop() {
             reached[i] += 1;
@@ -230,7 +259,21 @@ fn wide_collapse_keeps_every_triangle_once() {
                 if n.count[k] == 0 {
                     stack.push(n.child[k] as usize);
                 } else {
-                    for t in n.child[k]..n.child[k] + n.count[k] {
+                    // A leaf: `child` is its first block, whose first triangle is `block_first`.
+                    let (b0, first) = (n.child[k] as usize, bvh.block_first[n.child[k] as usize]);
+                    for t in first..first + n.count[k] {
+                        let j = (t - first) as usize;
+                        let (b, l) = (b0 + j / BLOCK, j % BLOCK);
+                        let (blk, m) = (&bvh.blocks[b], &bvh.recs.mt[t as usize]);
+                        if l == 0 {
+                            blocks_reached[b] += 1;
+                            assert_eq!(bvh.block_first[b], t, "a block's first triangle");
+                        }
+                        assert_eq!(blk.id[l], bvh.tri_ids[t as usize], "a block lane's file index");
+                        for ax in 0..3 {
+                            let lane = [blk.v0[ax][l], blk.e1[ax][l], blk.e2[ax][l]];
+                            assert_eq!(lane, [m.v0[ax], m.e1[ax], m.e2[ax]], "a block lane's record");
+                        }
                         seen[bvh.tri_ids[t as usize] as usize] += 1;
                         let tri = mesh.triangle(bvh.tri_ids[t as usize] as usize);
                         for p in tri {
@@ -244,6 +287,8 @@ fn wide_collapse_keeps_every_triangle_once() {
         }
         assert!(seen.iter().all(|&s| s == 1), "every triangle in exactly one wide leaf");
         assert!(reached.iter().all(|&r| r == 1), "every wide node reached once");
+        assert!(blocks_reached.iter().all(|&r| r == 1), "every leaf block reached once");
+        assert_eq!(bvh.block_first.len(), bvh.blocks.len());
         assert!(bvh.wide.len() * 4 < bvh.nodes.len(), "{} wide nodes for {} binary", bvh.wide.len(), bvh.nodes.len());
     }
 }
@@ -253,7 +298,7 @@ fn wide_collapse_keeps_every_triangle_once() {
 /// outside and from the surface, aimed at vertices and edges.
 #[test]
 fn record_layout_gives_the_soa_answers_for_every_full_test() {
-    use tracer::triangle::{Geometric, TriTest, TriangleAoS, Watertight};
+    use tracer::triangle::TriangleAoS;
     fn all<T: TriTest>(soa: &TriangleSoA, aos: &TriangleAoS, rays: &[Ray]) -> usize {
         let mut hits = 0;
         for ray in rays {

@@ -2,26 +2,30 @@
 //!
 //! Layout after madmann91/bvh and tinybvh: flat 32-byte nodes in one array, the two children of an
 //! interior node adjacent (`first`, `first + 1`), triangles reordered into leaf order in their own
-//! records ([`TriangleAoS`], what the leaves read), with the original index of each kept for hit
-//! records. Traversal is in [`traverse`] (the hot file). The renderer
+//! records ([`TriangleAoS`], what the binary traversal's leaves read), with the original index of
+//! each kept for hit records. Traversal is in [`traverse`] (the hot file). The renderer
 //! traverses the same tree collapsed to 8-wide nodes ([`wide`], built here too, and
-//! [`wide_traverse`]).
+//! [`wide_traverse`]), whose leaves hold their triangles in blocks of 8 lanes ([`MtBlock`]).
 //!
 //! Build: top-down, 16 centroid bins per axis (all three binned in one pass over the node's
 //! triangles, which are moved as records so the passes read memory in order), the surface area
-//! heuristic with a traversal cost of 1 and a triangle cost of 1; a node becomes a leaf when no
-//! split is cheaper than testing its triangles, when it holds at most [`MIN_LEAF`] triangles, or
-//! when its centroids coincide. Boxes are grown by a relative 1e-6 of the mesh's extent so that
-//! rounding in the slab test can never miss a triangle that touches a box face. Subtrees of at
-//! least `PAR_MIN` triangles build their two children on two rayon tasks; the pieces are laid out
-//! in one array at the end in a fixed order (`Built::place`), so the tree and its layout are the
-//! same on any number of threads (tests/bvh.rs).
+//! heuristic with a traversal cost of 1 and a cost of 1 per block of [`BLOCK`] triangles a leaf
+//! fills (one SIMD test each, as Embree prices its Triangle4 blocks; so every node of at most 8
+//! triangles is a leaf); a node becomes a leaf when no split is cheaper than testing its triangles,
+//! when it holds at most [`MIN_LEAF`] triangles, or when its centroids coincide. Measured against a
+//! cost of 1 per triangle (leaves of 2 to 3 triangles, tested one at a time), interleaved renders
+//! of the anchors' scene at 640x480, one thread, 6 each: 1,000,000 triangles 70.2 -> 55.0 ms
+//! (medians; the prefetch of 447d9e2 in both). Boxes are grown by a relative 1e-6 of the mesh's
+//! extent so that rounding in the slab test can never miss a triangle that touches a box face.
+//! Subtrees of at least `PAR_MIN` triangles build their two children on two rayon tasks; the pieces
+//! are laid out in one array at the end in a fixed order (`Built::place`), so the tree and its
+//! layout are the same on any number of threads (tests/bvh.rs).
 
 pub mod traverse;
 pub mod wide;
 pub mod wide_traverse;
 
-use crate::triangle::TriangleAoS;
+use crate::triangle::{BLOCK, MtBlock, TriangleAoS};
 use glam::{Vec3, Vec3A};
 
 /// A node: its box, and either two children (`count == 0`, children at `first` and `first + 1`)
@@ -46,6 +50,12 @@ pub struct Bvh {
     pub tri_ids: Vec<u32>,
     /// The same tree collapsed to 8-wide nodes ([`wide`]), over the same leaves.
     pub wide: Vec<wide::WideNode>,
+    /// The wide leaves' triangles in blocks of [`BLOCK`] ([`MtBlock`]), each leaf's blocks
+    /// contiguous, the leaves in the order the collapse meets them (depth first): what the wide
+    /// traversal's Möller–Trumbore leaves read.
+    pub blocks: Vec<MtBlock>,
+    /// Leaf-order index of each block's first triangle (the record path of the other full tests).
+    pub block_first: Vec<u32>,
 }
 
 const BINS: usize = 16;
@@ -180,6 +190,13 @@ struct Split {
     cb: [Aabb; 2],
 }
 
+/// The SAH's cost of testing `n` triangles: the leaf blocks they fill ([`MtBlock`], one SIMD
+/// test each, as Embree's SAH prices its Triangle4 blocks).
+#[inline(always)]
+fn blocks(n: usize) -> f32 {
+    n.div_ceil(BLOCK) as f32
+}
+
 /// The split of a node with box `b` and centroid box `cb`, or `None` when it becomes a leaf:
 /// binned SAH over all three axes in one pass, then the in-place partition, which also gathers
 /// the children's centroid boxes (their boxes come from the bins), so no pass recomputes bounds.
@@ -228,13 +245,13 @@ fn split(prims: &mut [Prim], b: &Aabb, cb: &Aabb, depth: usize) -> Option<Split>
             acc.merge(&bin_box[k]);
             accn += bin_n[k] as usize;
             let (ln, rn) = (left_n[p - 1], accn);
-            let cost = left_area[p - 1] * ln as f32 + acc.area() * rn as f32;
+            let cost = left_area[p - 1] * blocks(ln) + acc.area() * blocks(rn);
             if cost < best.0 {
                 best = (cost, axis, k);
             }
         }
     }
-    let leaf_cost = b.area() * count as f32;
+    let leaf_cost = b.area() * blocks(count);
     let split_cost = b.area() + best.0;
     if !best.0.is_finite() || split_cost >= leaf_cost {
         return None;
@@ -382,8 +399,9 @@ impl Bvh {
         built.place(0, 1, &mut nodes);
         let order: Vec<u32> = prims.par_iter().map(|p| p.id).collect();
         let recs = TriangleAoS::reordered(positions, indices, &order);
-        let mut bvh = Bvh { nodes, recs, tri_ids: order, wide: Vec::new() };
-        bvh.wide = wide::collapse(&bvh);
+        let mut bvh =
+            Bvh { nodes, recs, tri_ids: order, wide: Vec::new(), blocks: Vec::new(), block_first: Vec::new() };
+        (bvh.wide, bvh.blocks, bvh.block_first) = wide::collapse(&bvh);
         bvh
     }
 

@@ -4,18 +4,23 @@
 //! GPUs through compressed wide BVHs"): one 256-byte node holds the boxes of its 8 children in
 //! structure-of-arrays form (`b[0..3]` the minima per axis, `b[3..6]` the maxima, 8 lanes each),
 //! so one AVX2 step tests all 8 boxes; then per child either a node index (`count == 0`) or a
-//! leaf's `first` and `count` in the binary tree's leaf order. Unused slots have the empty box
-//! (min `+inf`, max `-inf`), which the traversal's sign-ordered slab test can never enter.
+//! leaf's first block and triangle count. Unused slots have the empty box (min `+inf`, max
+//! `-inf`), which the traversal's sign-ordered slab test can never enter. A leaf's triangles are
+//! copied into blocks of 8 lanes ([`MtBlock`], after Embree's Triangle4: one AVX2 Möller–Trumbore
+//! per block), laid out as the collapse meets the leaves, so a leaf is one run of 320-byte
+//! blocks; each block keeps the leaf-order index of its first triangle ([`Bvh::block_first`])
+//! for the tests that read the records.
 //!
 //! Collapse (greedy, as in Embree's BVH8 builder and tinybvh's `BVH8`): a wide node starts with
 //! the two children of a binary interior node, then repeatedly replaces the interior child of
 //! largest surface area by its two children, until it has 8 children or only leaves. Leaves and
-//! the triangle order are the binary tree's own ([`Bvh::tris`], [`Bvh::tri_ids`]); every binary
+//! the triangle order are the binary tree's own ([`Bvh::recs`], [`Bvh::tri_ids`]); every binary
 //! leaf is one wide slot, so every triangle is in exactly one wide leaf. Deterministic: ties in
 //! area go to the earlier child, and nodes are numbered in one depth-first order. The traversal is
 //! in [`super::wide_traverse`] (the hot file).
 
 use super::{Bvh, Node};
+use crate::triangle::{BLOCK, MtBlock};
 
 /// Children per wide node.
 pub const WIDTH: usize = 8;
@@ -25,7 +30,8 @@ pub const WIDTH: usize = 8;
 #[repr(C, align(64))]
 pub struct WideNode {
     pub b: [[f32; WIDTH]; 6],
-    /// Interior child (`count == 0`): its wide node index; leaf: its first leaf-order triangle.
+    /// Interior child (`count == 0`): its wide node index; leaf: its first block in
+    /// [`Bvh::blocks`] (the leaf's first leaf-order triangle is that block's [`Bvh::block_first`]).
     pub child: [u32; WIDTH],
     /// Triangles of a leaf child; 0 for an interior child or an empty slot.
     pub count: [u32; WIDTH],
@@ -48,6 +54,24 @@ impl WideNode {
     /// Whether slot `k` holds a child (empty slots have the empty box).
     pub fn used(&self, k: usize) -> bool {
         self.b[0][k] <= self.b[3][k]
+    }
+}
+
+/// Appends the blocks of leaf-order triangles `first..first + count` to `blocks`.
+fn push_blocks(bvh: &Bvh, first: usize, count: usize, blocks: &mut Vec<MtBlock>, block_first: &mut Vec<u32>) {
+    for start in (first..first + count).step_by(BLOCK) {
+        let mut b = MtBlock::EMPTY;
+        for (l, i) in (start..(first + count).min(start + BLOCK)).enumerate() {
+            let m = &bvh.recs.mt[i];
+            for a in 0..3 {
+                b.v0[a][l] = m.v0[a];
+                b.e1[a][l] = m.e1[a];
+                b.e2[a][l] = m.e2[a];
+            }
+            b.id[l] = bvh.tri_ids[i];
+        }
+        blocks.push(b);
+        block_first.push(start as u32);
     }
 }
 
@@ -79,12 +103,14 @@ fn open(nodes: &[Node], root: usize, out: &mut Vec<usize>) {
     }
 }
 
-/// Collapses the binary tree of `bvh` into wide nodes, the root at 0.
-pub fn collapse(bvh: &Bvh) -> Vec<WideNode> {
+/// Collapses the binary tree of `bvh` into wide nodes, the root at 0, and lays out the leaves'
+/// blocks (with each block's first leaf-order triangle).
+pub fn collapse(bvh: &Bvh) -> (Vec<WideNode>, Vec<MtBlock>, Vec<u32>) {
     let nodes = &bvh.nodes;
     let mut wide = vec![WideNode::EMPTY];
+    let (mut blocks, mut block_first) = (Vec::new(), Vec::new());
     if nodes.is_empty() || bvh.recs.is_empty() {
-        return wide;
+        return (wide, blocks, block_first);
     }
     // (wide node index, binary node it covers)
     let mut stack = vec![(0usize, 0usize)];
@@ -100,8 +126,9 @@ pub fn collapse(bvh: &Bvh) -> Vec<WideNode> {
                 w.b[3 + a][k] = n.bmax[a];
             }
             if n.count > 0 {
-                w.child[k] = n.first;
+                w.child[k] = blocks.len() as u32;
                 w.count[k] = n.count;
+                push_blocks(bvh, n.first as usize, n.count as usize, &mut blocks, &mut block_first);
             } else {
                 w.child[k] = wide.len() as u32;
                 wide.push(WideNode::EMPTY);
@@ -112,5 +139,5 @@ pub fn collapse(bvh: &Bvh) -> Vec<WideNode> {
         // Depth-first, first child on top of the stack.
         stack.extend(pending.into_iter().rev());
     }
-    wide
+    (wide, blocks, block_first)
 }

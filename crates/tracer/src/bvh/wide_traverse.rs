@@ -9,8 +9,10 @@
 //!
 //! Same answers as brute force, by the binary traversal's rules ([`super::traverse`]): the slab
 //! test is the same conservative one (padded boxes, exit distance times `EXIT_SCALE`, best distance
-//! times `PRUNE_SLACK` when pruning), leaves call the same `T::test_at` (on the leaf records)
-//! with the same inclusive limit, and among equal distances the lowest file index wins, so the
+//! times `PRUNE_SLACK` when pruning), leaves run the same full test with the same inclusive limit
+//! (Möller–Trumbore on a leaf's blocks, 8 lanes per step with the scalar test's operations; the
+//! other tests `T::test_at` on the leaf records), and among equal distances the lowest file
+//! index wins, so the
 //! order in which leaves are visited (near child first here, by entry distance) cannot change the
 //! closest hit. The slab test picks
 //! each axis's near and far plane by the sign of the ray direction (equal to `min`/`max` of the
@@ -24,7 +26,8 @@ use super::{Bvh, MAX_DEPTH};
 use crate::brute::{MeshAccel, TriHit};
 use crate::counters::{NoStats, Stats};
 use crate::ray::Ray;
-use crate::triangle::TriTest;
+use crate::triangle::{BLOCK, MtBlock, TriTest, intersect_triangle};
+use glam::Vec3;
 use std::mem::MaybeUninit;
 
 /// Stack entries: a node pushes at most `WIDTH` children and the tree is at most [`MAX_DEPTH`]
@@ -55,6 +58,11 @@ pub unsafe trait WideIsa: Copy + Default + Send + Sync + 'static {
     /// # Safety
     /// As [`WideIsa::prepare`].
     unsafe fn boxes(n: &WideNode, r: &Self::R, t_min: f32, t_max: f32, enter: &mut [f32; WIDTH]) -> u32;
+    /// Möller–Trumbore on the [`BLOCK`] lanes of leaf block `b` (the scalar test's operations):
+    /// the hit bits with `t_min < t < t_max`, and each hit lane's `t`, `u`, `v` in `tuv`.
+    /// # Safety
+    /// As [`WideIsa::prepare`].
+    unsafe fn block_mt(b: &MtBlock, r: &Self::R, t_min: f32, t_max: f32, tuv: &mut [[f32; BLOCK]; 3]) -> u32;
     /// # Safety
     /// As [`WideIsa::prepare`].
     unsafe fn intersect<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> Option<TriHit>;
@@ -103,6 +111,7 @@ pub struct Scalar8;
 #[derive(Clone, Copy)]
 pub struct SlabRay {
     o: [f32; 3],
+    d: [f32; 3],
     inv: [f32; 3],
     near: [usize; 3],
     far: [usize; 3],
@@ -114,6 +123,7 @@ fn slab_ray(ray: &Ray) -> SlabRay {
     let neg = inv.map(|x| x.is_sign_negative() as usize);
     SlabRay {
         o: ray.origin.to_array(),
+        d: ray.dir.to_array(),
         inv,
         near: [3 * neg[0], 1 + 3 * neg[1], 2 + 3 * neg[2]],
         far: [3 - 3 * neg[0], 4 - 3 * neg[1], 5 - 3 * neg[2]],
@@ -143,6 +153,19 @@ unsafe impl WideIsa for Scalar8 {
         }
         mask
     }
+    #[inline(always)]
+    unsafe fn block_mt(b: &MtBlock, r: &SlabRay, t_min: f32, t_max: f32, tuv: &mut [[f32; BLOCK]; 3]) -> u32 {
+        let (o, d) = (Vec3::from_array(r.o), Vec3::from_array(r.d));
+        let mut bits = 0;
+        for l in 0..BLOCK {
+            let v = |a: &[[f32; BLOCK]; 3]| Vec3::new(a[0][l], a[1][l], a[2][l]);
+            if let Some((t, u, w)) = intersect_triangle(o, d, v(&b.v0), v(&b.e1), v(&b.e2), t_min, t_max) {
+                (tuv[0][l], tuv[1][l], tuv[2][l]) = (t, u, w);
+                bits |= 1 << l;
+            }
+        }
+        bits
+    }
     unsafe fn intersect<T: TriTest, S: Stats>(b: &Bvh, ray: &Ray, t_min: f32, t_max: f32, s: &mut S) -> Option<TriHit> {
         unsafe { closest::<Self, T, S>(b, ray, t_min, t_max, s) }
     }
@@ -164,12 +187,14 @@ pub struct Avx2x8;
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
+    use crate::simd::{Avx2, V3, mt_block};
     use std::arch::x86_64::*;
 
     /// Per-ray AVX2 data: origin and reciprocal direction splatted, near and far plane indices.
     #[derive(Clone, Copy)]
     pub struct Avx2Ray {
         o: [__m256; 3],
+        d: [__m256; 3],
         inv: [__m256; 3],
         near: [usize; 3],
         far: [usize; 3],
@@ -186,6 +211,7 @@ mod avx2 {
             unsafe {
                 Avx2Ray {
                     o: s.o.map(|x| _mm256_set1_ps(x)),
+                    d: s.d.map(|x| _mm256_set1_ps(x)),
                     inv: s.inv.map(|x| _mm256_set1_ps(x)),
                     near: s.near,
                     far: s.far,
@@ -206,6 +232,19 @@ mod avx2 {
                 x = _mm256_mul_ps(x, _mm256_set1_ps(EXIT_SCALE));
                 _mm256_storeu_ps(enter.as_mut_ptr(), e);
                 _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(e, x)) as u32
+            }
+        }
+        #[inline(always)]
+        unsafe fn block_mt(b: &MtBlock, r: &Avx2Ray, t_min: f32, t_max: f32, tuv: &mut [[f32; BLOCK]; 3]) -> u32 {
+            unsafe {
+                let v3 = |a: &[__m256; 3]| V3::<Avx2> { x: a[0], y: a[1], z: a[2] };
+                let (u, v, t, bits) = mt_block::<Avx2>(&v3(&r.o), &v3(&r.d), b, t_min, t_max);
+                if bits != 0 {
+                    _mm256_storeu_ps(tuv[0].as_mut_ptr(), t);
+                    _mm256_storeu_ps(tuv[1].as_mut_ptr(), u);
+                    _mm256_storeu_ps(tuv[2].as_mut_ptr(), v);
+                }
+                bits
             }
         }
         unsafe fn intersect<T: TriTest, S: Stats>(
@@ -295,32 +334,100 @@ impl<T: TriTest, I: WideIsa> MeshAccel for WideBvhWith<'_, T, I> {
     }
 }
 
-/// Asks the cache for what a pushed child will read when it is popped: an interior child's 256-byte
-/// node (4 lines), a leaf's first Möller–Trumbore record and its file index. Only a hint: no
-/// fault, no effect on any answer. At 100,000 triangles and more the traversal's time is its cache
-/// misses (`perf`: the first box load of a node and a leaf's first record load were a third of a
-/// primary-ray profile at 1,000,000 triangles), and a child pushed behind a nearer one has the
-/// nearer one's work to hide its latency under.
+/// Asks the cache for what a pushed child will read when it is popped: an interior child's node
+/// (its 4 lines), a leaf's first block (its 5). Only a hint: no fault, no effect on any answer.
+/// At 100,000 triangles and more the traversal's time is its cache misses (`perf`, 1,000,000
+/// triangles: a node's first box load and a leaf's first record load were a third of the
+/// primary rays' samples), and a child pushed behind a nearer one has that one's work to hide
+/// its latency under.
 #[inline(always)]
 fn prefetch_child(bvh: &Bvh, r: u32, count: u32) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        // SAFETY: a prefetch of any address is defined (it never faults); these are in bounds.
-        unsafe {
-            if count == 0 {
-                let p = bvh.wide.as_ptr().wrapping_add(r as usize) as *const i8;
-                for line in 0..4 {
-                    _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line));
-                }
-            } else {
-                _mm_prefetch::<_MM_HINT_T0>(bvh.recs.mt.as_ptr().wrapping_add(r as usize) as *const i8);
-                _mm_prefetch::<_MM_HINT_T0>(bvh.tri_ids.as_ptr().wrapping_add(r as usize) as *const i8);
-            }
+        let (p, lines) = if count == 0 {
+            (bvh.wide.as_ptr().wrapping_add(r as usize) as *const i8, 4)
+        } else {
+            (bvh.blocks.as_ptr().wrapping_add(r as usize) as *const i8, 5)
+        };
+        for line in 0..lines {
+            // SAFETY: a prefetch never faults, whatever the address.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line)) };
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = (bvh, r, count);
+}
+
+/// Whether full test `T` is Möller–Trumbore, whose leaves are tested a block at a time; the
+/// other tests read the leaf-order records ([`Bvh::recs`]) from [`Bvh::block_first`].
+#[inline(always)]
+fn blocked<T: TriTest>() -> bool {
+    !T::WATERTIGHT && !T::GEOMETRIC
+}
+
+/// The closest hit among a leaf's `n` triangles from block `first`, by the tie rule of
+/// [`leaf_closest`]: one limit per block (the best distance when the block starts, inclusive
+/// once there is a hit), then the block's hits in lane order, which is leaf order. A lane the
+/// scalar loop would reject by a limit tightened within the block is farther than the best hit
+/// and loses the comparison, so the answer and the counters are the scalar loop's.
+#[inline(always)]
+unsafe fn leaf_blocks_closest<I: WideIsa, S: Stats>(
+    bvh: &Bvh,
+    rb: &I::R,
+    first: usize,
+    n: usize,
+    t_min: f32,
+    (t_best, best): (&mut f32, &mut Option<TriHit>),
+    stats: &mut S,
+) {
+    let mut tuv = [[0f32; BLOCK]; 3];
+    for (bi, start) in (first..).zip((0..n).step_by(BLOCK)) {
+        let k = (n - start).min(BLOCK);
+        stats.triangle_tests_add(k as u64);
+        let blk = &bvh.blocks[bi];
+        let limit = if best.is_some() { t_best.next_up() } else { *t_best };
+        let mut hits = unsafe { I::block_mt(blk, rb, t_min, limit, &mut tuv) } & (u32::MAX >> (32 - k));
+        while hits != 0 {
+            let l = hits.trailing_zeros() as usize;
+            hits &= hits - 1;
+            let (t, id) = (tuv[0][l], blk.id[l]);
+            let better = match *best {
+                None => true,
+                Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
+            };
+            if better {
+                stats.triangle_hit();
+                *t_best = t;
+                *best = Some((t, tuv[1][l], tuv[2][l], id));
+            }
+        }
+    }
+}
+
+/// Whether a leaf's `n` triangles from block `first` block the ray; counts the triangles the
+/// scalar loop tests (up to the first hit, in leaf order).
+#[inline(always)]
+unsafe fn leaf_blocks_any<I: WideIsa, S: Stats>(
+    bvh: &Bvh,
+    rb: &I::R,
+    first: usize,
+    n: usize,
+    (t_min, t_max): (f32, f32),
+    stats: &mut S,
+) -> bool {
+    let mut tuv = [[0f32; BLOCK]; 3];
+    for (bi, start) in (first..).zip((0..n).step_by(BLOCK)) {
+        let k = (n - start).min(BLOCK);
+        let hits = unsafe { I::block_mt(&bvh.blocks[bi], rb, t_min, t_max, &mut tuv) } & (u32::MAX >> (32 - k));
+        if hits != 0 {
+            stats.triangle_tests_add(hits.trailing_zeros() as u64 + 1);
+            stats.triangle_hit();
+            return true;
+        }
+        stats.triangle_tests_add(k as u64);
+    }
+    false
 }
 
 /// Closest hit: children near to far by entry distance, popped ones skipped once the best hit is
@@ -381,8 +488,14 @@ unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
                 break;
             }
             stats.node_visit();
-            let leaf = e.r as usize..(e.r + e.n) as usize;
-            leaf_closest::<T, S>(bvh, &tr, (o, d), leaf, t_min, (&mut t_best, &mut best), stats);
+            if blocked::<T>() {
+                let (tb, b) = (&mut t_best, &mut best);
+                unsafe { leaf_blocks_closest::<I, S>(bvh, &rb, e.r as usize, e.n as usize, t_min, (tb, b), stats) };
+            } else {
+                let first = bvh.block_first[e.r as usize] as usize;
+                let leaf = first..first + e.n as usize;
+                leaf_closest::<T, S>(bvh, &tr, (o, d), leaf, t_min, (&mut t_best, &mut best), stats);
+            }
         }
     }
 }
@@ -414,7 +527,14 @@ unsafe fn any<I: WideIsa, T: TriTest, S: Stats>(bvh: &Bvh, ray: &Ray, t_min: f32
                 continue;
             }
             stats.node_visit();
-            let first = n.child[k] as usize;
+            if blocked::<T>() {
+                let (first, count) = (n.child[k] as usize, n.count[k] as usize);
+                if unsafe { leaf_blocks_any::<I, S>(bvh, &rb, first, count, (t_min, t_max), stats) } {
+                    return true;
+                }
+                continue;
+            }
+            let first = bvh.block_first[n.child[k] as usize] as usize;
             for i in first..first + n.count[k] as usize {
                 stats.triangle_test();
                 if T::test_at(&tr, o, d, &bvh.recs, i, t_min, t_max).is_some() {

@@ -45,6 +45,7 @@ mod x86;
 pub use isa::{Avx2, Avx512, Fma, Isa};
 pub use lanes::{Lanes, V3};
 pub use predicate::SimdPredicate;
+pub(crate) use tritest::mt_block;
 
 use crate::brute::{MeshAccel, TriHit};
 use crate::counters::Stats;

@@ -8,7 +8,7 @@
 //! the watertight lanes the scalar test decides in double precision are redone by it.
 
 use super::lanes::{Lanes, V3, cross, cross_fma, dot, dot_fma, load3, sub3};
-use crate::triangle::{TriTest, TriangleSoA, WatertightRay, intersect_watertight};
+use crate::triangle::{BLOCK, MtBlock, TriTest, TriangleSoA, WatertightRay, intersect_watertight};
 use glam::Vec3;
 
 /// Möller–Trumbore on `W` lanes: `(u, v, t, hit bits)` with `t_min < t < t_max`.
@@ -50,6 +50,29 @@ unsafe fn mt<L: Lanes>(
         m = L::and(m, L::gt(t, L::splat(t_min)));
         m = L::and(m, L::lt(t, L::splat(t_max)));
         (u, v, t, L::bits(m))
+    }
+}
+
+/// Möller–Trumbore on the lanes of a BVH leaf block ([`MtBlock`]; `L` has [`BLOCK`] lanes): the
+/// scalar test's operations on the block's records, as [`mt`] on the brute-force chunks.
+/// `(u, v, t, hit bits)` with `t_min < t < t_max`; lanes past the leaf's end are the caller's to
+/// mask off.
+#[inline(always)]
+pub(crate) unsafe fn mt_block<L: Lanes>(
+    ov: &V3<L>,
+    dv: &V3<L>,
+    b: &MtBlock,
+    t_min: f32,
+    t_max: f32,
+) -> (L::F, L::F, L::F, u32) {
+    debug_assert_eq!(L::W, BLOCK);
+    unsafe {
+        let ld = |a: &[[f32; BLOCK]; 3]| V3::<L> {
+            x: L::load(a[0].as_ptr()),
+            y: L::load(a[1].as_ptr()),
+            z: L::load(a[2].as_ptr()),
+        };
+        mt(ov, dv, &ld(&b.v0), &ld(&b.e1), &ld(&b.e2), t_min, t_max)
     }
 }
 
