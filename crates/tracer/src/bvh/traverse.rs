@@ -71,16 +71,24 @@ pub(super) fn leaf_closest<T: TriTest, S: Stats>(
         let id = bvh.tri_ids[k];
         let limit = if best.is_some() { t_best.next_up() } else { *t_best };
         if let Some((t, u, v)) = T::test_at(tr, o, d, &bvh.recs, k, t_min, limit) {
-            let better = match *best {
-                None => true,
-                Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
-            };
-            if better {
-                stats.triangle_hit();
-                *t_best = t;
-                *best = Some((t, u, v, id));
-            }
+            offer((t, u, v, id), (t_best, best), stats);
         }
+    }
+}
+
+/// Keeps `hit` if it is nearer than the best so far, or as near with a lower file index (the tie
+/// rule of the header), and counts it as a hit then. One copy for every leaf loop.
+#[inline(always)]
+pub(super) fn offer<S: Stats>(hit: TriHit, (t_best, best): (&mut f32, &mut Option<TriHit>), stats: &mut S) {
+    let (t, _, _, id) = hit;
+    let better = match *best {
+        None => true,
+        Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
+    };
+    if better {
+        stats.triangle_hit();
+        *t_best = t;
+        *best = Some(hit);
     }
 }
 

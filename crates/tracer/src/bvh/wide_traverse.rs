@@ -20,7 +20,7 @@
 //! is never entered; a NaN plane distance (origin exactly on a plane the ray is parallel to) is
 //! ignored by `max`/`min` (the running bound is the second operand), which only keeps more boxes.
 
-use super::traverse::{EXIT_SCALE, PRUNE_SLACK, leaf_closest};
+use super::traverse::{EXIT_SCALE, PRUNE_SLACK, leaf_closest, offer};
 use super::wide::{WIDTH, WideNode};
 use super::{Bvh, MAX_DEPTH};
 use crate::brute::{MeshAccel, TriHit};
@@ -391,16 +391,7 @@ unsafe fn leaf_blocks_closest<I: WideIsa, S: Stats>(
         while hits != 0 {
             let l = hits.trailing_zeros() as usize;
             hits &= hits - 1;
-            let (t, id) = (tuv[0][l], blk.id[l]);
-            let better = match *best {
-                None => true,
-                Some((bt, _, _, bid)) => t < bt || (t == bt && id < bid),
-            };
-            if better {
-                stats.triangle_hit();
-                *t_best = t;
-                *best = Some((t, tuv[1][l], tuv[2][l], id));
-            }
+            offer((tuv[0][l], tuv[1][l], tuv[2][l], blk.id[l]), (&mut *t_best, &mut *best), stats);
         }
     }
 }
