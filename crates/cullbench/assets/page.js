@@ -12,4 +12,11 @@ Array.prototype.forEach.call(imgs,function(im){if(!(im.complete&&im.naturalWidth
 if(!/^data:/.test(im.getAttribute('src')||''))bad.push('image '+im.alt+' is not inline')});
 var fetched=performance.getEntriesByType('resource');if(fetched.length)bad.push(fetched.length+' resources fetched');
 bad=bad.concat(window.__errors.map(function(e){return 'script error: '+e}));
+bad=bad.concat(window.__blocked.map(function(e){return 'blocked by the content security policy: '+e}));
+var scripts=document.scripts.length;if(scripts!==2)bad.push(scripts+' script elements (the page has 2 of its own)');
+document.querySelectorAll('*').forEach(function(el){Array.prototype.forEach.call(el.attributes,function(a){var n=a.name.toLowerCase(),v=a.value.replace(/\s/g,'').toLowerCase();
+if(n.indexOf('on')===0)bad.push('element '+el.tagName+' has a handler attribute '+n);
+if(/^(javascript|vbscript):/.test(v))bad.push('element '+el.tagName+' has a script address in '+n)})});
+var foreign=document.querySelectorAll('iframe,object,embed,form,base,link,meta[http-equiv=refresh]');
+if(foreign.length)bad.push(foreign.length+' foreign elements ('+foreign[0].tagName+')');
 document.body.setAttribute('data-selfcheck',bad.length?'fail: '+bad.join('; '):'ok charts='+charts.length+' images='+imgs.length)});

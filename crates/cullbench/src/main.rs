@@ -5,6 +5,10 @@ use cullbench::cli;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // Children (shards, cargo, commits' runs) end with this process; this process ends when the
+    // cullbench that started it through an engine is gone (run/child.rs).
+    cullbench::run::child::install_signal_handlers();
+    cullbench::run::child::watch_supervisor();
     let args = match cli::parse() {
         Ok(a) => a,
         Err(code) => return code,
@@ -12,7 +16,8 @@ fn main() -> ExitCode {
     match cullbench::commands::dispatch(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("cullbench: error: {e:#}");
+            // The message quotes files, names and commit subjects: shown, never obeyed.
+            eprintln!("cullbench: error: {}", cullbench::results::escape::terminal(&format!("{e:#}")));
             ExitCode::from(2)
         }
     }

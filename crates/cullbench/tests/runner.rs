@@ -66,7 +66,7 @@ fn assert_figures(out: &Path) {
     }
     let zoom: Vec<_> = std::fs::read_dir(out.join("plots/zoom")).unwrap().flatten().map(|e| e.file_name()).collect();
     assert!(zoom.iter().any(|n| n.to_string_lossy().contains("angle-5")), "{zoom:?}");
-    assert!(report.contains("](plots/zoom/smoke__dolphin__angle-5_x"), "the grid shows the enlarged difference");
+    assert!(report.contains("](plots/zoom/smoke__dolphin__angle-5__diff_x"), "the grid shows the enlarged difference");
     let html = std::fs::read_to_string(out.join("REPORT.html")).unwrap();
     assert!(html.contains("<table class=\"sortable\">") && html.contains("class=\"zoom\""));
     assert!(!html.contains("src=\"plots/") && !html.contains("src=\"images/"), "every image inline");

@@ -226,7 +226,14 @@ fn timings(pairs: &[(&Cell, &Cell)], raw_a: &RawIndex, raw_b: &RawIndex) -> Vec<
             }
             let (a, b) = (cell_log_ratios(raw_a, ra, da), cell_log_ratios(raw_b, rb, db));
             let w = welch(&a, &b);
-            Some((w.map_or(f64::NAN, |w| w.p), w.map_or(f64::NAN, |w| w.diff.exp() - 1.0), a.len(), b.len()))
+            // The change is the geometric means' whatever the test can say: with too few rounds
+            // for Welch's test it is still the change (it read +0.0 % while the ratio moved 4 %).
+            let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+            let effect = match (mean(&a), mean(&b)) {
+                (Some(x), Some(y)) => (y - x).exp() - 1.0,
+                _ => f64::NAN,
+            };
+            Some((w.map_or(f64::NAN, |w| w.p), effect, a.len(), b.len()))
         })
         .collect();
     let mut adjusted: Vec<Option<f64>> = vec![None; pairs.len()];
@@ -249,8 +256,8 @@ fn timings(pairs: &[(&Cell, &Cell)], raw_a: &RawIndex, raw_b: &RawIndex) -> Vec<
         .iter()
         .zip(adjusted)
         .map(|(t, p)| {
-            t.map(|(_, effect, na, nb)| Timing {
-                effect: if effect.is_finite() { effect } else { 0.0 },
+            t.filter(|t| t.1.is_finite()).map(|(_, effect, na, nb)| Timing {
+                effect,
                 p_adjusted: p.filter(|_| na >= MIN_SAMPLES && nb >= MIN_SAMPLES),
                 samples_baseline: na,
                 samples_new: nb,
@@ -260,14 +267,15 @@ fn timings(pairs: &[(&Cell, &Cell)], raw_a: &RawIndex, raw_b: &RawIndex) -> Vec<
 }
 
 /// Compares two lists of cells; `raw` holds both sides' raw samples when times are to be
-/// judged; `image_diff` counts the pixels two image files differ in. Returns the rows and whether
+/// judged; `image_diff` counts the pixels two images (each a run folder and a path inside it)
+/// differ in. Returns the rows and whether
 /// anything is a difference.
 pub fn compare_cells(
     a: &[Cell],
     b: &[Cell],
     tol: f64,
     raw: Option<(&RawIndex, &RawIndex)>,
-    image_diff: impl Fn(&Path, &Path) -> Option<u64>,
+    image_diff: impl Fn((&Path, &str), (&Path, &str)) -> Option<u64>,
 ) -> (Vec<CompareRow>, bool) {
     let rows_of = |v: &[Cell]| v.iter().map(|(r, _)| r.clone()).collect::<Vec<_>>();
     let key = cell_key(&rows_of(a), &rows_of(b));
@@ -287,7 +295,7 @@ pub fn compare_cells(
             }
             Some(i) => {
                 let ((ra, da), (rb, db)) = pairs[i];
-                let img = image_diff(&da.join(&ra.image), &db.join(&rb.image));
+                let img = image_diff((da, &ra.image), (db, &rb.image));
                 rows.push(judge(ra, rb, img, times[i], tol));
             }
         }
@@ -303,9 +311,11 @@ pub fn compare_cells(
     (rows, bad)
 }
 
-/// Pixels that differ between two PNGs (`None` if either cannot be read or sizes differ).
-pub fn png_pixels_differing(a: &Path, b: &Path) -> Option<u64> {
-    let (x, y) = (image::open(a).ok()?.to_rgb8(), image::open(b).ok()?.to_rgb8());
+/// Pixels that differ between two PNGs, each a run folder and a path inside it, read without
+/// following links (`None` if either cannot be read or sizes differ).
+pub fn png_pixels_differing(a: (&Path, &str), b: (&Path, &str)) -> Option<u64> {
+    use crate::results::input::read_image;
+    let (x, y) = (read_image(a.0, a.1).ok()?, read_image(b.0, b.1).ok()?);
     (x.dimensions() == y.dimensions()).then(|| x.pixels().zip(y.pixels()).filter(|(p, q)| p != q).count() as u64)
 }
 
@@ -322,6 +332,48 @@ pub struct CompareReport {
     pub noise_floors: (Option<NoiseFloor>, Option<NoiseFloor>),
     /// Each side's machine fingerprint id.
     pub fingerprints: (String, String),
+    /// What a reader must know before reading the rows: runs of different experiment files
+    /// paired by cell name, cells only one side has.
+    pub notes: Vec<String>,
+}
+
+/// The experiments of a folder's runs: (name, sha256 of the file), sorted.
+fn folder_experiments(dir: &Path) -> Result<Vec<(String, String)>> {
+    let mut v: Vec<(String, String)> = run_folders(dir)?
+        .iter()
+        .map(|d| Manifest::read(d).map(|m| (m.experiment, m.experiment_sha256)))
+        .collect::<Result<_>>()?;
+    v.sort();
+    Ok(v)
+}
+
+/// The notes of a comparison (see [`CompareReport::notes`]).
+fn notes(base: &Path, new: &Path, rows: &[CompareRow]) -> Result<Vec<String>> {
+    let (ea, eb) = (folder_experiments(base)?, folder_experiments(new)?);
+    let names = |v: &[(String, String)]| v.iter().map(|e| e.0.clone()).collect::<Vec<_>>().join(", ");
+    let mut out = Vec::new();
+    if ea.iter().map(|e| &e.0).ne(eb.iter().map(|e| &e.0)) {
+        out.push(format!(
+            "the runs are of different experiments (baseline: {}; new: {}): their cells are paired by mesh and mode \
+             name only",
+            names(&ea),
+            names(&eb)
+        ));
+    } else if ea != eb {
+        out.push(format!(
+            "the experiment files differ between the runs (same names, {}, other contents): cells are paired by name",
+            names(&ea)
+        ));
+    }
+    let only_new = rows.iter().filter(|r| r.verdict.starts_with("new cell")).count();
+    if only_new > 0 {
+        out.push(format!("{only_new} cells of the new run are not in the baseline: they are listed, not judged"));
+    }
+    let missing = rows.iter().filter(|r| r.verdict.starts_with("MISSING")).count();
+    if missing > 0 {
+        out.push(format!("{missing} cells of the baseline are missing from the new run (a difference)"));
+    }
+    Ok(out)
 }
 
 /// The fingerprint of a folder's runs, if they all share one, and its noise floor (the widest).
@@ -361,6 +413,7 @@ pub fn compare_dirs_report(base: &Path, new: &Path, tol: f64) -> Result<CompareR
     let raw = timing_not_judged.is_none().then_some((&raw_a, &raw_b));
     let (rows, bad) = compare_cells(&a, &b, min_effect, raw, png_pixels_differing);
     Ok(CompareReport {
+        notes: notes(base, new, &rows)?,
         rows,
         bad,
         timing_not_judged,

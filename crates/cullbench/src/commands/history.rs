@@ -4,6 +4,7 @@ use crate::cli::{EngineArgs, HistoryBisectArgs, HistoryCommand, HistoryReportArg
 use crate::history::execute::{self, ExperimentFile, Plan};
 use crate::history::store::{BuildStatus, Store};
 use crate::history::{self, build};
+use crate::results::escape::{md, terminal};
 use crate::run::engine::Engine;
 use crate::run::provenance;
 use anyhow::{Context, Result, bail};
@@ -71,7 +72,7 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
             i + 1,
             commits.len(),
             c.short(),
-            c.subject.chars().take(60).collect::<String>()
+            terminal(&c.subject.chars().take(60).collect::<String>())
         );
     }
     let plan = Plan {
@@ -87,7 +88,8 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
                 && r.status != history::store::RunStatus::Ok
             {
                 ran_failed += 1;
-                eprintln!("{} {}: {:?}: {}", c.short(), e.name, r.status, r.message.lines().last().unwrap_or(""));
+                let last = r.message.lines().last().unwrap_or("");
+                eprintln!("{} {}: {:?}: {}", c.short(), e.name, r.status, terminal(last));
             }
         }
     }
@@ -120,6 +122,13 @@ fn task_program(store: &Store) -> Result<PathBuf> {
 fn task(a: &HistoryTaskArgs) -> Result<ExitCode> {
     let text = std::fs::read_to_string(&a.plan).with_context(|| format!("{}: cannot read", a.plan.display()))?;
     let plan: Plan = serde_json::from_str(&text).with_context(|| format!("{}: malformed plan", a.plan.display()))?;
+    for c in &plan.commits {
+        crate::history::store::check_commit_id(c, &a.plan)?;
+    }
+    for e in &plan.experiments {
+        crate::results::labels::check_experiment_name(&e.name)
+            .map_err(|m| anyhow::anyhow!("{}: experiment name {m}", a.plan.display()))?;
+    }
     let commit = plan
         .commits
         .get(a.index)
@@ -146,16 +155,16 @@ fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
                     let p = &m.points[c.index];
                     println!(
                         "{}: {}/{} {metric} {} (x{:.3}, 95 % CI {:.3}-{:.3}, p {:.1e}) at {} {}",
-                        s.experiment,
-                        s.mesh,
-                        s.mode,
+                        terminal(&s.experiment),
+                        terminal(&s.mesh),
+                        terminal(&s.mode),
                         crate::history::dashboard::describe_factor(c.factor),
                         c.factor,
                         c.low,
                         c.high,
                         c.p,
-                        &p.commit[..7],
-                        p.subject
+                        terminal(p.commit.get(..7).unwrap_or("")),
+                        terminal(&p.subject)
                     );
                 }
             }
@@ -201,7 +210,14 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
     let ans = b.run(&commits)?;
     println!("| commit | subject | runs | {} | P(bad) |\n|---|---|---|---|---|", a.metric);
     for s in &ans.steps {
-        println!("| `{}` | {} | {} | {:.4} | {:.3} |", s.commit.short(), s.commit.subject, s.runs, s.value, s.p_bad);
+        println!(
+            "| `{}` | {} | {} | {:.4} | {:.3} |",
+            s.commit.short(),
+            md(&s.commit.subject),
+            s.runs,
+            s.value,
+            s.p_bad
+        );
     }
     println!(
         "\nfirst commit where {}/{} changed ({}, x{:.3} from good to bad): {} {}\n(last good {}; confidence {:.3}, the \
@@ -211,7 +227,7 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
         a.metric,
         ans.factor,
         ans.first_bad.id,
-        ans.first_bad.subject,
+        terminal(&ans.first_bad.subject),
         ans.last_good.short(),
         ans.confidence,
         ans.steps.len(),

@@ -8,6 +8,8 @@
 
 use crate::report::{self, Group};
 use crate::results::folders::{read_finished, read_raw};
+use crate::results::input::{MAX_IMAGE_BYTES, read_in_folder};
+use crate::results::lock::{is_abandoned, lock_exclusive, lock_shared};
 use crate::results::{Manifest, RawRow, SummaryRow, write_csv};
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
@@ -66,8 +68,9 @@ fn gather(dirs: &[PathBuf], tmp: &Path) -> Result<(Vec<SummaryRow>, Vec<RawRow>,
             }
             for img in [&r.image, &r.diff_image, &r.tests_image] {
                 if !img.is_empty() {
-                    std::fs::copy(d.join(img), tmp.join(img))
-                        .with_context(|| format!("{}: cannot copy", d.join(img).display()))?;
+                    // Read without following links (a linked image would copy a private file).
+                    let bytes = read_in_folder(d, img, "image", MAX_IMAGE_BYTES)?;
+                    crate::results::write_atomic(&tmp.join(img), &bytes)?;
                 }
             }
             rows.push(r);
@@ -102,14 +105,36 @@ fn merge_into(dirs: &[PathBuf], tmp: &Path) -> Result<(usize, bool)> {
     Ok((rows.len(), rows.iter().any(SummaryRow::conservative_failure)))
 }
 
+/// Removes the partial folders (`.<name>.partial<pid>`) that killed merges left beside `out`:
+/// those whose lock no process holds.
+fn remove_abandoned_partials(out_abs: &Path, name: &str) {
+    let Some(parent) = out_abs.parent() else { return };
+    let prefix = format!(".{name}.partial");
+    for e in std::fs::read_dir(parent).into_iter().flatten().flatten() {
+        let file = e.file_name();
+        let is_partial = file
+            .to_str()
+            .and_then(|f| f.strip_prefix(&prefix))
+            .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()));
+        if is_partial && e.file_type().is_ok_and(|t| t.is_dir()) && is_abandoned(&e.path()) {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 pub fn run(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
     if dirs.is_empty() {
         bail!("merge: give at least one run folder");
     }
     let out_abs = check_out(dirs, out)?;
-    let name = out_abs.file_name().and_then(|n| n.to_str()).unwrap_or("merge");
+    let name = out_abs.file_name().and_then(|n| n.to_str()).unwrap_or("merge").to_string();
+    remove_abandoned_partials(&out_abs, &name);
+    // Inputs are read under a shared lock (refused while a run writes one); the partial folder
+    // is held under its own lock, so a later merge knows it from an abandoned one.
+    let _readers = dirs.iter().map(|d| lock_shared(d)).collect::<Result<Vec<_>>>()?;
     let tmp = out_abs.with_file_name(format!(".{name}.partial{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
+    let tmp_lock = lock_exclusive(&tmp)?;
     let merged = merge_into(dirs, &tmp).and_then(|r| {
         if out.exists() {
             std::fs::remove_dir(out).with_context(|| format!("{}: cannot replace", out.display()))?;
@@ -117,6 +142,7 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
         std::fs::rename(&tmp, out).with_context(|| format!("{}: cannot write", out.display()))?;
         Ok(r)
     });
+    drop(tmp_lock);
     let (cells, bad) = match merged {
         Ok(x) => x,
         Err(e) => {

@@ -4,36 +4,48 @@
 use super::run::REPRODUCE_TITLE;
 use crate::config::experiment::Experiment;
 use crate::report::{self, Group};
-use crate::results::folders::{read_summary, run_folders};
+use crate::results::folders::{read_finished, run_folders};
+use crate::results::lock::{lock_exclusive, lock_shared};
 use crate::results::{Manifest, SummaryRow};
 use anyhow::{Result, bail};
 use std::path::Path;
 use std::process::ExitCode;
 
-/// A run folder's manifest, rows and experiment description (empty if the file moved).
+/// A finished run folder's manifest, rows and experiment description (empty if the file
+/// moved); an unfinished run is refused, as `compare` refuses it ([`read_finished`]).
 fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
     let m = Manifest::read(s)?;
-    let rows = read_summary(s)?;
-    if rows.is_empty() {
-        bail!(
-            "{}: summary.csv holds no cells (the run stopped before its first mesh finished): nothing to report",
-            s.display()
-        );
-    }
-    let description =
-        Experiment::load(Path::new(&m.experiment_file), m.quick).map(|e| e.description).unwrap_or_default();
+    let rows = read_finished(s)?;
+    // The manifest names the file; its description is used only when the file is still the one
+    // that ran (same sha256), so a manifest cannot make report read some other file.
+    let description = Experiment::load(Path::new(&m.experiment_file), m.quick)
+        .ok()
+        .filter(|e| e.file_sha256 == m.experiment_sha256)
+        .map(|e| e.description)
+        .unwrap_or_default();
     Ok((m, rows, description))
 }
 
+/// Rewrites the report of `dir`, holding its lock (and a shared lock on each run folder of a
+/// reproduce folder).
 pub fn run(dir: &Path) -> Result<ExitCode> {
+    if !dir.is_dir() {
+        bail!("{}: not a folder", dir.display());
+    }
+    crate::results::atomic::check_output_folders(dir)?;
     if dir.join(crate::results::manifest::FILE).is_file() {
+        let _lock = lock_exclusive(dir)?;
         let (m, rows, description) = load(dir)?;
         report::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
         eprintln!("cullbench: rewrote {}", dir.join("REPORT.md").display());
         return Ok(ExitCode::SUCCESS);
     }
     let mut data = Vec::new();
-    for s in run_folders(dir)? {
+    let subs = run_folders(dir)?;
+    let _lock = lock_exclusive(dir)?;
+    let mut _readers = Vec::new();
+    for s in subs {
+        _readers.push(lock_shared(&s)?);
         let (m, rows, description) = load(&s)?;
         let prefix = format!("{}/", s.file_name().and_then(|x| x.to_str()).unwrap_or(""));
         data.push((m, rows, description, prefix));

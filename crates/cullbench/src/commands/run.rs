@@ -4,7 +4,7 @@ use crate::config::experiment::Experiment;
 use crate::report::{self, Group};
 use crate::results::folders::{PAPER_EXPERIMENTS, load_cells};
 use crate::results::{Manifest, SummaryRow, write_csv};
-use crate::run::engine::{self, Engine, Outcome, Tasks};
+use crate::run::engine::{self, Arg, Engine, Outcome, Tasks};
 use crate::run::{self, RunOptions, RunOutcome};
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
@@ -22,8 +22,9 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
     Ok((k, n))
 }
 
-/// Runs one experiment into `out` and writes its report.
+/// Runs one experiment into `out` and writes its report, holding the folder's lock throughout.
 fn run_and_report(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
+    let _lock = crate::results::lock::lock_exclusive(&opts.out)?;
     let o = run::run(exp, opts)?;
     report::write_experiment_outputs(&opts.out, exp.name.as_str(), &exp.description, &o.rows, &o.manifest)?;
     Ok(o)
@@ -85,28 +86,43 @@ pub fn run_sharded(file: &Path, out: Option<PathBuf>, quick: bool, shards: usize
         bail!("--shards {shards}: must be in [1, {}]", crate::results::limits::MAX_THREADS);
     }
     let exp = Experiment::load(file, quick)?;
+    let groups = exp.groups().len();
+    if shards > groups {
+        bail!(
+            "--shards {shards}: {} has {groups} mesh groups (meshes x conditions) to share out, so at most {groups} \
+             shards; a shard with none would have nothing to merge",
+            file.display()
+        );
+    }
     let out = out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
+    let out = std::path::absolute(&out).with_context(|| format!("--out {}: bad path", out.display()))?;
     if std::fs::read_dir(&out).is_ok_and(|mut d| d.next().is_some()) {
         bail!("--out {}: holds files; shards merge into a new folder", out.display());
     }
     let name = out.file_name().map_or("run".into(), |n| n.to_string_lossy().into_owned());
     let work = out.with_file_name(format!("{name}.shards"));
+    // One sharded run per output: a second one (or a rerun while the first still runs) is refused.
+    let _lock = crate::results::lock::lock_exclusive(&work)?;
     let file_abs = file.canonicalize().with_context(|| format!("{}: cannot open", file.display()))?;
-    let work_abs = std::path::absolute(&work).with_context(|| format!("{}: bad path", work.display()))?;
-    let mut args =
-        vec!["run".to_string(), file_abs.to_string_lossy().into(), "--shard".into(), format!("{{i}}/{shards}")];
-    args.extend(["--out".into(), work_abs.join("{i}").to_string_lossy().into(), "--resume".into()]);
+    let mut args: Vec<Arg> = vec![
+        "run".into(),
+        file_abs.to_string_lossy().into_owned().into(),
+        "--shard".into(),
+        Arg::Index(String::new(), format!("/{shards}")),
+    ];
+    let shard_dir = format!("{}/", work.to_string_lossy());
+    args.extend(["--out".into(), Arg::Index(shard_dir, String::new()), "--resume".into()]);
     if quick {
         args.push("--quick".into());
     }
     let me = std::env::current_exe().context("cannot find this binary")?;
-    let tasks = Tasks { program: &me, args, first: 1, count: shards, work_dir: &work_abs };
+    let tasks = Tasks { program: &me, args, first: 1, count: shards, work_dir: &work };
     eprintln!("cullbench: {}: {shards} shards on {}", exp.name, engine.name());
     let outcomes = engine::run_tasks(engine, &tasks)?;
     let mut failed = Vec::new();
     for (k, o) in outcomes.iter().enumerate() {
         if !matches!(o, Outcome::Exited(0 | 1)) {
-            failed.push(format!("shard {}/{shards}: {o:?}\n{}", k + 1, engine::log_tail(&work_abs, k + 1, 8)));
+            failed.push(format!("shard {}/{shards}: {o:?}\n{}", k + 1, engine::log_tail(&work, k + 1, 8)));
         }
     }
     if !failed.is_empty() {
@@ -118,8 +134,9 @@ pub fn run_sharded(file: &Path, out: Option<PathBuf>, quick: bool, shards: usize
         );
     }
     let dirs: Vec<PathBuf> =
-        (1..=shards).map(|k| work_abs.join(k.to_string())).filter(|d| d.join("summary.csv").is_file()).collect();
+        (1..=shards).map(|k| work.join(k.to_string())).filter(|d| d.join("summary.csv").is_file()).collect();
     let code = super::merge::run(&dirs, &out)?;
+    drop(_lock);
     std::fs::remove_dir_all(&work).with_context(|| format!("{}: cannot remove", work.display()))?;
     let corrupted = outcomes.contains(&Outcome::Exited(1));
     Ok(if corrupted { ExitCode::from(1) } else { code })
@@ -145,6 +162,7 @@ pub const REPRODUCE_TITLE: &str = "cullbench: the paper's Tables 1 and 2 reprodu
 pub fn reproduce(folder: Folder, quick: bool) -> Result<ExitCode> {
     let (resume, overwrite) = (folder.resume, folder.overwrite);
     let out = folder.out.unwrap_or_else(|| PathBuf::from("results/latest"));
+    let _lock = crate::results::lock::lock_exclusive(&out)?;
     let dir = experiments_dir()?;
     let mut code = ExitCode::SUCCESS;
     let mut exps = Vec::new();

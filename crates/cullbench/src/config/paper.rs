@@ -1,7 +1,7 @@
 //! The paper's figures (results/paper/*.csv), matched to our cells by triangle count, mode and angle.
 
 use crate::results::input::{MAX_TABLE_BYTES, read_input};
-use crate::results::rows::MAX_TIME_S;
+use crate::results::rows::{MAX_TIME_S, MIN_TIME_S};
 use anyhow::{Context, Result, bail};
 use std::collections::HashMap;
 use std::path::Path;
@@ -47,9 +47,9 @@ impl PaperFigures {
                 angle_deg: rec.get("angle_deg").and_then(|s| s.trim().parse().ok()),
                 time_s: num("time_s")?,
             };
-            if !(row.time_s.is_finite() && row.time_s > 0.0 && row.time_s <= MAX_TIME_S) {
+            if !(row.time_s.is_finite() && row.time_s >= MIN_TIME_S && row.time_s <= MAX_TIME_S) {
                 bail!(
-                    "{}: row {}: `time_s` = {} is not a time in (0, {MAX_TIME_S}] s",
+                    "{}: row {}: `time_s` = {} is not a time in [{MIN_TIME_S}, {MAX_TIME_S}] s",
                     path.display(),
                     i + 2,
                     row.time_s

@@ -44,7 +44,7 @@ const MIN_TAU: f64 = 0.01;
 
 /// The value of `mesh/mode` in one run folder (`None` when the run lacks the cell).
 pub fn run_value(dir: &Path, mesh: &str, mode: &str, metric: Metric) -> Result<Option<RunValue>> {
-    let summary = read_table(&dir.join("summary.csv"))?;
+    let summary = read_table(dir, "summary.csv")?;
     let Some(row) = summary
         .iter()
         .find(|r| r.get("mesh").map(String::as_str) == Some(mesh) && r.get("mode").map(String::as_str) == Some(mode))
@@ -52,7 +52,7 @@ pub fn run_value(dir: &Path, mesh: &str, mode: &str, metric: Metric) -> Result<O
         return Ok(None);
     };
     let reference = row.get("reference").cloned().unwrap_or_default();
-    let raw = read_table(&dir.join("raw.csv"))?;
+    let raw = read_table(dir, "raw.csv")?;
     let times = |m: &str| -> BTreeMap<String, f64> {
         raw.iter()
             .filter(|r| r.get("mesh").map(String::as_str) == Some(mesh) && r.get("mode").map(String::as_str) == Some(m))

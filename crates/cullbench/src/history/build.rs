@@ -22,16 +22,17 @@ fn tail(bytes: &[u8], lines: usize) -> String {
     crate::run::engine::last_lines(&String::from_utf8_lossy(bytes), lines)
 }
 
+/// cargo in `worktree`, supervised (`run::child`): interrupting or killing cullbench ends the
+/// build, rustc processes included.
 fn cargo(worktree: &Path, target: &Path, args: &[&str]) -> Result<std::process::Output> {
-    Command::new("cargo")
-        .current_dir(worktree)
+    let mut c = Command::new("cargo");
+    c.current_dir(worktree)
         .args(args)
         .arg("--target-dir")
         .arg(target)
         .env_remove("CARGO_TARGET_DIR")
-        .env_remove("CARGO_BUILD_TARGET_DIR")
-        .output()
-        .context("cannot start cargo")
+        .env_remove("CARGO_BUILD_TARGET_DIR");
+    crate::run::child::output(&mut c).context("cannot start cargo")
 }
 
 /// What `cullbench version --json` of `binary` says, or `None` for a binary that predates it.
@@ -73,15 +74,15 @@ fn build(store: &Store, repo: &Path, commit: &Commit) -> Result<BuildRecord> {
     let wt = store.worktree(&commit.id);
     let target = store.target_dir();
     if wt.exists() {
-        let _ = git(repo, &["worktree", "remove", "--force", &wt.to_string_lossy()]);
+        let _ = git(repo, &["worktree", "remove", "--force", "--end-of-options", &wt.to_string_lossy()]);
         let _ = std::fs::remove_dir_all(&wt);
     }
     let _ = git(repo, &["worktree", "prune"]);
     std::fs::create_dir_all(wt.parent().unwrap_or(&wt)).with_context(|| format!("{}: cannot create", wt.display()))?;
-    git(repo, &["worktree", "add", "--detach", "--force", &wt.to_string_lossy(), &commit.id])
+    git(repo, &["worktree", "add", "--detach", "--force", "--end-of-options", &wt.to_string_lossy(), &commit.id])
         .with_context(|| format!("commit {}: cannot make its worktree", commit.short()))?;
     let result = build_in(store, &wt, &target, commit);
-    let _ = git(repo, &["worktree", "remove", "--force", &wt.to_string_lossy()]);
+    let _ = git(repo, &["worktree", "remove", "--force", "--end-of-options", &wt.to_string_lossy()]);
     let _ = std::fs::remove_dir_all(&wt);
     result
 }

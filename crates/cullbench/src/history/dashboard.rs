@@ -23,10 +23,11 @@ pub fn describe_factor(f: f64) -> String {
 
 /// A commit's id and subject for a table cell: the subject cut at 90 characters, whole on hover.
 fn commit_cell(id: &str, subject: &str) -> Cell {
-    let short: String = subject.chars().take(90).collect();
-    let more = if short.len() < subject.len() { "..." } else { "" };
-    let code = if id.is_empty() { String::new() } else { format!("<code>{}</code> ", &id[..7.min(id.len())]) };
-    Cell::Html(format!("{code}<span title=\"{}\">{}{more}</span>", esc(subject), esc(&short)))
+    let cut: String = subject.chars().take(90).collect();
+    let more = if cut.len() < subject.len() { "..." } else { "" };
+    let short: String = id.chars().take(7).collect();
+    let code = if id.is_empty() { String::new() } else { format!("<code>{}</code> ", esc(&short)) };
+    Cell::Html(format!("{code}<span title=\"{}\">{}{more}</span>", esc(subject), esc(&cut)))
 }
 
 fn anchor(s: &Series) -> String {
@@ -113,7 +114,7 @@ fn events_table(page: &mut Page, m: &Machine) {
 }
 
 fn tooltip(p: &Point, value: &str) -> String {
-    format!("{} {}\n{}\n{value}", &p.commit[..7], p.date, p.subject)
+    format!("{} {}\n{}\n{value}", p.commit.chars().take(7).collect::<String>(), p.date, p.subject)
 }
 
 fn charts(m: &Machine, s: &Series) -> String {
@@ -210,7 +211,7 @@ fn commits_table(page: &mut Page, m: &Machine) {
             let pts: Vec<&Point> = m.points.iter().filter(|p| p.position == i).collect();
             let mut row = vec![
                 Cell::Num(i.to_string(), i as f64),
-                Cell::Html(format!("<code title=\"{}\">{}</code>", c.id, c.short())),
+                Cell::Html(format!("<code title=\"{}\">{}</code>", esc(&c.id), esc(c.short()))),
                 Cell::text(&c.date),
                 commit_cell("", &c.subject),
                 Cell::text(pts.first().map_or("", |p| p.proof.as_str())),

@@ -7,7 +7,7 @@
 //! recorded as `run-failed` with the end of its message, and the sweep goes on.
 
 use super::store::{BuildStatus, RunRecord, RunStatus, Store, sha256_file};
-use crate::run::engine::{self, Engine, Outcome, Tasks};
+use crate::run::engine::{self, Arg, Engine, Outcome, Tasks};
 use crate::run::provenance::now_rfc3339;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
@@ -157,7 +157,7 @@ fn invoke(
     if resume {
         c.arg("--resume");
     }
-    c.output().with_context(|| format!("{}: cannot start", bin.display()))
+    crate::run::child::output(&mut c).with_context(|| format!("{}: cannot start", bin.display()))
 }
 
 /// Runs `plan` on `engine`: here, one commit after the other, or one task per commit through
@@ -196,11 +196,11 @@ pub fn run_plan(
             "history".into(),
             "task".into(),
             "--store".into(),
-            store.root.to_string_lossy().into(),
+            store.root.to_string_lossy().into_owned().into(),
             "--plan".into(),
-            plan_path.to_string_lossy().into(),
+            plan_path.to_string_lossy().into_owned().into(),
             "--index".into(),
-            "{i}".into(),
+            Arg::Index(String::new(), String::new()),
         ],
         first: 0,
         count: sub.commits.len(),

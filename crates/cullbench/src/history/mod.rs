@@ -49,10 +49,16 @@ impl Commit {
 }
 
 /// The commits of `spec`, oldest first: a range (`A..B`: B's first-parent history after A), or
-/// revisions separated by commas or spaces (kept in the order given).
+/// revisions separated by commas or spaces (kept in the order given). No part of `spec` reaches
+/// git as an option: a revision may not start with `-`, and every git call here ends its options
+/// with `--end-of-options`; every id git answers is checked to be a full hex id.
 pub fn commits(repo: &Path, spec: &str) -> Result<Vec<Commit>> {
+    let shown = crate::results::escape::excerpt(spec, 80);
+    if spec.split([',', ' ', '.']).any(|r| r.starts_with('-')) {
+        bail!("--commits {shown:?}: a revision may not start with `-`");
+    }
     let ids: Vec<String> = if spec.contains("..") {
-        let out = git(repo, &["rev-list", "--reverse", "--first-parent", spec])?;
+        let out = git(repo, &["rev-list", "--reverse", "--first-parent", "--end-of-options", spec])?;
         out.lines().map(str::to_string).collect()
     } else {
         let mut v = Vec::new();
@@ -62,14 +68,17 @@ pub fn commits(repo: &Path, spec: &str) -> Result<Vec<Commit>> {
         v
     };
     if ids.is_empty() {
-        bail!("--commits {spec:?}: no commits in it");
+        bail!("--commits {shown:?}: no commits in it");
+    }
+    if let Some(bad) = ids.iter().find(|i| !store::is_commit_id(i)) {
+        bail!("--commits {shown:?}: git answered {bad:?}, not a commit id");
     }
     ids.iter().map(|id| describe(repo, id)).collect()
 }
 
 /// The subject and date of one commit.
 pub fn describe(repo: &Path, id: &str) -> Result<Commit> {
-    let out = git(repo, &["log", "-1", "--format=%H%x00%s%x00%cI", id])?;
+    let out = git(repo, &["log", "-1", "--format=%H%x00%s%x00%cI", "--end-of-options", id])?;
     let mut parts = out.splitn(3, '\0');
     let (Some(id), Some(subject), Some(date)) = (parts.next(), parts.next(), parts.next()) else {
         bail!("git log {id}: unexpected output {out:?}");

@@ -10,7 +10,7 @@ use super::{Commit, git};
 use crate::analysis::changepoint::{self, ChangePoint};
 use crate::results::manifest::Fingerprint;
 use crate::results::rows::COUNTER_NAMES;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -76,16 +76,16 @@ pub struct Machine {
 /// A/A pairs on a quiet machine, above it on a shared one (see the statistics page).
 pub const MIN_EFFECT: f64 = 0.05;
 
-/// A CSV file (summary.csv, raw.csv of any version) read by column name.
-pub fn read_table(path: &Path) -> Result<Vec<BTreeMap<String, String>>> {
-    let mut r = csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    let headers = r.headers().with_context(|| format!("{}: no header", path.display()))?.clone();
-    let mut out = Vec::new();
-    for rec in r.records() {
-        let rec = rec.with_context(|| format!("{}: malformed row", path.display()))?;
-        out.push(headers.iter().zip(rec.iter()).map(|(h, v)| (h.to_string(), v.to_string())).collect());
-    }
-    Ok(out)
+/// A CSV file of a run folder (summary.csv, raw.csv of any version) read by column name, without
+/// following links (`results::input::read_in_folder`).
+pub fn read_table(dir: &Path, name: &str) -> Result<Vec<BTreeMap<String, String>>> {
+    use crate::results::input::{MAX_TABLE_BYTES, read_in_folder};
+    let bytes = read_in_folder(dir, name, "table", MAX_TABLE_BYTES)?;
+    let (headers, records) = crate::results::folders::csv_records(&dir.join(name), &bytes)?;
+    Ok(records
+        .iter()
+        .map(|rec| headers.iter().zip(rec.iter()).map(|(h, v)| (h.to_string(), v.to_string())).collect())
+        .collect())
 }
 
 fn image_sha(run_dir: &Path, rel: &str) -> String {
@@ -93,8 +93,8 @@ fn image_sha(run_dir: &Path, rel: &str) -> String {
     if rel.is_empty() || !crate::results::rows::is_safe_image_path(rel) {
         return String::new();
     }
-    match image::open(run_dir.join(rel)) {
-        Ok(img) => sha2::Sha256::digest(img.to_rgb8().as_raw()).iter().take(8).map(|b| format!("{b:02x}")).collect(),
+    match crate::results::input::read_image(run_dir, rel) {
+        Ok(img) => sha2::Sha256::digest(img.as_raw()).iter().take(8).map(|b| format!("{b:02x}")).collect(),
         Err(_) => String::new(),
     }
 }
@@ -104,7 +104,8 @@ fn order(builds: &mut [BuildRecord], repo: Option<&Path>) {
     builds.sort_by(|a, b| a.commit.date.cmp(&b.commit.date));
     let Some(repo) = repo else { return };
     let ids: Vec<&str> = builds.iter().map(|b| b.commit.id.as_str()).collect();
-    let mut args = vec!["rev-list", "--topo-order", "--reverse"];
+    // The ids were checked to be hex when the store was read (store::stored_builds).
+    let mut args = vec!["rev-list", "--topo-order", "--reverse", "--end-of-options"];
     args.extend(ids.iter().copied());
     if let Ok(out) = git(repo, &args) {
         let pos: BTreeMap<&str, usize> = out.lines().enumerate().map(|(i, l)| (l, i)).collect();
@@ -116,7 +117,7 @@ fn order(builds: &mut [BuildRecord], repo: Option<&Path>) {
 
 fn cell_points(base: &Point, dir: &Path) -> Result<Vec<Point>> {
     let mut out = Vec::new();
-    for row in read_table(&dir.join("summary.csv"))? {
+    for row in read_table(dir, "summary.csv")? {
         let get = |k: &str| row.get(k).map(String::as_str).unwrap_or("");
         let num = |k: &str| get(k).parse::<f64>().ok().filter(|v| v.is_finite());
         let int = |k: &str| get(k).parse::<u64>().ok();
@@ -257,5 +258,5 @@ pub fn write_csv(machines: &[Machine], path: &Path) -> Result<()> {
         w.serialize(r)?;
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("history.csv: {e}"))?;
-    crate::results::write_atomic(path, &bytes)
+    crate::results::write_atomic(path, &crate::results::folders::escape_csv(&bytes)?)
 }

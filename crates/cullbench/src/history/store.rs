@@ -88,11 +88,36 @@ pub fn sha256_file(p: &Path) -> Result<String> {
     Ok(sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
 }
 
+/// A record of the store (someone else's, as a run folder is): read without following a link,
+/// at most [`MAX_TABLE_BYTES`](crate::results::input::MAX_TABLE_BYTES); `None` when absent.
 fn read_json<T: for<'de> Deserialize<'de>>(p: &Path) -> Result<Option<T>> {
-    match std::fs::read_to_string(p) {
-        Ok(s) => Ok(Some(serde_json::from_str(&s).with_context(|| format!("{}: malformed record", p.display()))?)),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(e).with_context(|| format!("{}: cannot read", p.display())),
+    use crate::results::input::{MAX_TABLE_BYTES, read_in_folder};
+    let (Some(dir), Some(name)) = (p.parent(), p.file_name().and_then(|n| n.to_str())) else {
+        anyhow::bail!("{}: not a record path", p.display());
+    };
+    if std::fs::symlink_metadata(p).is_err_and(|e| e.kind() == std::io::ErrorKind::NotFound) {
+        return Ok(None);
+    }
+    let bytes = read_in_folder(dir, name, "record", MAX_TABLE_BYTES)?;
+    Ok(Some(serde_json::from_slice(&bytes).with_context(|| format!("{}: malformed record", p.display()))?))
+}
+
+/// Whether `s` is a full git object id (40 hex digits, or 64 in a SHA-256 repository): what a
+/// store's folder names and records must hold before they reach a path or a git command.
+pub fn is_commit_id(s: &str) -> bool {
+    matches!(s.len(), 40 | 64) && s.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+}
+
+/// Refuses a commit id read from a store, a plan or a record that is not a full hex id.
+pub fn check_commit_id(s: &str, source: &Path) -> Result<()> {
+    if is_commit_id(s) {
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "{}: {:?} is not a commit id (40 or 64 lowercase hex digits)",
+            source.display(),
+            crate::results::escape::excerpt(s, 80)
+        )
     }
 }
 
@@ -106,10 +131,13 @@ fn write_json<T: Serialize>(p: &Path, v: &T) -> Result<()> {
 impl Store {
     /// Opens (creating) the store for this machine: `fingerprint` is this machine's, with
     /// `build` describing how `history run` builds.
+    /// The root is made absolute first: the store's binaries run with their commit's folder as
+    /// the working folder, where a relative `--store ../history-store` would name another place.
     pub fn open(root: &Path, fingerprint: Fingerprint) -> Result<Store> {
-        let s = Store { root: root.to_path_buf(), fingerprint, target: root.join(".build").join("target") };
+        let root = std::path::absolute(root).with_context(|| format!("--store {}: bad path", root.display()))?;
+        let s = Store { target: root.join(".build").join("target"), root, fingerprint };
         std::fs::create_dir_all(s.machine_dir())
-            .with_context(|| format!("{}: cannot create the store", root.display()))?;
+            .with_context(|| format!("{}: cannot create the store", s.root.display()))?;
         write_atomic(&s.machine_dir().join("fingerprint.toml"), toml::to_string(&s.fingerprint)?.as_bytes())?;
         Ok(s)
     }
@@ -117,7 +145,10 @@ impl Store {
     pub fn machine_dir(&self) -> PathBuf {
         self.root.join(self.fingerprint.id())
     }
+    /// A commit's folder; `commit` must be a checked id ([`is_commit_id`]), which every caller
+    /// holds (from git, or checked where a store or plan was read).
     pub fn commit_dir(&self, commit: &str) -> PathBuf {
+        debug_assert!(is_commit_id(commit), "{commit:?}");
         self.machine_dir().join(commit)
     }
     pub fn binary(&self, commit: &str) -> PathBuf {
@@ -151,12 +182,15 @@ impl Store {
 pub fn machines(root: &Path) -> Result<Vec<(PathBuf, Fingerprint)>> {
     let mut out = Vec::new();
     let rd = std::fs::read_dir(root).with_context(|| format!("{}: cannot read the store", root.display()))?;
-    for e in rd.flatten() {
+    for e in rd.flatten().filter(|e| e.file_type().is_ok_and(|t| t.is_dir())) {
         let f = e.path().join("fingerprint.toml");
-        if let Ok(text) = std::fs::read_to_string(&f) {
-            let fp: Fingerprint = toml::from_str(&text).with_context(|| format!("{}: malformed", f.display()))?;
-            out.push((e.path(), fp));
+        if std::fs::symlink_metadata(&f).is_err() {
+            continue;
         }
+        let bytes = crate::results::input::read_in_folder(&e.path(), "fingerprint.toml", "fingerprint", 1 << 20)?;
+        let text = String::from_utf8_lossy(&bytes);
+        let fp: Fingerprint = toml::from_str(&text).with_context(|| format!("{}: malformed", f.display()))?;
+        out.push((e.path(), fp));
     }
     out.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(out)
@@ -166,8 +200,14 @@ pub fn machines(root: &Path) -> Result<Vec<(PathBuf, Fingerprint)>> {
 pub fn stored_builds(machine_dir: &Path) -> Result<Vec<BuildRecord>> {
     let mut out = Vec::new();
     let rd = std::fs::read_dir(machine_dir).with_context(|| format!("{}: cannot read", machine_dir.display()))?;
-    for e in rd.flatten().filter(|e| e.path().is_dir()) {
-        if let Some(r) = read_json::<BuildRecord>(&e.path().join("build.json"))? {
+    // Real folders only (`file_type` does not follow links): a linked commit folder is not read.
+    for e in rd.flatten().filter(|e| e.file_type().is_ok_and(|t| t.is_dir())) {
+        let path = e.path().join("build.json");
+        if let Some(r) = read_json::<BuildRecord>(&path)? {
+            check_commit_id(&r.commit.id, &path)?;
+            if e.file_name().to_str() != Some(r.commit.id.as_str()) {
+                anyhow::bail!("{}: the record is of commit {}, not of its folder", path.display(), r.commit.id);
+            }
             out.push(r);
         }
     }

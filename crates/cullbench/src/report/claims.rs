@@ -16,6 +16,7 @@ use super::distinct;
 use super::tables::fmt_s;
 use crate::analysis::significance::MIN_SAMPLES;
 use crate::results::SummaryRow;
+use crate::results::escape::md;
 use std::fmt::Write as _;
 
 /// Claim 2: "about the same time" is a median ratio within this distance of 1.
@@ -228,7 +229,7 @@ pub fn claims_md(rows: &[SummaryRow], c: &Conditions) -> String {
 }
 
 fn list(rs: &[&SummaryRow], f: impl Fn(&SummaryRow) -> String) -> String {
-    rs.iter().map(|r| format!("{} {}", r.mesh, f(r))).collect::<Vec<_>>().join(", ")
+    rs.iter().map(|r| format!("{} {}", md(&r.mesh), f(r))).collect::<Vec<_>>().join(", ")
 }
 
 fn ratio(r: &SummaryRow) -> String {
@@ -438,7 +439,7 @@ fn distance_image(rows: &[SummaryRow], _: &Conditions) -> Option<Judged> {
         verdict: if bad { Verdict::DoesNotHold } else { Verdict::Holds },
         evidence: format!(
             "differing pixels {}; primary hit mismatches {}",
-            list(&all_dist, |r| format!("{} ({})", r.pixels_differing, r.kernel)),
+            list(&all_dist, |r| format!("{} ({})", r.pixels_differing, md(&r.kernel))),
             list(&all_dist, |r| format!("{}", r.hit_id_mismatches))
         ),
         why: "the test is conservative: a hit point lies within the longest side of the vertex, so no hit is ever \

@@ -2,6 +2,7 @@
 //! and JSON (the same rows with what the timing verdicts rest on).
 
 use crate::analysis::compare::{ALPHA, CompareReport};
+use crate::results::escape::{md, md_code};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -23,28 +24,29 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path, tol: f64) -> String 
         Some(why) => format!("ratios are shown but not judged: {why}"),
     };
     let mut s = format!(
-        "# cullbench compare\n\nbaseline `{}` against new `{}`. Counters must be equal; images are diffed pixel by \
+        "# cullbench compare\n\nbaseline {} against new {}. Counters must be equal; images are diffed pixel by \
          pixel; {timing}. Classes: algorithmic (counters changed), constant-factor (same counters, a significant time \
          change beyond the tolerance), noise (neither).\n\nNoise floor (A/A control): baseline {}, new {}. Machine \
-         fingerprints: baseline `{}`, new `{}`.\n\n| experiment | mesh | mode | verdict | class | ratio baseline | \
+         fingerprints: baseline {}, new {}.\n\n{}| experiment | mesh | mode | verdict | class | ratio baseline | \
          ratio new | change | p (adjusted) | samples | pixels differing | counters changed |\n\
          |---|---|---|---|---|---:|---:|---:|---:|---:|---:|---|\n",
-        base.display(),
-        new.display(),
+        md_code(&base.display().to_string()),
+        md_code(&new.display().to_string()),
         floor_text(&r.noise_floors.0),
         floor_text(&r.noise_floors.1),
-        if r.fingerprints.0.is_empty() { "-" } else { &r.fingerprints.0 },
-        if r.fingerprints.1.is_empty() { "-" } else { &r.fingerprints.1 },
+        if r.fingerprints.0.is_empty() { "-".into() } else { md_code(&r.fingerprints.0) },
+        if r.fingerprints.1.is_empty() { "-".into() } else { md_code(&r.fingerprints.1) },
+        r.notes.iter().map(|n| format!("**Note:** {}.\n\n", md(n))).collect::<String>(),
     );
     for c in &r.rows {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            c.experiment,
-            c.mesh,
-            c.mode,
-            c.verdict,
-            if c.class.is_empty() { "-" } else { &c.class },
+            md(&c.experiment),
+            md(&c.mesh),
+            md(&c.mode),
+            md(&c.verdict),
+            if c.class.is_empty() { "-".into() } else { md(&c.class) },
             f(c.ratio_baseline),
             f(c.ratio_new),
             c.ratio_change_pct.map(|c| format!("{c:+.1} %")).unwrap_or_else(|| "-".into()),
@@ -55,7 +57,7 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path, tol: f64) -> String 
                 "-".into()
             },
             c.image_pixels_differing.map(|p| p.to_string()).unwrap_or_else(|| "-".into()),
-            c.counters_changed
+            md(&c.counters_changed)
         );
     }
     let bad = r.rows.iter().filter(|c| c.is_difference()).count();
@@ -77,6 +79,7 @@ pub fn json(r: &CompareReport, base: &Path, new: &Path, tol: f64) -> serde_json:
         "fingerprint_baseline": r.fingerprints.0,
         "fingerprint_new": r.fingerprints.1,
         "difference": r.bad,
+        "notes": r.notes,
         "cells": r.rows,
     })
 }

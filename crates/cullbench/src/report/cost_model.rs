@@ -3,6 +3,7 @@
 //! summary.csv).
 
 use crate::results::SummaryRow;
+use crate::results::escape::md;
 use std::fmt::Write as _;
 
 /// The cost model's section: predicted against measured ratio for every scalar brute-force cell
@@ -31,9 +32,9 @@ pub fn cost_model_md(rows: &[SummaryRow]) -> String {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {:.3} % | {:.3} | {:.3} | {:.2} |",
-            r.experiment,
-            r.mesh,
-            r.mode,
+            md(&r.experiment),
+            md(&r.mesh),
+            md(&r.mode),
             f(r.cost_pred_ns),
             f(r.cost_full_ns),
             f(r.cost_full_after_pass_ns),

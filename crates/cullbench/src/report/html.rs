@@ -9,10 +9,8 @@
 
 use std::fmt::Write;
 
-/// Escapes text for HTML content and attribute values.
-pub fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
+/// Escapes text for HTML content and attribute values (the one rule, `results::escape::html`).
+pub use crate::results::escape::html as esc;
 
 const STYLE: &str = include_str!("../../assets/page.css");
 
@@ -20,6 +18,22 @@ const STYLE: &str = include_str!("../../assets/page.css");
 const CAPTURE: &str = include_str!("../../assets/page-capture.js");
 
 const SCRIPT: &str = include_str!("../../assets/page.js");
+
+/// The pages' content security policy: no network at all, images only as data URIs, inline
+/// styles, and no script but the page's own two (by hash). Whatever markup a string might still
+/// smuggle in, an inline `<script>`, an `onerror=` or a `javascript:` link does not run; the
+/// self-check (page.js) counts any attempt as a failure.
+pub fn content_security_policy() -> String {
+    use base64::Engine as _;
+    use sha2::Digest;
+    let hash = |s: &str| base64::engine::general_purpose::STANDARD.encode(sha2::Sha256::digest(s.as_bytes()));
+    format!(
+        "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'sha256-{}' 'sha256-{}'; \
+         base-uri 'none'; form-action 'none'",
+        hash(CAPTURE),
+        hash(SCRIPT)
+    )
+}
 
 /// An HTML page under construction.
 pub struct Page {
@@ -73,9 +87,10 @@ impl Page {
     }
     pub fn finish(self) -> String {
         format!(
-            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta \
-             charset=\"utf-8\"><title>{}</title>\n<style>{STYLE}</style>\n\
+            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<meta \
+             http-equiv=\"Content-Security-Policy\" content=\"{}\">\n<title>{}</title>\n<style>{STYLE}</style>\n\
              <script>{CAPTURE}</script></head>\n<body>\n{}<script>{SCRIPT}</script>\n</body></html>\n",
+            content_security_policy(),
             esc(&self.title),
             self.body
         )
@@ -304,34 +319,58 @@ fn line_svg(ln: &Line, xs: &dyn Fn(usize) -> f64, ys: &dyn Fn(f64) -> f64) -> St
     s
 }
 
+/// Whether a link destination of a rendered Markdown document may stay: a relative path of the
+/// document's own folder, an anchor, or an http(s) address; never `javascript:`, `data:` or
+/// another scheme.
+fn safe_link(dest: &str) -> bool {
+    let lower = dest.trim().to_ascii_lowercase();
+    if lower.starts_with("http://") || lower.starts_with("https://") || lower.starts_with('#') {
+        return true;
+    }
+    let path = lower.split(['#', '?']).next().unwrap_or("");
+    !path.contains(':') && !path.starts_with('/') && !path.starts_with('\\')
+}
+
+/// An image of the document as a data URI: `src` relative to `dir`, a plain path inside it (read
+/// without following links), PNG or SVG. `None` when it cannot be read.
+fn inline_image(dir: &std::path::Path, src: &str) -> Option<String> {
+    use base64::Engine as _;
+    let rel = crate::results::escape::percent_decode(src)?;
+    let bytes =
+        crate::results::input::read_in_folder(dir, &rel, "image", crate::results::input::MAX_IMAGE_BYTES).ok()?;
+    let mime = if rel.ends_with(".svg") { "image/svg+xml" } else { "image/png" };
+    Some(format!("data:{mime};base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes)))
+}
+
 /// A Markdown document (REPORT.md) as a self-contained page: CommonMark with tables, every table
 /// sortable, every image inlined as a data URI (read relative to `dir`) and zoomable on click.
 /// An image that cannot be read keeps its path, and the page's self-check then fails on it.
+///
+/// The document is someone else's text as much as ours (its strings come from run folders), so
+/// raw HTML in it is shown as text, not passed through: the one tag kept is `<br>` (the tables'
+/// line breaks), and links to anything but the folder's own files, anchors and http(s) lose
+/// their target. The page's content security policy would block a script that got through.
 pub fn markdown_page(dir: &std::path::Path, title: &str, md: &str) -> String {
-    use base64::Engine as _;
+    use pulldown_cmark::{CowStr, Event, Tag};
     let mut opts = pulldown_cmark::Options::empty();
     opts.insert(pulldown_cmark::Options::ENABLE_TABLES);
+    let events = pulldown_cmark::Parser::new_ext(md, opts).map(|e| match e {
+        Event::Html(h) | Event::InlineHtml(h) if h.trim().eq_ignore_ascii_case("<br>") => Event::InlineHtml(h),
+        Event::Html(h) | Event::InlineHtml(h) => Event::Text(h),
+        Event::Start(Tag::Image { link_type, dest_url, title, id }) => {
+            let dest = inline_image(dir, &dest_url).map_or(dest_url, CowStr::from);
+            Event::Start(Tag::Image { link_type, dest_url: dest, title, id })
+        }
+        Event::Start(Tag::Link { link_type, dest_url, title, id }) if !safe_link(&dest_url) => {
+            Event::Start(Tag::Link { link_type, dest_url: CowStr::from("#"), title, id })
+        }
+        e => e,
+    });
     let mut body = String::new();
-    pulldown_cmark::html::push_html(&mut body, pulldown_cmark::Parser::new_ext(md, opts));
-    let body = body.replace("<table>", "<table class=\"sortable\">");
-    let mut out = String::with_capacity(body.len() * 4);
-    let mut rest = body.as_str();
-    while let Some(i) = rest.find("<img src=\"") {
-        let start = i + "<img src=\"".len();
-        let Some(len) = rest[start..].find('"') else { break };
-        let src = &rest[start..start + len];
-        out.push_str(&rest[..i]);
-        let path = dir.join(src.replace("%20", " "));
-        let inline =
-            (!src.contains("..") && !src.starts_with('/')).then(|| std::fs::read(&path).ok()).flatten().map(|bytes| {
-                let mime = if src.ends_with(".svg") { "image/svg+xml" } else { "image/png" };
-                format!("data:{mime};base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes))
-            });
-        let _ = write!(out, "<img class=\"zoom\" src=\"{}\"", inline.unwrap_or_else(|| src.to_string()));
-        rest = &rest[start + len + 1..];
-    }
-    out.push_str(rest);
+    pulldown_cmark::html::push_html(&mut body, events);
+    let body =
+        body.replace("<table>", "<table class=\"sortable\">").replace("<img src=\"", "<img class=\"zoom\" src=\"");
     let mut page = Page::untitled(title);
-    page.raw(&out);
+    page.raw(&body);
     page.finish()
 }

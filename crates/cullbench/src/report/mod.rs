@@ -15,6 +15,7 @@ pub mod sensitivity;
 pub mod tables;
 pub mod zoom;
 
+use crate::results::escape::{md, md_code};
 use crate::results::{Manifest, SummaryRow, write_atomic};
 use anyhow::Result;
 use std::fmt::Write as _;
@@ -56,37 +57,39 @@ fn measurement_md(m: &Manifest) -> String {
         if id.is_empty() {
             "-".to_string()
         } else {
-            format!("`{id}` ({}, kernel {})", m.fingerprint.cpu_model, m.fingerprint.kernel)
+            format!("{} ({}, kernel {})", md_code(&id), md(&m.fingerprint.cpu_model), md(&m.fingerprint.kernel))
         }
     )
 }
 
+/// Every string of a manifest is the run folder's (someone else's): each goes through `md` or
+/// `md_code` on its way into the table.
 fn manifest_md(m: &Manifest) -> String {
     let table = format!(
-        "| | |\n|---|---|\n| commit (the binary's build) | `{}`{}{} |\n| cullbench | {} ({} build, target \
+        "| | |\n|---|---|\n| commit (the binary's build) | {}{}{} |\n| cullbench | {} ({} build, target \
          features {}; SIMD kernel {}) |\n| rustc | {} \
-         |\n| CPU | {} ({} cores, {} threads used) |\n| experiment | `{}` (sha256 `{}`) |\n| command | `{}` |\n| \
+         |\n| CPU | {} ({} cores, {} threads used) |\n| experiment | {} (sha256 {}) |\n| command | {} |\n| \
          started / finished | {} / {} |\n",
-        m.commit,
+        md_code(&m.commit),
         if m.dirty { " (dirty)" } else { "" },
         if !m.checkout_head.is_empty() && m.checkout_head != m.commit {
-            format!("; ran in a checkout at `{}`", m.checkout_head)
+            format!("; ran in a checkout at {}", md_code(&m.checkout_head))
         } else {
             String::new()
         },
-        m.cullbench_version,
-        m.profile,
-        m.target_features.join(", "),
-        if m.simd.is_empty() { "not used" } else { m.simd.as_str() },
-        m.rustc,
-        m.cpu_model,
+        md(&m.cullbench_version),
+        md(&m.profile),
+        md(&m.target_features.join(", ")),
+        if m.simd.is_empty() { "not used".to_string() } else { md(&m.simd) },
+        md(&m.rustc),
+        md(&m.cpu_model),
         m.cores,
         m.threads,
-        m.experiment_file,
-        &m.experiment_sha256.get(..16).unwrap_or(""),
-        m.command_line,
-        m.started,
-        m.finished
+        md_code(&m.experiment_file),
+        md_code(m.experiment_sha256.get(..16).unwrap_or("")),
+        md_code(&m.command_line),
+        md(&m.started),
+        md(&m.finished)
     );
     table + &measurement_md(m)
 }
@@ -107,13 +110,13 @@ pub struct Captions {
 impl Captions {
     fn new(dir: &Path, manifests: &[Manifest]) -> Captions {
         let cwd = std::env::current_dir().unwrap_or_default();
-        let run = dir.strip_prefix(&cwd).unwrap_or(dir).display().to_string();
+        let run = md_code(&dir.strip_prefix(&cwd).unwrap_or(dir).display().to_string());
         let commits = distinct(manifests.iter().map(|m| {
-            let c = m.commit.get(..10).unwrap_or(&m.commit).to_string();
-            if m.dirty { format!("`{c}` (dirty)") } else { format!("`{c}`") }
+            let c = md_code(m.commit.get(..10).unwrap_or(&m.commit));
+            if m.dirty { format!("{c} (dirty)") } else { c }
         }))
         .join(", ");
-        let command = distinct(manifests.iter().map(|m| m.command_line.clone())).join("`; `");
+        let command = distinct(manifests.iter().map(|m| md_code(&m.command_line))).join("; ");
         let setup = distinct(manifests.iter().map(|m| {
             format!(
                 "{}x{} pixels, {} repetitions{}",
@@ -130,7 +133,7 @@ impl Captions {
     fn figure(&mut self, stem: &str, what: &str) -> String {
         self.n += 1;
         format!(
-            "[![{what}](plots/{stem}.png)](plots/{stem}.svg)\n\n*Figure {}. {what} Run `{}` ({}), commit {}, `{}`.*\n",
+            "[![{what}](plots/{stem}.png)](plots/{stem}.svg)\n\n*Figure {}. {what} Run {} ({}), commit {}, {}.*\n",
             self.n, self.run, self.setup, self.commits, self.command
         )
     }
@@ -138,18 +141,18 @@ impl Captions {
 
 /// One experiment's section of REPORT.md; writes its table files and plots.
 fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, report: &mut String) -> Result<()> {
-    let (md, csv) = tables::table_md(g);
-    write_atomic(&dir.join(format!("{}.md", g.name)), md.as_bytes())?;
+    let (table, csv) = tables::table_md(g);
+    write_atomic(&dir.join(format!("{}.md", g.name)), table.as_bytes())?;
     write_atomic(&dir.join(format!("{}_table.csv", g.name)), csv.as_bytes())?;
-    let _ = writeln!(report, "## {}\n\n{}\n", g.name, md.lines().skip(2).collect::<Vec<_>>().join("\n"));
-    let reference = g.rows.first().map(|r| r.reference.as_str()).unwrap_or("none");
+    let _ = writeln!(report, "## {}\n\n{}\n", md(g.name), table.lines().skip(2).collect::<Vec<_>>().join("\n"));
+    let reference = md_code(g.rows.first().map(|r| r.reference.as_str()).unwrap_or("none"));
     let stem = format!("{}_ratios", g.name);
     if plots::ratios(plots_dir, &stem, g.rows)? {
         let what = format!(
-            "{}: each mode's median time over `{reference}`'s on the same mesh and kernel, with its 95 % \
+            "{}: each mode's median time over {reference}'s on the same mesh and kernel, with its 95 % \
              bootstrap interval (circle: scalar kernel, triangle: SIMD, square: hierarchy; hollow diamond: the \
              paper's ratio).",
-            g.name
+            md(g.name)
         );
         let _ = writeln!(report, "{}", caps.figure(&stem, &what));
     }
@@ -158,7 +161,7 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, r
         let what = format!(
             "{}: median render time per mesh and mode (whiskers: fastest to slowest repetition); below, the \
              paper's times for its own modes.",
-            g.name
+            md(g.name)
         );
         let _ = writeln!(report, "{}", caps.figure(&stem, &what));
     }
@@ -185,14 +188,14 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, r
         "### Renders ({})\n\nEach mode's image; a corrupted cell also shows where its image differs from the \
          reference's, enlarged with nearest-neighbour sampling so that a single lost pixel shows (black = \
          identical; the factor and the crop are in the image's alt text, shown on hover in REPORT.html).\n\n{}\n",
-        g.name,
+        md(g.name),
         tables::image_grid(g, &zoomed)
     );
     let _ = writeln!(
         report,
         "### Where each mode saves work ({})\n\nFull triangle tests per pixel, on one scale per mesh (the \
          reference's busiest pixel is white); the number is the share of the reference's tests that remain.\n\n{}\n",
-        g.name,
+        md(g.name),
         tables::tests_grid(g)
     );
     if g.rows.iter().any(|r| !r.tests_image.is_empty())
@@ -216,7 +219,7 @@ fn claims_and_warnings(all: &[SummaryRow], cond: &claims::Conditions, report: &m
     let warnings: Vec<String> = all
         .iter()
         .filter(|r| !r.warnings.is_empty())
-        .map(|r| format!("- {} {}: {}", r.mesh, r.mode, r.warnings))
+        .map(|r| format!("- {} {}: {}", md(&r.mesh), md(&r.mode), md(&r.warnings)))
         .collect();
     if warnings.is_empty() {
         report.push_str("None.\n");
@@ -237,7 +240,7 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
     std::fs::create_dir_all(&plots_dir)?;
     let all: Vec<SummaryRow> = groups.iter().flat_map(|g| g.rows.iter().cloned()).collect();
     let mut caps = Captions::new(dir, manifests);
-    let mut report = format!("# {title}\n\n");
+    let mut report = format!("# {}\n\n", md(title));
     let _ = writeln!(
         report,
         "Reproduction of the paper's brute-force ray tracing experiments by cullbench. Files in this folder: \

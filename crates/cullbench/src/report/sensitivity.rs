@@ -9,6 +9,7 @@
 
 use super::distinct;
 use crate::results::SummaryRow;
+use crate::results::escape::{md, md_code};
 use std::fmt::Write as _;
 
 /// How close a ratio must be to the paper's to count as its figure.
@@ -145,7 +146,8 @@ fn kept_table(st: &Study) -> String {
             .join(" / ");
         let _ = writeln!(
             s,
-            "| {c} | {} | {} | {} | {} | {} | {all} |",
+            "| {} | {} | {} | {} | {} | {} | {all} |",
+            md(c),
             shares.join(" / "),
             kept(0),
             kept(1),
@@ -169,7 +171,7 @@ fn ratio_table(st: &Study) -> String {
     let paper: Vec<String> = ANGLES.iter().map(|&a| f2(st.paper(a))).collect();
     let _ = writeln!(s, "| the paper (its Table 1) | {} |{} |", paper.join(" / "), " |".repeat(Variant::ALL.len()));
     for c in &st.conditions {
-        let _ = write!(s, "| {c} |");
+        let _ = write!(s, "| {} |", md(c));
         for v in Variant::ALL {
             let r: Vec<String> = ANGLES.iter().map(|&a| f2(st.ratio(c, v, a))).collect();
             let d = st.distance_to_paper(c, v);
@@ -254,13 +256,14 @@ pub fn verdict_md(st: &Study) -> String {
             "No explored condition gives the paper's ratios within {MATCH} at 30, 45 and 60 degrees on all three \
              meshes. {}",
             best.map_or(String::new(), |(c, v, d)| format!(
-                "The nearest is `{c}` with the {} variant, off by up to {d:.2}.",
+                "The nearest is {} with the {} variant, off by up to {d:.2}.",
+                md_code(c),
                 v.name()
             ))
         );
     } else {
         for (c, v, d) in hits {
-            let _ = writeln!(s, "- `{c}`, {}: within {d:.2} of the paper at every angle and mesh.", v.name());
+            let _ = writeln!(s, "- {}, {}: within {d:.2} of the paper at every angle and mesh.", md_code(c), v.name());
         }
     }
     s.push_str(
@@ -284,7 +287,15 @@ pub fn verdict_md(st: &Study) -> String {
         let cost = st.mean(c, scalar, 45.0, |x, _| Some(x.cost_full_after_pass_ns? / x.cost_full_ns?));
         let need = paper_rise.zip(cost).map(|(r, f)| r / f);
         let rise = kept_at(60.0).zip(kept_at(30.0)).map(|(x, y)| x - y);
-        let _ = writeln!(s, "| {c} | {} | {a} | {b} | {} | {} | {} |", kept.join(" / "), f2(cost), f2(need), f2(rise));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {a} | {b} | {} | {} | {} |",
+            md(c),
+            kept.join(" / "),
+            f2(cost),
+            f2(need),
+            f2(rise)
+        );
         rises.extend(need.zip(rise));
     }
     if !rises.is_empty() {

@@ -4,6 +4,7 @@
 
 use super::{Group, distinct};
 use crate::results::SummaryRow;
+use crate::results::escape::{md, md_code, md_url};
 use crate::results::labels::fmt_angle;
 use std::fmt::Write as _;
 
@@ -36,46 +37,59 @@ pub fn fmt_s(t: f64) -> String {
 
 /// `<name>.md` and `<name>_table.csv`: modes by meshes, mesh properties in the header, each cell
 /// with our median time and ratio (95 % CI) and the paper's time and ratio, corruption marked.
+/// Names (meshes, modes, the description) are the run folder's: escaped for Markdown, and the
+/// CSV is written field by field (`results::folders::csv_table`).
 pub fn table_md(g: &Group) -> (String, String) {
     let meshes = distinct(g.rows.iter().map(|r| r.mesh.clone()));
     let modes = distinct(g.rows.iter().map(|r| r.mode.clone()));
     let first = |m: &str| g.rows.iter().find(|r| r.mesh == m);
-    let mut md = String::new();
-    let _ = writeln!(md, "# {}\n", g.name);
+    let mut out = String::new();
+    let _ = writeln!(out, "# {}\n", md(g.name));
     if !g.description.is_empty() {
-        let _ = writeln!(md, "{}\n", g.description.trim());
+        let _ = writeln!(out, "{}\n", md(g.description.trim()));
     }
     if let Some(r) = g.rows.first() {
         let _ = writeln!(
-            md,
+            out,
             "{}x{} pixels, {} threads, median of {} repetitions after {} warm-up. Each cell: **our median time** \
-             (our ratio to `{}`, 95 % bootstrap CI) and, where the paper has the cell, *the paper's time (its ratio)*. \
+             (our ratio to {}, 95 % bootstrap CI) and, where the paper has the cell, *the paper's time (its ratio)*. \
              CORRUPTED marks a cell whose image differs from the reference.\n",
-            r.width, r.height, r.threads, r.repetitions, r.warmup, r.reference
+            r.width,
+            r.height,
+            r.threads,
+            r.repetitions,
+            r.warmup,
+            md_code(&r.reference)
         );
     }
-    md.push_str("| mode |");
+    out.push_str("| mode |");
     for m in &meshes {
         let r = first(m).expect("mesh has rows");
-        let paper = r.paper_mesh.as_deref().map(|p| format!(" (paper: {p})")).unwrap_or_default();
+        let paper = r.paper_mesh.as_deref().map(|p| format!(" (paper: {})", md(p))).unwrap_or_default();
         let _ = write!(
-            md,
+            out,
             " {}{} <br> {} triangles, longest side {:.4}, {:.5} neighbors |",
-            m, paper, r.triangles, r.longest_side_avg, r.neighbors_avg
+            md(m),
+            paper,
+            r.triangles,
+            r.longest_side_avg,
+            r.neighbors_avg
         );
     }
-    md.push_str("\n|---|");
-    md.push_str(&"---|".repeat(meshes.len()));
-    md.push('\n');
-    let mut csv = String::from("mode");
+    out.push_str("\n|---|");
+    out.push_str(&"---|".repeat(meshes.len()));
+    out.push('\n');
+    let mut header = vec!["mode".to_string()];
     for m in &meshes {
-        let _ = write!(csv, ",{m}_time_median_s,{m}_ratio_vs_ref,{m}_paper_time_s,{m}_paper_ratio,{m}_corrupted");
+        for col in ["time_median_s", "ratio_vs_ref", "paper_time_s", "paper_ratio", "corrupted"] {
+            header.push(format!("{m}_{col}"));
+        }
     }
-    csv.push('\n');
+    let mut csv = vec![header];
     for mode in &modes {
         let Some(any) = g.rows.iter().find(|r| &r.mode == mode) else { continue };
-        let _ = write!(md, "| {} |", mode_title(any));
-        csv.push_str(mode);
+        let _ = write!(out, "| {} |", md(&mode_title(any)));
+        let mut line = vec![mode.clone()];
         for m in &meshes {
             match g.rows.iter().find(|r| &r.mesh == m && &r.mode == mode) {
                 Some(r) => {
@@ -98,28 +112,27 @@ pub fn table_md(g: &Group) -> (String, String) {
                             100.0 * r.pixels_differing_fraction
                         );
                     }
-                    let _ = write!(md, " {cell} |");
+                    let _ = write!(out, " {cell} |");
                     let o = |x: Option<f64>| x.map(|v| format!("{v}")).unwrap_or_default();
-                    let _ = write!(
-                        csv,
-                        ",{},{},{},{},{}",
-                        r.time_median_s,
-                        r.ratio_vs_ref,
+                    line.extend([
+                        r.time_median_s.to_string(),
+                        r.ratio_vs_ref.to_string(),
                         o(r.paper_time_s),
                         o(r.paper_ratio),
-                        r.corrupted
-                    );
+                        r.corrupted.to_string(),
+                    ]);
                 }
                 None => {
-                    md.push_str(" - |");
-                    csv.push_str(",,,,,");
+                    out.push_str(" - |");
+                    line.extend(std::iter::repeat_n(String::new(), 5));
                 }
             }
         }
-        md.push('\n');
-        csv.push('\n');
+        out.push('\n');
+        csv.push(line);
     }
-    (md, csv)
+    let csv = crate::results::folders::csv_table(&csv).map(|b| String::from_utf8_lossy(&b).into_owned());
+    (out, csv.unwrap_or_default())
 }
 
 /// A Markdown grid of modes by meshes; `cell` writes one cell's contents (None: no such cell).
@@ -128,13 +141,13 @@ fn grid(g: &Group, cell: impl Fn(&SummaryRow) -> Option<String>) -> String {
     let modes = distinct(g.rows.iter().map(|r| r.mode.clone()));
     let mut s = String::from("| mode |");
     for m in &meshes {
-        let _ = write!(s, " {m} |");
+        let _ = write!(s, " {} |", md(m));
     }
     s.push_str("\n|---|");
     s.push_str(&"---|".repeat(meshes.len()));
     s.push('\n');
     for mode in &modes {
-        let _ = write!(s, "| {mode} |");
+        let _ = write!(s, "| {} |", md(mode));
         for m in &meshes {
             match g.rows.iter().find(|r| &r.mesh == m && &r.mode == mode).and_then(&cell) {
                 Some(c) => {
@@ -152,13 +165,13 @@ fn grid(g: &Group, cell: impl Fn(&SummaryRow) -> Option<String>) -> String {
 /// (`zoomed`, from [`super::zoom`]; the plain difference image when there is none).
 pub fn image_grid(g: &Group, zoomed: &std::collections::HashMap<String, super::zoom::Zoomed>) -> String {
     grid(g, |r| {
-        let mut c = format!("![{} {}]({}{})", r.mesh, r.mode, g.prefix, r.image);
+        let mut c = format!("![{} {}]({})", md(&r.mesh), md(&r.mode), md_url(&format!("{}{}", g.prefix, r.image)));
         match zoomed.get(&r.image) {
             Some(z) => {
-                let _ = write!(c, " ![difference, {}]({})", z.what, z.path);
+                let _ = write!(c, " ![difference, {}]({})", md(&z.what), md_url(&z.path));
             }
             None if !r.diff_image.is_empty() => {
-                let _ = write!(c, " ![difference]({}{})", g.prefix, r.diff_image);
+                let _ = write!(c, " ![difference]({})", md_url(&format!("{}{}", g.prefix, r.diff_image)));
             }
             None => {}
         }
@@ -169,8 +182,13 @@ pub fn image_grid(g: &Group, zoomed: &std::collections::HashMap<String, super::z
 /// Per-pixel test heatmaps, with the share of the reference's tests that remain.
 pub fn tests_grid(g: &Group) -> String {
     grid(g, |r| {
-        (!r.tests_image.is_empty())
-            .then(|| format!("![tests]({}{}) {:.1} %", g.prefix, r.tests_image, 100.0 * r.tests_ratio_vs_ref))
+        (!r.tests_image.is_empty()).then(|| {
+            format!(
+                "![tests]({}) {:.1} %",
+                md_url(&format!("{}{}", g.prefix, r.tests_image)),
+                100.0 * r.tests_ratio_vs_ref
+            )
+        })
     })
 }
 
@@ -183,23 +201,24 @@ pub fn crossover_md(rows: &[SummaryRow]) -> String {
     };
     let time = |mode: &str, t: u64| rows.iter().find(|r| r.mode == mode && r.triangles == t).map(|r| r.time_median_s);
     let mut s = String::new();
-    for brute in distinct(rows.iter().filter(|r| r.mode_kind != "bvh").map(|r| r.mode.clone())) {
-        let first = sizes.iter().find(|&&t| matches!((time("bvh", t), time(&brute, t)), (Some(b), Some(x)) if b < x));
+    for mode in distinct(rows.iter().filter(|r| r.mode_kind != "bvh").map(|r| r.mode.clone())) {
+        let (brute, label) = (&mode, md(&mode));
+        let first = sizes.iter().find(|&&t| matches!((time("bvh", t), time(brute, t)), (Some(b), Some(x)) if b < x));
         match first {
             Some(t) => {
-                let (b, x) = (time("bvh", *t).unwrap_or(0.0), time(&brute, *t).unwrap_or(0.0));
+                let (b, x) = (time("bvh", *t).unwrap_or(0.0), time(brute, *t).unwrap_or(0.0));
                 if Some(t) == sizes.first() {
                     let _ = writeln!(
                         s,
-                        "- bvh is faster than {brute} at every size of this run, already at {t} triangles ({b:.4} s \
+                        "- bvh is faster than {label} at every size of this run, already at {t} triangles ({b:.4} s \
                          against {x:.4} s): the crossover lies below the smallest mesh."
                     );
                 } else {
-                    let _ = writeln!(s, "- bvh overtakes {brute} at {t} triangles ({b:.4} s against {x:.4} s).");
+                    let _ = writeln!(s, "- bvh overtakes {label} at {t} triangles ({b:.4} s against {x:.4} s).");
                 }
             }
             None => {
-                let _ = writeln!(s, "- bvh is not faster than {brute} on any mesh of this run.");
+                let _ = writeln!(s, "- bvh is not faster than {label} on any mesh of this run.");
             }
         }
     }

@@ -47,14 +47,18 @@ pub fn enlarge_diffs(dir: &Path, plots_dir: &Path, g: &Group) -> Result<HashMap<
     let mut out = HashMap::new();
     for r in g.rows.iter().filter(|r| !r.diff_image.is_empty()) {
         let src = dir.join(format!("{}{}", g.prefix, r.diff_image));
-        let Ok(img) = image::open(&src) else { continue };
-        let img = img.to_rgb8();
+        let Ok(img) = crate::results::input::read_image(dir, &format!("{}{}", g.prefix, r.diff_image)) else {
+            continue;
+        };
         let Some((x, y, w, h)) = crop_box(&img) else { continue };
         let k = (TARGET_W / w).clamp(2, 16);
         let crop = imageops::crop_imm(&img, x, y, w, h).to_image();
         let big = imageops::resize(&crop, w * k, h * k, FilterType::Nearest);
         std::fs::create_dir_all(plots_dir.join("zoom"))?;
-        let name = format!("{}__{}__{}_x{k}.png", g.name, r.mesh, r.mode);
+        // Named after the difference image (a checked file name: `images/<safe name>.png`), never
+        // after the row's mesh and mode, which a shared summary.csv may fill with `../`.
+        let stem = std::path::Path::new(&r.diff_image).file_stem().and_then(|s| s.to_str()).unwrap_or("diff");
+        let name = format!("{}__{stem}_x{k}.png", g.name);
         save_png(&plots_dir.join("zoom").join(&name), &big).with_context(|| format!("zoom of {}", src.display()))?;
         let whole = (w, h) == img.dimensions();
         let what = if whole { format!("x{k}") } else { format!("x{k}, pixels {x}-{} by {y}-{}", x + w - 1, y + h - 1) };

@@ -13,11 +13,31 @@ fn tmp_path(path: &Path) -> std::path::PathBuf {
     ))
 }
 
+/// Creates `path` anew for writing: `O_EXCL` (so a file or a symbolic link planted at the
+/// temporary name is never written through; it is removed and the create tried once more) and
+/// `O_NOFOLLOW`.
+fn create_new(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let open = || {
+        std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).mode(0o644).open(path)
+    };
+    match open() {
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            std::fs::remove_file(path)?;
+            open()
+        }
+        r => r,
+    }
+}
+
 /// Writes a whole file or nothing: a temporary file in the same folder, then a rename. A failed
-/// write (a full disk, say) removes its temporary file and leaves `path` as it was.
+/// write (a full disk, say) removes its temporary file and leaves `path` as it was. The rename
+/// replaces a symbolic link at `path` itself, never the file it points to.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write;
     let tmp = tmp_path(path);
-    let written = std::fs::write(&tmp, bytes)
+    let written = create_new(&tmp)
+        .and_then(|mut f| f.write_all(bytes))
         .with_context(|| format!("{}: cannot write", path.display()))
         .and_then(|()| std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display())));
     if written.is_err() {
@@ -37,9 +57,28 @@ pub fn save_png(path: &Path, img: &image::RgbImage) -> Result<()> {
 /// Creates `dir` if needed and checks that a file can be written into it.
 pub fn check_writable(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
-    let probe = dir.join(".cullbench-write-test");
-    std::fs::write(&probe, b"").with_context(|| format!("{}: the output folder is not writable", dir.display()))?;
+    let probe = dir.join(format!(".cullbench-write-test{}", std::process::id()));
+    create_new(&probe).with_context(|| format!("{}: the output folder is not writable", dir.display()))?;
     let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+/// The folders a command writes inside a run folder (`images/`, `plots/`): each must be a real
+/// folder or absent, never a symbolic link (a linked `images/` made `run --overwrite` write every
+/// render outside `--out`) or a file.
+pub fn check_output_folders(dir: &Path) -> Result<()> {
+    for sub in ["images", "plots", "plots/zoom"] {
+        let p = dir.join(sub);
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => anyhow::bail!(
+                "{}: is a symbolic link; cullbench writes only into real folders inside the run folder (remove the \
+                 link)",
+                p.display()
+            ),
+            Ok(m) if !m.is_dir() => anyhow::bail!("{}: is not a folder (remove it)", p.display()),
+            _ => {}
+        }
+    }
     Ok(())
 }
 

@@ -1,7 +1,8 @@
 //! Run folders on disk: CSV I/O, what counts as a run folder, and the cells a folder holds.
 
 use super::atomic::write_atomic;
-use super::input::{MAX_TABLE_BYTES, read_input};
+use super::escape::{csv_in, csv_out};
+use super::input::{MAX_TABLE_BYTES, read_in_folder, read_input};
 use super::manifest::Manifest;
 use super::rows::{RawRow, SummaryRow};
 use anyhow::{Context, Result, bail};
@@ -12,17 +13,44 @@ use std::path::{Path, PathBuf};
 /// sub-folders of a reproduce folder).
 pub const PAPER_EXPERIMENTS: [&str; 2] = ["table1.toml", "table2.toml"];
 
-/// Reads a CSV of rows (a regular file of at most [`MAX_TABLE_BYTES`]).
+/// Reads a CSV of rows (a regular file of at most [`MAX_TABLE_BYTES`]), every field as
+/// [`write_csv`] wrote it (`results::escape::csv_in`).
 pub fn read_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>> {
-    let bytes = read_input(path, "table", MAX_TABLE_BYTES)?;
-    let mut r = csv::Reader::from_reader(bytes.as_slice());
-    r.deserialize().collect::<Result<Vec<T>, _>>().with_context(|| format!("{}: malformed CSV", path.display()))
+    parse_csv(path, &read_input(path, "table", MAX_TABLE_BYTES)?)
+}
+
+/// A CSV file of a run folder (`summary.csv`), read without following links (`read_in_folder`).
+pub fn read_folder_csv<T: for<'de> Deserialize<'de>>(dir: &Path, name: &str) -> Result<Vec<T>> {
+    parse_csv(&dir.join(name), &read_in_folder(dir, name, "table", MAX_TABLE_BYTES)?)
+}
+
+/// The header and records of CSV `bytes`, each field unescaped ([`csv_in`]).
+pub fn csv_records(path: &Path, bytes: &[u8]) -> Result<(csv::StringRecord, Vec<csv::StringRecord>)> {
+    let mut r = csv::Reader::from_reader(bytes);
+    let headers = r.headers().with_context(|| format!("{}: malformed CSV", path.display()))?.clone();
+    let mut out = Vec::new();
+    for rec in r.records() {
+        let rec = rec.with_context(|| format!("{}: malformed CSV", path.display()))?;
+        out.push(rec.iter().map(csv_in).collect());
+    }
+    Ok((headers, out))
+}
+
+fn parse_csv<T: for<'de> Deserialize<'de>>(path: &Path, bytes: &[u8]) -> Result<Vec<T>> {
+    let (headers, records) = csv_records(path, bytes)?;
+    records
+        .iter()
+        .enumerate()
+        .map(|(i, rec)| {
+            rec.deserialize(Some(&headers)).with_context(|| format!("{}: row {}: malformed CSV", path.display(), i + 2))
+        })
+        .collect()
 }
 
 /// A run folder's `summary.csv`, every row checked ([`SummaryRow::check`]).
 pub fn read_summary(dir: &Path) -> Result<Vec<SummaryRow>> {
     let path = dir.join("summary.csv");
-    let rows: Vec<SummaryRow> = read_csv(&path)?;
+    let rows: Vec<SummaryRow> = read_folder_csv(dir, "summary.csv")?;
     for (i, r) in rows.iter().enumerate() {
         r.check().map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 2))?;
     }
@@ -32,10 +60,10 @@ pub fn read_summary(dir: &Path) -> Result<Vec<SummaryRow>> {
 /// A run folder's `raw.csv` (absent: none), every row checked.
 pub fn read_raw(dir: &Path) -> Result<Vec<RawRow>> {
     let path = dir.join("raw.csv");
-    if !path.exists() {
+    if std::fs::symlink_metadata(&path).is_err() {
         return Ok(Vec::new());
     }
-    let rows: Vec<RawRow> = read_csv(&path)?;
+    let rows: Vec<RawRow> = read_folder_csv(dir, "raw.csv")?;
     for (i, r) in rows.iter().enumerate() {
         r.check().map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 2))?;
     }
@@ -63,18 +91,46 @@ pub fn read_finished(dir: &Path) -> Result<Vec<SummaryRow>> {
     Ok(rows)
 }
 
+/// Writes rows as CSV, every field that a spreadsheet would run as a formula quoted
+/// (`results::escape::csv_out`; [`read_csv`] reads them back exactly).
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r)?;
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
-    write_atomic(path, &bytes)
+    write_atomic(path, &escape_csv(&bytes)?)
 }
 
-/// A run folder: a `manifest.toml` and a `summary.csv`.
+/// CSV bytes with every field passed through [`csv_out`] (the header row too).
+pub fn escape_csv(bytes: &[u8]) -> Result<Vec<u8>> {
+    let mut r = csv::ReaderBuilder::new().has_headers(false).from_reader(bytes);
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for rec in r.records() {
+        let rec = rec?;
+        w.write_record(rec.iter().map(|f| csv_out(f).into_owned()))?;
+    }
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// A CSV table built from rows of fields (header first), every field escaped as [`write_csv`]
+/// does: for tables that are not row structs (the paper-layout tables, history.csv).
+pub fn csv_table(rows: &[Vec<String>]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.write_record(r.iter().map(|f| csv_out(f).into_owned()))?;
+    }
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// Whether `p` is a regular file itself (not a link to one).
+fn is_plain_file(p: &Path) -> bool {
+    std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_file())
+}
+
+/// A run folder: a `manifest.toml` and a `summary.csv` (regular files, not links).
 pub fn is_run_folder(p: &Path) -> bool {
-    p.join("manifest.toml").is_file() && p.join("summary.csv").is_file()
+    is_plain_file(&p.join("manifest.toml")) && is_plain_file(&p.join("summary.csv"))
 }
 
 /// The run folders in `dir`: `dir` itself when it is one, else its sub-folders that are (a
@@ -83,11 +139,19 @@ pub fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
     if is_run_folder(dir) {
         return Ok(vec![dir.to_path_buf()]);
     }
-    let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("{}: cannot read", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| is_run_folder(p))
-        .collect();
+    let mut subs: Vec<PathBuf> = Vec::new();
+    for e in std::fs::read_dir(dir).with_context(|| format!("{}: cannot read", dir.display()))?.flatten() {
+        let p = e.path();
+        if e.file_type().is_ok_and(|t| t.is_symlink()) {
+            if is_run_folder(&p) {
+                bail!("{}: is a symbolic link; run folders are read without following links", p.display());
+            }
+            continue;
+        }
+        if is_run_folder(&p) {
+            subs.push(p);
+        }
+    }
     if subs.is_empty() {
         bail!("{}: no manifest.toml and summary.csv here or in a sub-folder: not a run folder", dir.display());
     }

@@ -2,6 +2,11 @@
 //! folder's CSVs and manifest) is read through [`read_input`], which refuses what is not a regular
 //! file (a folder, a FIFO that would block for ever, a device such as `/dev/zero` that never ends)
 //! and caps how much is read. Mesh files are read by the tracer under the same rules.
+//!
+//! A run folder is someone else's data (it travels between colleagues and is attached to
+//! papers), so what is read from inside one never follows a symbolic link: [`read_in_folder`]
+//! refuses a link at any component below the folder (`images/` itself, or `images/x.png`), and
+//! opens the file with `O_NOFOLLOW`, so a link swapped in after the check fails too.
 
 use anyhow::{Result, bail};
 use std::io::Read;
@@ -36,6 +41,87 @@ pub fn read_input(path: &Path, what: &str, max: u64) -> Result<Vec<u8>> {
         Ok(_) => Ok(bytes),
         Err(e) => bail!("{p}: cannot read {what}: {e}"),
     }
+}
+
+/// The `O_NOFOLLOW` open flag: the open fails on a symbolic link instead of following it.
+fn open_nofollow(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK).open(path)
+}
+
+/// Refuses `rel` unless it is a relative path of plain components (no `..`, no root).
+fn plain_relative(rel: &Path) -> Result<()> {
+    use std::path::Component;
+    if rel.as_os_str().is_empty() || !rel.components().all(|c| matches!(c, Component::Normal(_))) {
+        bail!("{}: not a plain path inside the run folder", rel.display());
+    }
+    Ok(())
+}
+
+/// Refuses a symbolic link (or anything but a folder) at every folder component of `rel` below
+/// `dir`; `Ok` when they are real folders or do not exist.
+pub fn check_no_links(dir: &Path, rel: &Path) -> Result<()> {
+    plain_relative(rel)?;
+    let mut at = dir.to_path_buf();
+    let parts: Vec<_> = rel.components().collect();
+    for (i, c) in parts.iter().enumerate() {
+        at.push(c);
+        match std::fs::symlink_metadata(&at) {
+            Ok(m) if m.file_type().is_symlink() => {
+                bail!("{}: is a symbolic link; files in a run folder are read without following links", at.display())
+            }
+            Ok(m) if i + 1 < parts.len() && !m.is_dir() => bail!("{}: is not a folder", at.display()),
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+            Err(e) => bail!("{}: cannot read: {e}", at.display()),
+        }
+    }
+    Ok(())
+}
+
+/// A file inside a run folder (`summary.csv`, `images/x.png`): as [`read_input`], and no
+/// component of `rel` may be a symbolic link.
+pub fn read_in_folder(dir: &Path, rel: &str, what: &str, max: u64) -> Result<Vec<u8>> {
+    let relp = Path::new(rel);
+    check_no_links(dir, relp)?;
+    let path = dir.join(relp);
+    let p = path.display();
+    let mut f = match open_nofollow(&path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => bail!("{p}: {what} does not exist"),
+        Err(e) if e.raw_os_error() == Some(libc::ELOOP) => {
+            bail!("{p}: is a symbolic link; files in a run folder are read without following links")
+        }
+        Err(e) => bail!("{p}: cannot read {what}: {e}"),
+    };
+    let meta = f.metadata().map_err(|e| anyhow::anyhow!("{p}: cannot read {what}: {e}"))?;
+    if meta.is_dir() {
+        bail!("{p}: {what} is a folder, not a file");
+    }
+    if !meta.is_file() {
+        bail!("{p}: {what} is not a regular file (a FIFO, socket or device); give a file");
+    }
+    if meta.len() > max {
+        bail!("{p}: {what} is {} bytes, over the limit of {max} bytes", meta.len());
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    match (&mut f).take(max + 1).read_to_end(&mut bytes) {
+        Ok(_) if bytes.len() as u64 > max => bail!("{p}: {what} grew past the limit of {max} bytes while read"),
+        Ok(_) => Ok(bytes),
+        Err(e) => bail!("{p}: cannot read {what}: {e}"),
+    }
+}
+
+/// The most bytes read from one image of a run folder (a 16384-pixel-square PNG compresses far
+/// below this).
+pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
+
+/// A PNG inside a run folder, read as [`read_in_folder`] does and decoded to RGB.
+pub fn read_image(dir: &Path, rel: &str) -> Result<image::RgbImage> {
+    let bytes = read_in_folder(dir, rel, "image", MAX_IMAGE_BYTES)?;
+    let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
+        .map_err(|e| anyhow::anyhow!("{}: not a PNG image: {e}", dir.join(rel).display()))?;
+    Ok(img.to_rgb8())
 }
 
 /// [`read_input`] as UTF-8 text.

@@ -124,7 +124,9 @@ impl Manifest {
     /// Reads `dir/manifest.toml`.
     pub fn read(dir: &Path) -> Result<Manifest> {
         let p = dir.join(FILE);
-        let text = super::input::read_text(&p, "manifest", super::input::MAX_TABLE_BYTES)?;
+        let bytes = super::input::read_in_folder(dir, FILE, "manifest", super::input::MAX_TABLE_BYTES)?;
+        let text =
+            String::from_utf8(bytes).map_err(|_| anyhow::anyhow!("{}: manifest is not UTF-8 text", p.display()))?;
         let m: Manifest = toml::from_str(&text).with_context(|| format!("{}: malformed manifest", p.display()))?;
         // The name becomes file names (`<experiment>.md`): it must not lead outside the folder.
         super::labels::check_experiment_name(&m.experiment)

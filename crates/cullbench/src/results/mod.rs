@@ -5,10 +5,12 @@
 
 pub mod atomic;
 pub mod build;
+pub mod escape;
 pub mod folders;
 pub mod input;
 pub mod labels;
 pub mod limits;
+pub mod lock;
 pub mod manifest;
 pub mod rows;
 

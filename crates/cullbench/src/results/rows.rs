@@ -248,23 +248,28 @@ pub const MAX_TIME_S: f64 = 1e7;
 /// Ratios outside `[1 / MAX_RATIO, MAX_RATIO]` are corrupt for the same reason.
 pub const MAX_RATIO: f64 = 1e9;
 
-/// A path a run folder names (an image) that stays inside the folder: relative, only plain
-/// components, under `images/`, a `.png`.
+/// A path a run folder names (an image) that stays inside the folder and is inert in every sink
+/// it reaches (a file name, a Markdown link, an HTML attribute): `images/NAME.png` with NAME of
+/// letters, digits and `. _ @ -`, the characters of the names runs write (mesh slug, condition,
+/// cell label).
 pub fn is_safe_image_path(p: &str) -> bool {
-    let path = std::path::Path::new(p);
-    let mut parts = path.components();
-    matches!(parts.next(), Some(std::path::Component::Normal(first)) if first == "images")
-        && path.components().all(|c| matches!(c, std::path::Component::Normal(_)))
-        && path.components().count() == 2
-        && p.ends_with(".png")
-        && !p.contains('\\')
+    p.strip_prefix("images/").and_then(|n| n.strip_suffix(".png")).is_some_and(|name| {
+        !name.is_empty()
+            && !name.starts_with('.')
+            && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '@' | '-'))
+    })
 }
 
+/// The smallest time other than 0 a row may hold: a nanosecond, the clock's resolution. Below it
+/// (5e-324, a denormal) a value is corrupt, and a log axis from it to a real time spans over
+/// 300 decades (the plots hung on one).
+pub const MIN_TIME_S: f64 = 1e-9;
+
 fn check_time(name: &str, t: f64) -> Result<(), String> {
-    if t.is_finite() && (0.0..=MAX_TIME_S).contains(&t) {
+    if t == 0.0 || (t.is_finite() && (MIN_TIME_S..=MAX_TIME_S).contains(&t)) {
         Ok(())
     } else {
-        Err(format!("`{name}` = {t} is not a time in [0, {MAX_TIME_S}] s"))
+        Err(format!("`{name}` = {t} is not a time in [{MIN_TIME_S}, {MAX_TIME_S}] s (or 0)"))
     }
 }
 
@@ -334,6 +339,24 @@ impl SummaryRow {
                  `triangle_tests` = {}",
                 self.cull_tests, self.triangle_tests
             ));
+        }
+        for (name, v) in [
+            ("longest_side_avg", self.longest_side_avg),
+            ("neighbors_avg", self.neighbors_avg),
+            ("mean_abs_diff", self.mean_abs_diff),
+            ("ssim", self.ssim),
+        ] {
+            if !v.is_finite() || (v != 0.0 && v.abs() < f64::MIN_POSITIVE) {
+                return Err(format!("`{name}` = {v} is not a finite number"));
+            }
+        }
+        if self.psnr_db.is_nan() {
+            return Err("`psnr_db` is not a number".into());
+        }
+        if let Some(p) = self.precision_reached
+            && !(p.is_finite() && p >= 0.0)
+        {
+            return Err(format!("`precision_reached` = {p} is not a relative width"));
         }
         if !(self.tests_ratio_vs_ref.is_finite() && self.tests_ratio_vs_ref >= 0.0) {
             return Err(format!("`tests_ratio_vs_ref` = {} is not a ratio", self.tests_ratio_vs_ref));
@@ -418,11 +441,12 @@ mod tests {
     #[test]
     fn rows_out_of_range_or_pointing_outside_the_folder_are_refused() {
         assert_eq!(good_row().check(), Ok(()));
-        let bad: [fn(&mut SummaryRow); 10] = [
+        let bad: [fn(&mut SummaryRow); 11] = [
             |r| r.triangle_tests_shadow = r.triangle_tests + 1,
             |r| r.time_median_s = f64::INFINITY,
             |r| r.time_max_s = 1e308,
             |r| r.ratio_vs_ref = 5e-324,
+            |r| r.time_median_s = 5e-324,
             |r| r.ratio_ci_high = f64::NAN,
             |r| r.angle_deg = Some(f32::INFINITY),
             |r| r.image = "../../etc/passwd.png".into(),
@@ -438,5 +462,8 @@ mod tests {
         assert!(is_safe_image_path("images/a__b.png"));
         assert!(!is_safe_image_path("images/sub/a.png"));
         assert!(!is_safe_image_path("images/a.txt"));
+        assert!(!is_safe_image_path("images/..png") && !is_safe_image_path("images/a b.png"));
+        assert!(!is_safe_image_path("images/<img src=x>.png") && !is_safe_image_path("images/a)(.png"));
+        assert!(is_safe_image_path("images/sphere-600@mt__angle-22.5-cosine__diff.png"));
     }
 }

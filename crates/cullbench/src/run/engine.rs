@@ -5,13 +5,24 @@
 //! output in `task-INDEX.log` and its exit status in `task-INDEX.rc`; the caller reads those, so
 //! a task that never ran is told apart from one that failed.
 //!
+//! No user text ever reaches a shell or an engine's own parser: the engines are started in the
+//! work folder with fixed arguments only (`parallel ... sh task.sh ::: 0 1 2`, `sbatch
+//! --output=slurm-%a.out task.sh`), and the script holds every argument single-quoted, with the
+//! task's index spliced in as `"$i"` only where the caller placed an [`Arg::Index`] (a `{i}` in an
+//! output path is just text). Tasks are supervised (`run::child`): a heartbeat while they run,
+//! and killing cullbench ends them.
+//!
 //! Timing: tasks that share a machine share its cores, which changes the times they measure.
-//! `--jobs` (default 1) bounds the tasks that run at once; raise it only when tasks land on
-//! different machines (Slurm nodes, `parallel --sshlogin`).
+//! `--jobs` (default 1, at most [`MAX_JOBS`]) bounds the tasks that run at once; raise it only
+//! when tasks land on different machines (Slurm nodes, `parallel --sshlogin`).
 
+use super::child;
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// The most tasks `--jobs` lets run at once (a 2-core machine runs 1; a cluster a few hundred).
+pub const MAX_JOBS: usize = 1024;
 
 /// Where tasks run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,14 +37,16 @@ pub enum Engine {
 
 impl Engine {
     pub fn parse(name: &str, jobs: usize) -> Result<Engine> {
-        if jobs == 0 {
-            bail!("--jobs must be at least 1");
+        if jobs == 0 || jobs > MAX_JOBS {
+            bail!("--jobs {jobs}: must be in [1, {MAX_JOBS}]");
         }
         Ok(match name {
             "local" => Engine::Local,
             "parallel" => Engine::Parallel { jobs },
             "slurm" => Engine::Slurm { jobs },
-            other => bail!("unknown engine {other:?} (local, parallel or slurm)"),
+            other => {
+                bail!("unknown engine {:?} (local, parallel or slurm)", crate::results::escape::excerpt(other, 40))
+            }
         })
     }
 
@@ -46,14 +59,34 @@ impl Engine {
     }
 }
 
-/// `count` tasks: `program args...`, where `{i}` in an argument is replaced by the task's index
-/// (`first`, `first + 1`, ...).
+/// One argument of a task's command.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Arg {
+    /// Passed as it is.
+    Text(String),
+    /// `before`, the task's index, `after` (`--shard 3/4`: `Index("", "/4")`).
+    Index(String, String),
+}
+
+impl From<&str> for Arg {
+    fn from(s: &str) -> Arg {
+        Arg::Text(s.into())
+    }
+}
+
+impl From<String> for Arg {
+    fn from(s: String) -> Arg {
+        Arg::Text(s)
+    }
+}
+
+/// `count` tasks: `program args...`, with task indices `first`, `first + 1`, ...
 pub struct Tasks<'a> {
     pub program: &'a Path,
-    pub args: Vec<String>,
+    pub args: Vec<Arg>,
     pub first: usize,
     pub count: usize,
-    /// Holds the script, the logs and the exit statuses.
+    /// Holds the script, the logs and the exit statuses (an absolute path).
     pub work_dir: &'a Path,
 }
 
@@ -65,31 +98,45 @@ pub enum Outcome {
     NeverFinished,
 }
 
-/// A shell word in single quotes.
+/// A shell word in single quotes: inside them sh expands nothing, and a quote is `'\''`.
 fn quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
 }
 
-fn script(t: &Tasks) -> String {
-    let word = |a: &str| a.split("{i}").map(quote).collect::<Vec<_>>().join("\"$i\"");
+fn word(a: &Arg) -> String {
+    match a {
+        Arg::Text(t) => quote(t),
+        Arg::Index(before, after) => format!("{}\"$i\"{}", quote(before), quote(after)),
+    }
+}
+
+fn script(t: &Tasks, cwd: &Path) -> String {
     let cmd: Vec<String> =
-        std::iter::once(quote(&t.program.to_string_lossy())).chain(t.args.iter().map(|a| word(a))).collect();
+        std::iter::once(quote(&t.program.to_string_lossy())).chain(t.args.iter().map(word)).collect();
     let dir = quote(&t.work_dir.to_string_lossy());
     format!(
         "#!/bin/sh\n# Written by cullbench (run/engine.rs): one task of {count}.\ni=\"${{1:-$SLURM_ARRAY_TASK_ID}}\"\n\
-         [ -n \"$i\" ] || {{ echo 'task.sh: no task index' >&2; exit 2; }}\n\
-         rm -f {dir}/task-\"$i\".rc\n{cmd} > {dir}/task-\"$i\".log 2>&1\nrc=$?\n\
+         case \"$i\" in ''|*[!0-9]*) echo 'task.sh: no task index' >&2; exit 2;; esac\n\
+         cd {cwd} || exit 2\nrm -f {dir}/task-\"$i\".rc\n{cmd} > {dir}/task-\"$i\".log 2>&1\nrc=$?\n\
          echo $rc > {dir}/task-\"$i\".rc\nexit $rc\n",
         count = t.count,
+        cwd = quote(&cwd.to_string_lossy()),
         cmd = cmd.join(" "),
     )
 }
 
-fn tool(name: &str, args: &[String]) -> Result<std::process::ExitStatus> {
-    Command::new(name).args(args).status().with_context(|| {
+/// A fixed program with fixed arguments, started in `dir`, supervised.
+fn tool(name: &str, args: &[String], dir: &Path, heartbeat: &Path) -> Result<std::process::ExitStatus> {
+    let mut c = Command::new(name);
+    c.args(args).current_dir(dir).env(child::HEARTBEAT_ENV, heartbeat);
+    child::status(&mut c).with_context(|| {
         format!(
             "cannot start `{name}` (is it installed? Debian: {})",
-            if name == "parallel" { "parallel" } else { "slurm-wlm" }
+            match name {
+                "parallel" => "parallel",
+                "sh" => "dash",
+                _ => "slurm-wlm",
+            }
         )
     })
 }
@@ -97,39 +144,51 @@ fn tool(name: &str, args: &[String]) -> Result<std::process::ExitStatus> {
 /// Runs every task on `engine` and returns each one's outcome, in index order. A task's failure
 /// is its outcome, not an error; an error is an engine that cannot run at all.
 pub fn run_tasks(engine: Engine, t: &Tasks) -> Result<Vec<Outcome>> {
+    if !t.work_dir.is_absolute() {
+        bail!("internal error: the engine's work folder {} is not absolute", t.work_dir.display());
+    }
     std::fs::create_dir_all(t.work_dir).with_context(|| format!("{}: cannot create", t.work_dir.display()))?;
+    let cwd = std::env::current_dir().context("cannot read the current folder")?;
     let script_path = t.work_dir.join("task.sh");
-    std::fs::write(&script_path, script(t)).with_context(|| format!("{}: cannot write", script_path.display()))?;
-    let sp = script_path.to_string_lossy().to_string();
+    crate::results::write_atomic(&script_path, script(t, &cwd).as_bytes())?;
     let indices: Vec<String> = (t.first..t.first + t.count).map(|i| i.to_string()).collect();
     for i in &indices {
         let _ = std::fs::remove_file(t.work_dir.join(format!("task-{i}.rc")));
     }
+    let hb_path = t.work_dir.join("heartbeat");
+    let _beat = child::Heartbeat::start(&hb_path).with_context(|| format!("{}: cannot write", hb_path.display()))?;
+    let dir = t.work_dir;
     match engine {
         Engine::Local => {
             for i in &indices {
-                Command::new("sh").arg(&sp).arg(i).status().context("cannot start sh")?;
+                tool("sh", &["task.sh".into(), i.clone()], dir, &hb_path)?;
             }
         }
         Engine::Parallel { jobs } => {
-            let mut args =
-                vec!["--will-cite".into(), "--jobs".into(), jobs.to_string(), "sh".into(), sp.clone(), ":::".into()];
+            let mut args = vec![
+                "--will-cite".into(),
+                "--jobs".into(),
+                jobs.to_string(),
+                "sh".into(),
+                "task.sh".into(),
+                ":::".into(),
+            ];
             args.extend(indices.iter().cloned());
             // parallel's exit status counts failed tasks; each task's own status is in its .rc.
-            tool("parallel", &args)?;
+            tool("parallel", &args, dir, &hb_path)?;
         }
         Engine::Slurm { jobs } => {
             let last = t.first + t.count - 1;
-            let log = t.work_dir.join("slurm-%a.out").to_string_lossy().to_string();
+            // Relative to the submission folder (the work folder): no path of the user's in an
+            // option Slurm parses for `%` patterns.
             let args = vec![
                 "--wait".into(),
                 "--job-name=cullbench".into(),
                 format!("--array={}-{last}%{jobs}", t.first),
-                format!("--output={log}"),
-                format!("--chdir={}", t.work_dir.display()),
-                sp.clone(),
+                "--output=slurm-%a.out".into(),
+                "task.sh".into(),
             ];
-            let status = tool("sbatch", &args)?;
+            let status = tool("sbatch", &args, dir, &hb_path)?;
             if !status.success() && indices.iter().all(|i| !t.work_dir.join(format!("task-{i}.rc")).exists()) {
                 bail!("sbatch failed ({status}) and no task ran; see `sinfo` and {}", t.work_dir.display());
             }
@@ -165,17 +224,26 @@ mod tests {
     fn local_tasks_get_their_index_and_keep_their_status() {
         let dir = std::env::temp_dir().join(format!("cullbench-engine-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
+        // The index reaches the command only where an Arg::Index puts it; `{i}`, `$(...)`, `;`
+        // and quotes in text stay text.
         let t = Tasks {
             program: Path::new("sh"),
-            args: vec!["-c".into(), "echo \"it's {i}\"; exit {i}".into()],
+            args: vec![
+                "-c".into(),
+                "echo \"it's $1 $2\"; exit $1".into(),
+                "x".into(),
+                Arg::Index(String::new(), String::new()),
+                "{i} $(id) ; '\"".into(),
+            ],
             first: 1,
             count: 3,
             work_dir: &dir,
         };
         let out = run_tasks(Engine::Local, &t).unwrap();
         assert_eq!(out, vec![Outcome::Exited(1), Outcome::Exited(2), Outcome::Exited(3)]);
-        assert_eq!(log_tail(&dir, 2, 5), "it's 2");
+        assert_eq!(log_tail(&dir, 2, 5), "it's 2 {i} $(id) ; '\"");
         assert!(Engine::parse("slurm", 0).is_err() && Engine::parse("k8s", 1).is_err());
+        assert!(Engine::parse("parallel", MAX_JOBS + 1).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -27,14 +27,31 @@ pub fn start_manifest(exp: &Experiment, opts: &RunOptions, threads: usize) -> Ma
     manifest
 }
 
+/// Whether `out` holds nothing of anyone's: no entries, or only what a run that failed before
+/// its manifest leaves (an empty `images/`), the folder's lock file and write probes.
+fn holds_nothing(out: &std::path::Path) -> bool {
+    let Ok(entries) = std::fs::read_dir(out) else { return true };
+    entries.flatten().all(|e| {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        let empty_dir = e.file_type().is_ok_and(|t| t.is_dir())
+            && std::fs::read_dir(e.path()).is_ok_and(|mut d| d.next().is_none());
+        name == crate::results::lock::LOCK_FILE
+            || name.starts_with(".cullbench-write-test")
+            || (name == "images" && empty_dir)
+    })
+}
+
 /// Whether a run may write into its `--out`: a missing or empty folder, or with `--overwrite`
 /// anything, or with `--resume` a folder that holds a run (whose manifest [`resume`] then checks).
-/// Anything else would overwrite another run's (or a user's) files without a word.
+/// Anything else would overwrite another run's (or a user's) files without a word. A folder
+/// that a failed first run left with only an empty `images/` counts as empty, for a rerun and
+/// for `--resume` alike.
 pub fn check_out(opts: &RunOptions) -> Result<()> {
     let out = &opts.out;
-    let Ok(mut entries) = std::fs::read_dir(out) else { return Ok(()) };
-    let has_run = out.join(crate::results::manifest::FILE).is_file();
-    if entries.next().is_none() || opts.overwrite || (opts.resume && has_run) {
+    crate::results::atomic::check_output_folders(out)?;
+    let has_run = std::fs::symlink_metadata(out.join(crate::results::manifest::FILE)).is_ok_and(|m| m.is_file());
+    if holds_nothing(out) || opts.overwrite || (opts.resume && has_run) {
         return Ok(());
     }
     if has_run {
@@ -48,6 +65,32 @@ pub fn check_out(opts: &RunOptions) -> Result<()> {
         "{}: is not empty and holds no run (no manifest.toml); use another --out, or --overwrite to write into it",
         out.display()
     );
+}
+
+/// With `--overwrite`, the files of the run the folder held (if any) go before anything is
+/// written: its CSVs, manifest, reports and tables, `images/` and `plots/`, so no cell or render
+/// of the other run is left to mix with this one's. Files that no run writes are kept.
+pub fn clear_for_overwrite(out: &std::path::Path) -> Result<()> {
+    let old = Manifest::read(out).ok().map(|m| m.experiment);
+    let mut files: Vec<String> =
+        ["summary.csv", "raw.csv", "manifest.toml", "REPORT.md", "REPORT.html", "claims.md"].map(String::from).to_vec();
+    if let Some(name) = old {
+        files.push(format!("{name}.md"));
+        files.push(format!("{name}_table.csv"));
+    }
+    for f in files {
+        let p = out.join(f);
+        if std::fs::symlink_metadata(&p).is_ok() {
+            std::fs::remove_file(&p).with_context(|| format!("{}: cannot remove", p.display()))?;
+        }
+    }
+    for d in ["images", "plots"] {
+        let p = out.join(d);
+        if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir()) {
+            std::fs::remove_dir_all(&p).with_context(|| format!("{}: cannot remove", p.display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// The rows a run keeps: with `--resume` and a run in the folder, the folder's (after checking

@@ -10,6 +10,7 @@
 //!    rename). An interrupted run loses at most the group in progress; `--resume` skips groups
 //!    already in summary.csv.
 
+pub mod child;
 pub mod cost_model;
 pub mod engine;
 pub mod folder;
@@ -82,13 +83,15 @@ fn preflight(exp: &Experiment, todo: &[usize], descs: &[Option<SceneFile>]) -> R
     Ok(())
 }
 
+/// Measures `exp` into `opts.out`. The caller holds the folder's lock (`results::lock`) for the
+/// run and its report, so a second run, `--resume` or `report` of the same folder meanwhile is
+/// refused.
 pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let out = &opts.out;
-    folder::check_out(opts)?;
+    crate::results::atomic::check_output_folders(out)?;
     check_writable(out)?;
+    folder::check_out(opts)?;
     remove_stale_temporaries(out);
-    std::fs::create_dir_all(out.join("images"))?;
-    let (summary_path, raw_path) = (out.join("summary.csv"), out.join("raw.csv"));
     let renderer = Renderer::new(exp.threads).context("cannot start the thread pool")?;
     let mut manifest = folder::start_manifest(exp, opts, renderer.threads());
     let (mut rows, mut raw) = folder::resume(exp, opts, &mut manifest)?;
@@ -97,7 +100,22 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let descs = scene_descs(exp)?;
     let plan = Plan::new(exp);
     let todo = plan.todo(&rows, opts.shard);
+    if let Some((k, n)) = opts.shard
+        && !(0..plan.slugs.len()).any(|i| i % n == k - 1)
+    {
+        anyhow::bail!(
+            "--shard {k}/{n}: {} has {} mesh groups, so shard {k} would hold none; use at most {} shards",
+            exp.file.display(),
+            plan.slugs.len(),
+            plan.slugs.len()
+        );
+    }
     preflight(exp, &todo, &descs)?;
+    if opts.overwrite && !opts.resume {
+        folder::clear_for_overwrite(out)?;
+    }
+    std::fs::create_dir_all(out.join("images"))?;
+    let (summary_path, raw_path) = (out.join("summary.csv"), out.join("raw.csv"));
     manifest.write(out)?;
     if !opts.resume {
         write_csv::<SummaryRow>(&summary_path, &[])?;

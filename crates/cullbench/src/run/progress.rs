@@ -1,5 +1,7 @@
-//! Progress on a terminal (a bar with the current cell and an ETA), plain lines otherwise.
+//! Progress on a terminal (a bar with the current cell and an ETA), plain lines otherwise. Every
+//! message names meshes and files, so it is shown through `results::escape::terminal`.
 
+use crate::results::escape::terminal;
 use std::io::IsTerminal;
 
 pub struct Progress {
@@ -21,6 +23,7 @@ impl Progress {
 
     /// A phase: on the bar, or as a line.
     pub fn msg(&self, s: String) {
+        let s = terminal(&s).into_owned();
         match &self.bar {
             Some(b) => b.set_message(s),
             None => eprintln!("cullbench: {s}"),
@@ -30,7 +33,7 @@ impl Progress {
     /// Shown on the bar only (plain output prints phases, not every render).
     pub fn detail(&self, s: String) {
         if let Some(b) = &self.bar {
-            b.set_message(s);
+            b.set_message(terminal(&s).into_owned());
         }
     }
 
@@ -41,6 +44,7 @@ impl Progress {
     }
 
     pub fn warn(&self, s: &str) {
+        let s = terminal(s);
         match &self.bar {
             Some(b) => b.println(format!("cullbench: warning: {s}")),
             None => eprintln!("cullbench: warning: {s}"),

@@ -225,7 +225,12 @@ fn index_field(s: &str) -> Result<Option<i64>, String> {
     if s.is_empty() {
         return Ok(None);
     }
-    s.parse::<i64>().map(Some).map_err(|_| format!("`{s}` is not a whole number"))
+    s.parse::<i64>().map(Some).map_err(|e| match e.kind() {
+        std::num::IntErrorKind::PosOverflow | std::num::IntErrorKind::NegOverflow => {
+            format!("index `{}` is too large (an index is at most {})", shown(s), i64::MAX)
+        }
+        _ => format!("`{}` is not a whole number", shown(s)),
+    })
 }
 
 /// Resolves a 1-based or negative (relative) OBJ vertex index against `count` vertices defined
@@ -256,6 +261,19 @@ fn attribute_ok(i: i64, so_far: usize, limit: usize) -> bool {
 pub fn check_obj(path: &Path, bytes: &[u8]) -> Result<ObjScan, MeshError> {
     let skip = if bytes.starts_with("\u{feff}".as_bytes()) { 3 } else { 0 };
     let body = &bytes[skip..];
+    // Classic Mac OS line ends (a CR alone): the whole file would read as one line.
+    let lone = |i: usize| body[i] == b'\r' && body.get(i + 1) != Some(&b'\n');
+    let lone_crs = (0..body.len().saturating_sub(1)).filter(|&i| lone(i)).count();
+    if lone_crs > 0 && lone_crs >= body.iter().filter(|&&b| b == b'\n').count() {
+        let at = (0..body.len()).find(|&i| lone(i)).unwrap_or(0);
+        let line = body[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+        return Err(err(
+            path,
+            line,
+            "ends its lines with a CR alone (classic Mac OS line ends); OBJ lines end with LF or CR LF: convert the \
+             file (for example `tr '\\r' '\\n' < in.obj > out.obj`)",
+        ));
+    }
     let mut check = Check::new(path, body);
     let mut start = 0;
     for (n, raw) in body.split(|&b| b == b'\n').enumerate() {
@@ -526,6 +544,10 @@ impl<'a> Check<'a> {
         }
         if corners < 3 {
             self.scan.short_faces.add(line_no);
+            // tobj fails a face with no corners at all ("invalid polygon", no line): blank it.
+            if corners == 0 {
+                self.scan.fixups.push((line_no, String::new()));
+            }
         } else {
             self.scan.faces += 1;
             if corners > 3 && all_defined {

@@ -1,0 +1,279 @@
+//! One escaping rule per sink, for every string that reaches a report, a table, a page or a
+//! terminal from something cullbench does not trust (a file, a folder name, an option, a
+//! manifest, a run folder, git): the strings are data, and each sink gets them as inert text.
+//!
+//! - Markdown text (REPORT.md, tables, claims, compare): [`md`] puts a backslash before every
+//!   character that can start markup, turns line breaks into spaces and shows control
+//!   characters; [`md_code`] for a value shown as code; [`md_url`] for a link destination. The
+//!   result is also safe in a GFM table cell and on a terminal.
+//! - HTML text and attribute values: [`html`] (`& < > " '` as entities, control characters
+//!   shown).
+//! - CSV fields a spreadsheet may open: [`csv_out`] quotes a leading `=`, `+`, `-`, `@`, tab
+//!   or CR (a formula) with `'`; [`csv_in`] reverses it, so a run folder reads back what it wrote.
+//! - A terminal (stderr, stdout): [`terminal`] shows control characters (ESC, BEL, C1,
+//!   bidirectional overrides) as `\u{1b}`; [`excerpt`] also cuts a long value.
+//!
+//! Trusted text (our own fixed words, numbers, labels parsed from a closed list) needs none of
+//! these; everything else goes through one of them at the place it is written.
+
+use std::borrow::Cow;
+use std::fmt::Write as _;
+
+/// Whether `c` would act on a terminal or reorder text: C0 and C1 control characters, DEL, and
+/// the Unicode bidirectional controls ("Trojan source").
+fn is_control(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `c` as visible text: `\u{1b}`.
+fn visible(out: &mut String, c: char) {
+    let _ = write!(out, "\\u{{{:x}}}", c as u32);
+}
+
+/// Text for a terminal: every control character shown as `\u{..}` (line feeds and tabs kept),
+/// so a file name or a commit subject cannot move the cursor, clear the screen or set a title.
+pub fn terminal(s: &str) -> Cow<'_, str> {
+    if !s.chars().any(|c| is_control(c) && c != '\n' && c != '\t') {
+        return Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if is_control(c) && c != '\n' && c != '\t' {
+            visible(&mut out, c);
+        } else {
+            out.push(c);
+        }
+    }
+    Cow::Owned(out)
+}
+
+/// Markdown text: a backslash before every character that can start inline markup anywhere
+/// (`` \ ` * [ ] < | & ~ ``, and `_` at a word's edge: emphasis, code spans, links and images,
+/// autolinks and raw HTML, entities, table pipes, strike-through) and before a block marker that
+/// leads the text (`#`,
+/// `+`, `-`, `=`, `>`, `1.`), since the text may open a block (a list item, a paragraph); line
+/// breaks become spaces (a table row stays one row) and control characters are shown as
+/// `\u{..}`. CommonMark reads a backslash before ASCII punctuation as that character, so the
+/// rendered text is `s` itself, while plain words and labels (`angle-30-cosine`, `(none)`) stay
+/// readable in the file.
+pub fn md(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + s.len() / 4);
+    // The digits of a leading `12.` or `12)` (an ordered list marker).
+    let digits = s.bytes().take_while(u8::is_ascii_digit).count();
+    let chars: Vec<char> = s.chars().collect();
+    let alnum = |k: Option<&char>| k.is_some_and(|c| c.is_alphanumeric());
+    for (k, (i, c)) in s.char_indices().enumerate() {
+        // An underscore inside a word (`object_tests`) cannot open or close emphasis in
+        // CommonMark; one at a word's edge can (`_x_`), and the text's own edges count as edges.
+        let edge_underscore = c == '_' && !(k > 0 && alnum(chars.get(k - 1)) && alnum(chars.get(k + 1)));
+        let block_start = i == 0 && matches!(c, '#' | '+' | '-' | '=' | '>');
+        let list_marker = digits > 0 && i == digits && matches!(c, '.' | ')');
+        match c {
+            '\n' | '\r' | '\t' => out.push(' '),
+            '\\' | '`' | '*' | '[' | ']' | '<' | '|' | '&' | '~' => {
+                out.push('\\');
+                out.push(c);
+            }
+            c if block_start || list_marker || edge_underscore => {
+                out.push('\\');
+                out.push(c);
+            }
+            c if is_control(c) => visible(&mut out, c),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Markdown for a value shown as code (a commit, a command, a path): a code span when `s` can
+/// sit in one inertly (no backtick, pipe, line break or control character; a code span is
+/// literal text, raw HTML in it is shown), else the escaped text of [`md`].
+pub fn md_code(s: &str) -> String {
+    if s.is_empty() || s.contains(['`', '|']) || s.chars().any(|c| c.is_control() || is_control(c)) {
+        md(s)
+    } else {
+        format!("`{s}`")
+    }
+}
+
+/// HTML text or a quoted attribute value: the five characters that can end either as entities,
+/// control characters shown as `\u{..}`.
+pub fn html(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            '\n' | '\t' => out.push(c),
+            c if is_control(c) => visible(&mut out, c),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// The characters that make a spreadsheet read a cell as a formula when they lead it.
+fn is_formula_start(c: char) -> bool {
+    matches!(c, '=' | '+' | '-' | '@' | '\t' | '\r')
+}
+
+/// `s` is quotes followed by a formula character (`''=x`).
+fn quoted_formula(s: &str) -> bool {
+    let rest = s.trim_start_matches('\'');
+    rest.len() < s.len() && rest.chars().next().is_some_and(is_formula_start)
+}
+
+/// A CSV field as written: a text that a spreadsheet would run as a formula (`=HYPERLINK(..)`,
+/// `+cmd`, `@SUM`, `-1+2`) gets a leading `'`, which spreadsheets show as text; numbers (`-0.5`)
+/// are left alone. Reversed exactly by [`csv_in`] (a field that already starts with quotes and
+/// a formula character gets one more quote), so run folders read back what was written.
+pub fn csv_out(s: &str) -> Cow<'_, str> {
+    let formula = s.chars().next().is_some_and(is_formula_start) && s.trim().parse::<f64>().is_err();
+    if formula || quoted_formula(s) { Cow::Owned(format!("'{s}")) } else { Cow::Borrowed(s) }
+}
+
+/// A CSV field as read: the inverse of [`csv_out`].
+pub fn csv_in(s: &str) -> &str {
+    if quoted_formula(s) { &s[1..] } else { s }
+}
+
+/// A path or link destination for Markdown (`![alt](dest)`): every byte outside
+/// `[A-Za-z0-9/._-]` percent-encoded, so no space, parenthesis or angle bracket ends it.
+pub fn md_url(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for b in s.bytes() {
+        if b.is_ascii_alphanumeric() || matches!(b, b'/' | b'.' | b'_' | b'-') {
+            out.push(b as char);
+        } else {
+            let _ = write!(out, "%{b:02X}");
+        }
+    }
+    out
+}
+
+/// The inverse of [`md_url`] (and of any percent-encoding): `None` for a malformed escape or
+/// bytes that are not UTF-8.
+pub fn percent_decode(s: &str) -> Option<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// A value echoed in a message, cut to `max` characters (a 100 KB key is not repeated whole) and
+/// made visible for the terminal.
+pub fn excerpt(s: &str, max: usize) -> String {
+    let n = s.chars().count();
+    let cut: String = s.chars().take(max).collect();
+    let cut = terminal(&cut).into_owned();
+    if n > max { format!("{cut}... ({n} characters)") } else { cut }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAYLOADS: [&str; 14] = [
+        "# heading",
+        "- list",
+        "12. ordered",
+        "> quote",
+        "~~strike~~ ![i](x.png) www.example.com",
+        "a\\*b\\",
+        "<script>alert(1)</script>",
+        "<img src=x onerror=alert(1)>",
+        "[x](javascript:alert(1))",
+        "a_b_c *em* `code` | pipe _x_ __y__ snake_case_",
+        "\u{1b}]0;title\u{7}\u{1b}[2J",
+        "=HYPERLINK(\"http://x\")",
+        "line\nbreak\r# heading",
+        "&lt;script&gt; &#60;",
+    ];
+
+    /// The text and the opening tags of `doc` rendered as GitHub would (tables, strike-through).
+    fn render(doc: &str) -> (String, Vec<String>) {
+        use pulldown_cmark::{Event as E, Options};
+        let opts = Options::ENABLE_TABLES | Options::ENABLE_STRIKETHROUGH;
+        let (mut text, mut tags) = (String::new(), Vec::new());
+        for e in pulldown_cmark::Parser::new_ext(doc, opts) {
+            match e {
+                E::Text(t) => text.push_str(&t),
+                E::Start(t) => tags.push(format!("{t:?}").split([' ', '(', '{']).next().unwrap_or("").to_string()),
+                E::Html(_) | E::InlineHtml(_) | E::Code(_) => panic!("{doc:?} made markup: {e:?}"),
+                _ => {}
+            }
+        }
+        (text, tags)
+    }
+
+    #[test]
+    fn markdown_text_renders_as_the_literal_string() {
+        let contexts: [(&str, &[&str]); 4] = [
+            ("| a |\n|---|\n| {} |\n", &["Table", "TableHead", "TableCell", "TableRow", "TableCell"]),
+            ("{}\n", &["Paragraph"]),
+            ("- {}\n", &["List", "Item"]),
+            ("text {} text\n", &["Paragraph"]),
+        ];
+        for p in PAYLOADS {
+            let want = terminal(&p.replace(['\n', '\r', '\t'], " ")).into_owned();
+            for (ctx, tags) in contexts {
+                let doc = ctx.replace("{}", &md(p));
+                let (text, got) = render(&doc);
+                assert!(text.contains(&want), "{p:?} in {ctx:?}: the text is {text:?}");
+                assert_eq!(got, *tags, "{p:?} in {ctx:?} made markup");
+            }
+        }
+        assert_eq!(md("angle-30-cosine (none)"), "angle-30-cosine (none)");
+        assert_eq!(md("-x"), "\\-x");
+        assert_eq!(md("object_tests 1 -> 2"), "object_tests 1 -> 2");
+    }
+
+    #[test]
+    fn html_and_terminal_text_hold_no_active_characters() {
+        for p in PAYLOADS {
+            let h = html(p);
+            assert!(!h.contains(['<', '>', '"', '\'', '\u{1b}', '\u{7}']), "{h}");
+            assert!(!terminal(p).contains(['\u{1b}', '\u{7}', '\r']));
+        }
+        assert_eq!(terminal("\u{202e}txt.exe"), "\\u{202e}txt.exe");
+        assert_eq!(terminal("plain\n"), "plain\n");
+        assert!(matches!(terminal("plain"), Cow::Borrowed(_)));
+    }
+
+    #[test]
+    fn csv_formulas_are_quoted_and_read_back_exactly() {
+        for s in ["=1+1", "+cmd", "-1+2", "@SUM(A1)", "\tx", "'=x", "''-y", "'x", "x", "-0.5", "1e3", "", "-"] {
+            let out = csv_out(s);
+            assert_eq!(csv_in(&out), s, "{s:?} -> {out:?}");
+            let first = out.chars().next();
+            let numeric = s.trim().parse::<f64>().is_ok();
+            assert!(numeric || !first.is_some_and(is_formula_start), "{s:?} -> {out:?}");
+        }
+        assert_eq!(csv_out("-0.5"), "-0.5");
+        assert_eq!(csv_out("=1"), "'=1");
+    }
+
+    #[test]
+    fn urls_and_excerpts() {
+        let u = md_url("images/a b(1)<x>.png");
+        assert_eq!(u, "images/a%20b%281%29%3Cx%3E.png");
+        assert_eq!(percent_decode(&u).as_deref(), Some("images/a b(1)<x>.png"));
+        assert_eq!(percent_decode("%zz"), None);
+        let long = "k.".repeat(50_000);
+        let e = excerpt(&long, 80);
+        assert!(e.len() < 120 && e.ends_with("(100000 characters)"), "{e}");
+    }
+}
