@@ -5,7 +5,7 @@
 # out-of-memory (-rss_limit_mb), or if an input in found/<target>/ (faults found earlier, run
 # first as seeds) still fails.
 #
-# Usage: fuzz/fuzz.sh [SECONDS (default 60)] [TARGET...] (default: all four)
+# Usage: fuzz/fuzz.sh [SECONDS (default 60)] [TARGET...] (default: all five)
 # Environment: FUZZ_SANITIZER=none builds without the address sanitizer (CI; default address);
 # FUZZ_JOBS=2 runs two targets at a time (one per core); FUZZ_FLAGS adds libFuzzer
 # flags; FUZZ_NO_BUILD=1 uses the binaries already built.
@@ -14,7 +14,7 @@ cd "$(dirname "$0")"
 secs="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(obj_load experiment_parse scene_parse run_folder)
+[ ${#targets[@]} -gt 0 ] || targets=(obj_load experiment_parse scene_parse run_folder report_sinks)
 jobs="${FUZZ_JOBS:-1}"
 if [ -n "${FUZZ_NO_BUILD:-}" ]; then
   :
@@ -32,6 +32,7 @@ seeds() {
     experiment_parse) echo ../experiments ../crates/cullbench/tests/corpus/experiments ;;
     scene_parse) echo seeds/scene_parse ../crates/cullbench/tests/corpus/scenes ../experiments ;;
     run_folder) echo seeds/run_folder ;;
+    report_sinks) echo seeds/report_sinks ;;
   esac
   if [ -d "found/$1" ]; then echo "found/$1"; fi
 }

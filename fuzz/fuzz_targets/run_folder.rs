@@ -3,7 +3,9 @@
 //! REPORT.md, the tables and the plots in place) and `merge` (into a sibling folder that does not
 //! exist yet). An `Err` is the right answer to a corrupted folder; a panic, a hang or an
 //! out-of-memory is a bug, and so is any change to the input files or any file written beside
-//! the two folders (nothing a run folder says may make cullbench write outside `--out`).
+//! the two folders (nothing a run folder says may make cullbench write outside `--out`). A report
+//! that succeeds must be inert (issue 29): REPORT.md without raw HTML but `<br>`, REPORT.html with
+//! its own two scripts only.
 //!
 //! Framing: sections separated by the line `--8<--` (`SEP` below), in this order: `summary.csv`,
 //! `raw.csv`, `manifest.toml`, then optionally an image: a first line with its file name (kept
@@ -137,6 +139,16 @@ fuzz_target!(|data: &[u8]| {
     assert_no_escape("compare", &r);
     let r = cullbench::commands::report::run(&dir);
     assert_no_escape("report", &r);
+    if r.is_ok() {
+        let md = fs::read_to_string(dir.join("REPORT.md")).expect("REPORT.md written");
+        for e in pulldown_cmark::Parser::new_ext(&md, pulldown_cmark::Options::ENABLE_TABLES) {
+            if let pulldown_cmark::Event::Html(h) | pulldown_cmark::Event::InlineHtml(h) = e {
+                assert!(h.trim() == "<br>", "REPORT.md holds raw HTML {h:?}");
+            }
+        }
+        let html = fs::read_to_string(dir.join("REPORT.html")).expect("REPORT.html written");
+        assert_eq!(html.matches("<script").count(), 2, "REPORT.html holds a script of the folder's");
+    }
     let r = cullbench::commands::merge::run(std::slice::from_ref(&dir), &out);
     assert_no_escape("merge", &r);
     if r.is_ok() {

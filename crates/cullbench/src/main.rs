@@ -16,8 +16,9 @@ fn main() -> ExitCode {
     match cullbench::commands::dispatch(args) {
         Ok(code) => code,
         Err(e) => {
-            // The message quotes files, names and commit subjects: shown, never obeyed.
-            eprintln!("cullbench: error: {}", cullbench::results::escape::terminal(&format!("{e:#}")));
+            // The message quotes files, names and commit subjects: shown (never obeyed), and cut
+            // where a file holds a 100 KB value.
+            eprintln!("cullbench: error: {}", cullbench::results::escape::message(&format!("{e:#}")));
             ExitCode::from(2)
         }
     }

@@ -59,10 +59,34 @@ fn check(engine: &str, available: bool, name: &str) {
     let d = tmpdir(name);
     let exp = experiment(&d);
     let e = exp.to_str().unwrap();
-    let (one, gathered) = (d.join("one"), d.join("gathered"));
+    // The output's name holds what a shell or an engine would act on (issue 29): a `;` command,
+    // `$(...)`, a space, quotes, a backtick, a `%` (Slurm's patterns) and a literal `{i}` (the
+    // task index of the engine's old command template). All of it is only a name.
+    let (one, gathered) = (d.join("one"), d.join("out E;touch PWNED;{i} $(touch PWNED2) `touch PWNED3` 'q\" %a%j"));
     run(&["run", e, "--out", one.to_str().unwrap()]);
     run(&["run", e, "--out", gathered.to_str().unwrap(), "--shards", "3", "--engine", engine, "--jobs", "2"]);
     assert_same(&one, &gathered);
+    let pwned: Vec<_> = walk(&d)
+        .into_iter()
+        .chain(walk(&std::env::current_dir().unwrap()))
+        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("PWNED")))
+        .collect();
+    assert!(pwned.is_empty(), "a name ran as a command: {pwned:?}");
+}
+
+/// Every path below `dir` (not following links).
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            if e.file_type().is_ok_and(|t| t.is_dir()) && !e.file_name().to_string_lossy().starts_with("target") {
+                stack.push(e.path());
+            }
+            out.push(e.path());
+        }
+    }
+    out
 }
 
 #[test]

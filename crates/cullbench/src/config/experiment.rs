@@ -245,17 +245,13 @@ impl Experiment {
             bail!("{p}: key `max_depth`: {d} is over the limit of {}", tracer::scene::MAX_DEPTH);
         }
         let scene = f.scene.as_deref().map(resolve);
-        if let Some(s) = &scene
-            && !s.is_file()
-        {
-            bail!("{p}: key `scene`: scene file {} does not exist", s.display());
+        if let Some(s) = &scene {
+            check_path(s, "scene file").map_err(|e| anyhow!("{p}: key `scene`: {e}"))?;
         }
         let conditions = parse_conditions(path, &f, &resolve, &scene, triangle_test, &parse_test)?;
         let paper = f.paper.as_deref().map(resolve);
-        if let Some(s) = &paper
-            && !s.is_file()
-        {
-            bail!("{p}: key `paper`: file {} does not exist", s.display());
+        if let Some(s) = &paper {
+            check_path(s, "file").map_err(|e| anyhow!("{p}: key `paper`: {e}"))?;
         }
         let name = match f.name {
             Some(n) => n,
@@ -265,6 +261,7 @@ impl Experiment {
         if f.threads > MAX_THREADS {
             bail!("{p}: key `threads`: {} is over the limit of {MAX_THREADS} (0 = every core)", f.threads);
         }
+        check_sweep(path, &modes, &kernels, meshes.len(), conditions.len(), (width, height))?;
         Ok(Experiment {
             name,
             description: f.description,
@@ -286,6 +283,61 @@ impl Experiment {
             paper,
             conditions,
         })
+    }
+}
+
+/// The sweep's size against the limits (`results::limits`): cells per mesh (modes x kernels),
+/// groups (meshes x conditions), and the images one group keeps in memory, with the estimate in
+/// the message, before anything runs.
+fn check_sweep(
+    path: &Path,
+    modes: &[CullMode],
+    kernels: &[Kernel],
+    meshes: usize,
+    conditions: usize,
+    (width, height): (u32, u32),
+) -> Result<()> {
+    use crate::results::limits::{BYTES_PER_CELL_PIXEL, MAX_CELLS, MAX_GROUP_IMAGE_BYTES, MAX_GROUPS};
+    let p = path.display();
+    let accelerators = modes.iter().filter(|m| m.is_accelerator()).count();
+    let cells = (modes.len() - accelerators) * kernels.len() + accelerators;
+    let groups = meshes * conditions;
+    if cells > MAX_CELLS {
+        bail!(
+            "{p}: key `modes`: {cells} cells per mesh (modes x angles x kernels), over the limit of {MAX_CELLS}; at \
+             {width}x{height} they would keep about {:.1} GB of images in memory per mesh",
+            (cells as f64 * (width as f64 * height as f64) * BYTES_PER_CELL_PIXEL as f64) / 1e9
+        );
+    }
+    if groups > MAX_GROUPS {
+        bail!(
+            "{p}: keys `meshes` and `conditions`: {meshes} meshes x {conditions} conditions = {groups} groups, over \
+             the limit of {MAX_GROUPS}; split the sweep into several experiment files"
+        );
+    }
+    let bytes = cells as u64 * width as u64 * height as u64 * BYTES_PER_CELL_PIXEL;
+    if bytes > MAX_GROUP_IMAGE_BYTES {
+        bail!(
+            "{p}: keys `modes` and `width`/`height`: {cells} cells at {width}x{height} keep about {:.1} GB of images \
+             in memory per mesh, over the limit of {:.0} GB; use fewer cells or smaller images",
+            bytes as f64 / 1e9,
+            MAX_GROUP_IMAGE_BYTES as f64 / 1e9
+        );
+    }
+    Ok(())
+}
+
+/// A file an experiment names (mesh, scene, paper figures): one message per way it can be wrong
+/// (a folder, a FIFO or device, missing, unreadable), each naming the path as resolved.
+fn check_path(r: &Path, what: &str) -> Result<()> {
+    match std::fs::metadata(r) {
+        Ok(m) if m.is_dir() => bail!("{} is a folder, not a {what}", r.display()),
+        Ok(m) if !m.is_file() => bail!("{} is not a regular file (a FIFO, socket or device)", r.display()),
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            bail!("{what} {} does not exist (paths are relative to the experiment file's folder)", r.display())
+        }
+        Err(e) => bail!("{what} {} cannot be read: {e}", r.display()),
     }
 }
 
@@ -320,9 +372,7 @@ fn parse_conditions(
         let cscene = match &c.scene {
             Some(s) => {
                 let s = resolve(s);
-                if !s.is_file() {
-                    bail!("{p}: key `{key}.scene`: scene file {} does not exist", s.display());
-                }
+                check_path(&s, "scene file").map_err(|e| anyhow!("{p}: key `{key}.scene`: {e}"))?;
                 Some(s)
             }
             None => scene.clone(),
@@ -359,19 +409,7 @@ fn parse_meshes(path: &Path, specs: &[String], resolve: &dyn Fn(&str) -> PathBuf
             meshes.push((m.clone(), m.clone()));
         } else {
             let r = resolve(m);
-            if r.is_dir() {
-                bail!("{p}: key `meshes[{i}]`: {} is a folder, not a mesh file", r.display());
-            }
-            if r.exists() && !r.is_file() {
-                bail!("{p}: key `meshes[{i}]`: {} is not a regular file (a FIFO, socket or device)", r.display());
-            }
-            if !r.is_file() {
-                bail!(
-                    "{p}: key `meshes[{i}]`: mesh file {} does not exist (paths are relative to the experiment \
-                     file's folder)",
-                    r.display()
-                );
-            }
+            check_path(&r, "mesh file").map_err(|e| anyhow!("{p}: key `meshes[{i}]`: {e}"))?;
             meshes.push((m.clone(), r.display().to_string()));
         }
     }

@@ -116,7 +116,7 @@ fn build_in(store: &Store, wt: &Path, target: &Path, commit: &Commit) -> Result<
         None => Proof::CleanRebuild,
     };
     let dest = store.binary(&commit.id);
-    std::fs::create_dir_all(store.commit_dir(&commit.id))?;
+    crate::results::atomic::create_dir(&store.commit_dir(&commit.id))?;
     let tmp = dest.with_extension("tmp");
     std::fs::copy(&built, &tmp).with_context(|| format!("{}: cannot copy the binary", tmp.display()))?;
     std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;

@@ -132,12 +132,12 @@ pub fn extra_round(store: &Store, commit: &str, exp: &ExperimentFile, round: usi
     if dir.exists() {
         std::fs::remove_dir_all(&dir).with_context(|| format!("{}: cannot remove", dir.display()))?;
     }
-    std::fs::create_dir_all(dir.parent().unwrap_or(&dir))?;
+    crate::results::atomic::create_dir(dir.parent().unwrap_or(&dir))?;
     let o = invoke(&store.binary(commit), exp, &dir, false, false, &store.commit_dir(commit))?;
     if !(matches!(o.status.code(), Some(0 | 1)) && dir.join("summary.csv").is_file()) {
         return Ok(None);
     }
-    std::fs::write(&done, exp.sha256.as_bytes())?;
+    crate::results::write_atomic(&done, exp.sha256.as_bytes())?;
     Ok(Some(dir))
 }
 
@@ -184,7 +184,7 @@ pub fn run_plan(
     }
     let sub = Plan { commits: todo.iter().map(|c| c.to_string()).collect(), ..plan.clone() };
     let work = store.root.join(".build").join("tasks");
-    std::fs::create_dir_all(&work)?;
+    crate::results::atomic::create_dir(&work)?;
     let plan_path = work.join("plan.json");
     crate::results::write_atomic(&plan_path, serde_json::to_string_pretty(&sub)?.as_bytes())?;
     if sub.commits.is_empty() {

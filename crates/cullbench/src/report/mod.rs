@@ -64,7 +64,7 @@ fn measurement_md(m: &Manifest) -> String {
 
 /// Every string of a manifest is the run folder's (someone else's): each goes through `md` or
 /// `md_code` on its way into the table.
-fn manifest_md(m: &Manifest) -> String {
+pub fn manifest_md(m: &Manifest) -> String {
     let table = format!(
         "| | |\n|---|---|\n| commit (the binary's build) | {}{}{} |\n| cullbench | {} ({} build, target \
          features {}; SIMD kernel {}) |\n| rustc | {} \
@@ -235,9 +235,9 @@ fn claims_and_warnings(all: &[SummaryRow], cond: &claims::Conditions, report: &m
 pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Manifest]) -> Result<()> {
     let plots_dir = dir.join("plots");
     if plots_dir.is_dir() {
-        std::fs::remove_dir_all(&plots_dir)?;
+        crate::results::atomic::remove_dir(&plots_dir)?;
     }
-    std::fs::create_dir_all(&plots_dir)?;
+    crate::results::atomic::create_dir(&plots_dir)?;
     let all: Vec<SummaryRow> = groups.iter().flat_map(|g| g.rows.iter().cloned()).collect();
     let mut caps = Captions::new(dir, manifests);
     let mut report = format!("# {}\n\n", md(title));

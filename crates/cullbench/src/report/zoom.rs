@@ -54,7 +54,7 @@ pub fn enlarge_diffs(dir: &Path, plots_dir: &Path, g: &Group) -> Result<HashMap<
         let k = (TARGET_W / w).clamp(2, 16);
         let crop = imageops::crop_imm(&img, x, y, w, h).to_image();
         let big = imageops::resize(&crop, w * k, h * k, FilterType::Nearest);
-        std::fs::create_dir_all(plots_dir.join("zoom"))?;
+        crate::results::atomic::create_dir(&plots_dir.join("zoom"))?;
         // Named after the difference image (a checked file name: `images/<safe name>.png`), never
         // after the row's mesh and mode, which a shared summary.csv may fill with `../`.
         let stem = std::path::Path::new(&r.diff_image).file_stem().and_then(|s| s.to_str()).unwrap_or("diff");

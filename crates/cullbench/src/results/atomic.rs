@@ -46,6 +46,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     written
 }
 
+/// `create_dir_all` with the folder named in the error.
+pub fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))
+}
+
+/// `remove_dir_all` with the folder named in the error.
+pub fn remove_dir(dir: &Path) -> Result<()> {
+    std::fs::remove_dir_all(dir).with_context(|| format!("{}: cannot remove the folder", dir.display()))
+}
+
 /// Encodes an image as PNG in memory and writes it with [`write_atomic`].
 pub fn save_png(path: &Path, img: &image::RgbImage) -> Result<()> {
     let mut bytes = Vec::new();

@@ -182,6 +182,35 @@ pub fn excerpt(s: &str, max: usize) -> String {
     if n > max { format!("{cut}... ({n} characters)") } else { cut }
 }
 
+/// An error message as the terminal shows it: [`terminal`], each line over [`MAX_LINE`]
+/// characters cut in the middle and at most [`MAX_LINES`] lines, so a 100 KB key or value in a
+/// file never floods stderr (the start and the end of each line, where the file and the error
+/// are named, stay).
+pub fn message(s: &str) -> String {
+    let lines: Vec<&str> = s.lines().collect();
+    let mut out: Vec<String> = Vec::new();
+    for l in lines.iter().take(MAX_LINES) {
+        let n = l.chars().count();
+        let l = if n > MAX_LINE {
+            let head: String = l.chars().take(MAX_LINE / 2).collect();
+            let tail: String = l.chars().skip(n - MAX_LINE / 4).collect();
+            format!("{head} ... ({} characters left out) ... {tail}", n - MAX_LINE / 2 - MAX_LINE / 4)
+        } else {
+            l.to_string()
+        };
+        out.push(terminal(&l).into_owned());
+    }
+    if lines.len() > MAX_LINES {
+        out.push(format!("... ({} more lines)", lines.len() - MAX_LINES));
+    }
+    out.join("\n")
+}
+
+/// The longest line [`message`] prints whole.
+pub const MAX_LINE: usize = 400;
+/// The most lines [`message`] prints.
+pub const MAX_LINES: usize = 60;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,5 +304,7 @@ mod tests {
         let long = "k.".repeat(50_000);
         let e = excerpt(&long, 80);
         assert!(e.len() < 120 && e.ends_with("(100000 characters)"), "{e}");
+        let m = message(&format!("f.toml: key `{long}`: unknown\n{}", "x\n".repeat(500)));
+        assert!(m.len() < 2 * MAX_LINE * MAX_LINES / 10 && m.starts_with("f.toml: key `k.k") && m.contains("unknown"));
     }
 }

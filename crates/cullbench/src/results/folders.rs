@@ -70,6 +70,26 @@ pub fn read_raw(dir: &Path) -> Result<Vec<RawRow>> {
     Ok(rows)
 }
 
+/// Refuses a run folder whose rows name an image that is a symbolic link (or not a regular
+/// file): a shared folder's `images/x.png` linked to a private file would be inlined into
+/// REPORT.html or copied by merge. A missing image is left to the reader (it shows as missing).
+pub fn check_cell_files(dir: &Path, rows: &[SummaryRow]) -> Result<()> {
+    for r in rows {
+        for img in [&r.image, &r.diff_image, &r.tests_image].into_iter().filter(|i| !i.is_empty()) {
+            super::input::check_no_links(dir, Path::new(img))?;
+            let p = dir.join(img);
+            match std::fs::symlink_metadata(&p) {
+                Ok(m) if m.file_type().is_symlink() => {
+                    bail!("{}: is a symbolic link; files in a run folder are read without following links", p.display())
+                }
+                Ok(m) if !m.is_file() => bail!("{}: is not a regular file", p.display()),
+                _ => {}
+            }
+        }
+    }
+    Ok(())
+}
+
 /// [`read_summary`] of a run folder that must hold cells of a finished run: refused with a
 /// message when its summary has no cells, or its manifest no finish time (an interrupted run).
 pub fn read_finished(dir: &Path) -> Result<Vec<SummaryRow>> {
@@ -88,6 +108,7 @@ pub fn read_finished(dir: &Path) -> Result<Vec<SummaryRow>> {
             dir.display()
         );
     }
+    check_cell_files(dir, &rows)?;
     Ok(rows)
 }
 

@@ -18,3 +18,17 @@ pub const MIN_RELIABLE_SAMPLE_S: f64 = 0.010;
 /// Smallest angle threshold in degrees: below this the f32 threshold's cosine is 1 and labels
 /// would read `angle-0`.
 pub const MIN_ANGLE_DEG: f64 = 1e-3;
+/// Most cells per mesh (modes x angles x kernels): the paper's tables have 4 to 36; every cell
+/// of a mesh keeps its image in memory until the mesh is done.
+pub const MAX_CELLS: usize = 2_000;
+/// Most groups (meshes x conditions) in one experiment: each is a separate preparation and a
+/// report section; the sensitivity study has 17 conditions x 3 meshes.
+pub const MAX_GROUPS: usize = 2_000;
+/// What a cell keeps per pixel while its mesh runs: the image (3 bytes), the primary hit ids (4)
+/// and the counting render's tests per pixel (4), plus the difference image's share (3), rounded
+/// up for the allocator (the held-out case: 50,000 angle cells at 128x96 needed about 24 GB, 39
+/// bytes per cell pixel with the prepared meshes).
+pub const BYTES_PER_CELL_PIXEL: u64 = 40;
+/// The most image memory one group may need (cells x pixels x [`BYTES_PER_CELL_PIXEL`]): 8 GB, a
+/// third of the 24 GiB machines this runs on.
+pub const MAX_GROUP_IMAGE_BYTES: u64 = 8_000_000_000;

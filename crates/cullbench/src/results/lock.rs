@@ -24,11 +24,13 @@ pub struct FolderLock {
     pub path: PathBuf,
 }
 
+/// The lock file, created when `create` (a writer's); opened read-only otherwise, as `flock`
+/// needs no write access (a reader of a read-only folder still gets its lock).
 fn open(path: &Path, create: bool) -> std::io::Result<std::fs::File> {
     use std::os::unix::fs::OpenOptionsExt;
     std::fs::OpenOptions::new()
         .read(true)
-        .write(true)
+        .write(create)
         .create(create)
         .truncate(false)
         .custom_flags(libc::O_NOFOLLOW)

@@ -7,7 +7,7 @@
 //!
 //! No user text ever reaches a shell or an engine's own parser: the engines are started in the
 //! work folder with fixed arguments only (`parallel ... sh task.sh ::: 0 1 2`, `sbatch
-//! --output=slurm-%a.out task.sh`), and the script holds every argument single-quoted, with the
+//! --output=/dev/null task.sh`), and the script holds every argument single-quoted, with the
 //! task's index spliced in as `"$i"` only where the caller placed an [`Arg::Index`] (a `{i}` in an
 //! output path is just text). Tasks are supervised (`run::child`): a heartbeat while they run,
 //! and killing cullbench ends them.
@@ -117,7 +117,7 @@ fn script(t: &Tasks, cwd: &Path) -> String {
     format!(
         "#!/bin/sh\n# Written by cullbench (run/engine.rs): one task of {count}.\ni=\"${{1:-$SLURM_ARRAY_TASK_ID}}\"\n\
          case \"$i\" in ''|*[!0-9]*) echo 'task.sh: no task index' >&2; exit 2;; esac\n\
-         cd {cwd} || exit 2\nrm -f {dir}/task-\"$i\".rc\n{cmd} > {dir}/task-\"$i\".log 2>&1\nrc=$?\n\
+         rm -f {dir}/task-\"$i\".rc\nexec > {dir}/task-\"$i\".log 2>&1\ncd {cwd} || exit 2\n{cmd}\nrc=$?\n\
          echo $rc > {dir}/task-\"$i\".rc\nexit $rc\n",
         count = t.count,
         cwd = quote(&cwd.to_string_lossy()),
@@ -179,13 +179,15 @@ pub fn run_tasks(engine: Engine, t: &Tasks) -> Result<Vec<Outcome>> {
         }
         Engine::Slurm { jobs } => {
             let last = t.first + t.count - 1;
-            // Relative to the submission folder (the work folder): no path of the user's in an
-            // option Slurm parses for `%` patterns.
+            // No path in an option: Slurm expands `%` patterns over the whole path of an output
+            // file, the user's folder names included (a `%a` in `--out` made it write elsewhere).
+            // The script keeps its own output in task-INDEX.log; the job's goes nowhere.
             let args = vec![
                 "--wait".into(),
                 "--job-name=cullbench".into(),
                 format!("--array={}-{last}%{jobs}", t.first),
-                "--output=slurm-%a.out".into(),
+                "--output=/dev/null".into(),
+                "--error=/dev/null".into(),
                 "task.sh".into(),
             ];
             let status = tool("sbatch", &args, dir, &hb_path)?;

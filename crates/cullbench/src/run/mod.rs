@@ -114,7 +114,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     if opts.overwrite && !opts.resume {
         folder::clear_for_overwrite(out)?;
     }
-    std::fs::create_dir_all(out.join("images"))?;
+    crate::results::atomic::create_dir(&out.join("images"))?;
     let (summary_path, raw_path) = (out.join("summary.csv"), out.join("raw.csv"));
     manifest.write(out)?;
     if !opts.resume {

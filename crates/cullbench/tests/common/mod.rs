@@ -5,9 +5,15 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The `cullbench` binary cargo built for these tests.
+/// The `cullbench` binary under test: the one cargo built for these tests, or the one
+/// `CULLBENCH_TEST_BIN` names (an older commit's build, to show that a test fails on it).
+pub fn bin_path() -> PathBuf {
+    std::env::var_os("CULLBENCH_TEST_BIN").map_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_cullbench")), PathBuf::from)
+}
+
+/// A command of [`bin_path`].
 pub fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cullbench"))
+    Command::new(bin_path())
 }
 
 /// The workspace root.
