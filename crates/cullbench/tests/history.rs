@@ -225,7 +225,7 @@ fn history_tasks_store_skip_resume_and_record_failures() {
         "proof": "embedded", "build_info": null, "binary_sha256": sha256(&cdir.join("cullbench")),
         "seconds": 1.0, "message": "",
     });
-    std::fs::write(cdir.join("build.json"), rec.to_string()).unwrap();
+    std::fs::write(cdir.join("build.json"), common::sealed_record(rec)).unwrap();
     task(&p);
     let record = || -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(cdir.join("smoke.json")).unwrap()).unwrap()

@@ -556,6 +556,91 @@ fn an_interrupted_history_run_stops_its_build() {
     assert!(gone, "cargo outlived history run: {left:?}");
 }
 
+/// The machine folder `history` opens in `store` (made by a first `history task` that fails for
+/// want of a build record), and a plan of commit `id` with the smoke experiment.
+fn machine_and_plan(d: &Path, store: &Path, id: &str) -> (PathBuf, PathBuf) {
+    let smoke = repo().join("experiments/smoke.toml");
+    let sha = {
+        use sha2::Digest;
+        let h = sha2::Sha256::digest(std::fs::read(&smoke).unwrap());
+        h.iter().map(|b| format!("{b:02x}")).collect::<String>()
+    };
+    let plan = d.join("plan.json");
+    let files = serde_json::json!([{ "path": smoke, "name": "smoke", "sha256": sha }]);
+    std::fs::write(&plan, serde_json::json!({ "commits": [id], "experiments": files, "quick": true }).to_string())
+        .unwrap();
+    let _ = bin().args(["history", "task", "--store", s(store), "--plan", s(&plan), "--index", "0"]).output();
+    let machine =
+        std::fs::read_dir(store).unwrap().flatten().map(|e| e.path()).find(|p| p.join("fingerprint.toml").is_file());
+    (machine.unwrap(), plan)
+}
+
+#[test]
+fn history_follows_no_link_runs_no_foreign_binary_and_shares_no_store() {
+    let d = tmpdir("history-store");
+    let id = "f".repeat(40);
+    let store = d.join("store");
+    let (machine, plan) = machine_and_plan(&d, &store, &id);
+    let task =
+        || bin().args(["history", "task", "--store", s(&store), "--plan", s(&plan), "--index", "0"]).output().unwrap();
+    // A binary planted in the store with a record that claims it was built: never run.
+    let cdir = machine.join(&id);
+    std::fs::create_dir_all(&cdir).unwrap();
+    let marker = d.join("STORE-BINARY-RAN");
+    std::fs::write(cdir.join("cullbench"), format!("#!/bin/sh\ntouch {}\n", s(&marker))).unwrap();
+    Command::new("chmod").arg("+x").arg(cdir.join("cullbench")).status().unwrap();
+    let sha = {
+        use sha2::Digest;
+        let h = sha2::Sha256::digest(std::fs::read(cdir.join("cullbench")).unwrap());
+        h.iter().map(|b| format!("{b:02x}")).collect::<String>()
+    };
+    let rec = serde_json::json!({
+        "commit": { "id": id, "subject": "s", "date": "2026-12-16T00:00:00Z" }, "status": "built",
+        "proof": "embedded", "build_info": null, "binary_sha256": sha, "seconds": 1.0, "message": "",
+    });
+    std::fs::write(cdir.join("build.json"), rec.to_string()).unwrap();
+    let o = task();
+    assert!(!marker.exists(), "history ran a binary it did not build");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not made on this machine"), "{o:?}");
+    // A commit folder linked elsewhere: nothing written, run or removed there.
+    std::fs::remove_dir_all(&cdir).unwrap();
+    let victim = d.join("victim");
+    std::fs::create_dir_all(victim.join("smoke")).unwrap();
+    std::fs::write(victim.join("smoke/precious.txt"), "precious").unwrap();
+    std::os::unix::fs::symlink(&victim, &cdir).unwrap();
+    let o = task();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("symbolic link"), "{o:?}");
+    assert_eq!(std::fs::read_to_string(victim.join("smoke/precious.txt")).unwrap(), "precious");
+    assert_eq!(std::fs::read_dir(&victim).unwrap().count(), 1, "history wrote into the linked folder");
+    // A linked .build/tasks: refused before anything is written there.
+    std::fs::remove_file(&cdir).unwrap();
+    let tasks = d.join("elsewhere");
+    std::fs::create_dir_all(&tasks).unwrap();
+    std::fs::create_dir_all(store.join(".build")).unwrap();
+    std::os::unix::fs::symlink(&tasks, store.join(".build/tasks")).unwrap();
+    let smoke = repo().join("experiments/smoke.toml");
+    let o = bin()
+        .current_dir(repo())
+        .args(["history", "run", s(&smoke), "--commits", "HEAD", "--store", s(&store), "--engine", "parallel"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert_eq!(std::fs::read_dir(&tasks).unwrap().count(), 0, "history wrote into a linked .build/tasks");
+    // One history run per store: a second one is refused while the first holds the store.
+    std::fs::remove_file(store.join(".build/tasks")).unwrap();
+    let held = cullbench::results::lock::lock_exclusive(&store).unwrap();
+    let o = bin()
+        .current_dir(repo())
+        .args(["history", "run", s(&smoke), "--commits", "HEAD", "--store", s(&store)])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("in use by another cullbench"), "{o:?}");
+    drop(held);
+}
+
 #[test]
 fn a_relative_store_is_resolved_against_the_callers_folder() {
     // `history task` runs the commit's binary in the commit's folder: a relative store must not
@@ -593,7 +678,7 @@ fn a_relative_store_is_resolved_against_the_callers_folder() {
         "commit": { "id": id, "subject": "s", "date": "2026-12-16T00:00:00Z" }, "status": "built",
         "proof": "embedded", "build_info": null, "binary_sha256": bsha, "seconds": 1.0, "message": "",
     });
-    std::fs::write(cdir.join("build.json"), rec.to_string()).unwrap();
+    std::fs::write(cdir.join("build.json"), sealed_record(rec)).unwrap();
     let o = task();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r: serde_json::Value =
@@ -665,6 +750,46 @@ fn compare_says_what_it_compared() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("different experiments"), "{out}");
     assert!(out.contains("not in the baseline"), "{out}");
+    // A 200,000-character image name: the JSON error is cut as stderr's is.
+    let t = d.join("t");
+    copy_dir(&a, &t);
+    set_column(&t, "summary.csv", "image", &format!("images/{}.png", "x".repeat(200_000)));
+    let o = bin().args(["compare", s(&a), s(&t), "--format", "json"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.len() < 4096 && o.stderr.len() < 4096, "{} and {} bytes", o.stdout.len(), o.stderr.len());
+    // Run folders no experiment could make: 10,000 cells, a cell twice, a 100 KB experiment name.
+    let big = d.join("big");
+    copy_dir(&a, &big);
+    let rows = std::fs::read_to_string(big.join("summary.csv")).unwrap();
+    let mut lines = rows.lines();
+    let header = lines.next().unwrap();
+    let row = lines.next().unwrap();
+    let mut text = format!("{header}\n");
+    for i in 0..10_000 {
+        text.push_str(&row.replacen("octa", &format!("m{i}"), 1));
+        text.push('\n');
+    }
+    std::fs::write(big.join("summary.csv"), text).unwrap();
+    let o = bounded(&["report", s(&big)], Duration::from_secs(20));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("over the limit"), "{o:?}");
+    let twice = d.join("twice");
+    copy_dir(&a, &twice);
+    let rows = std::fs::read_to_string(twice.join("summary.csv")).unwrap();
+    let extra = rows.lines().nth(1).unwrap().to_string();
+    std::fs::write(twice.join("summary.csv"), format!("{rows}{extra}\n")).unwrap();
+    expect_exit_2(&["merge", s(&twice), "--out", s(&d.join("twice-m"))], &["appears twice"]);
+    let long = d.join("long");
+    copy_dir(&a, &long);
+    let m = std::fs::read_to_string(long.join("manifest.toml")).unwrap();
+    std::fs::write(
+        long.join("manifest.toml"),
+        m.replace("experiment = \"tiny\"", &format!("experiment = \"{}\"", "e".repeat(100_000))),
+    )
+    .unwrap();
+    let o = bin().args(["compare", s(&a), s(&long)]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.len() + o.stderr.len() < 4096, "{o:?}");
     // Denormal times pass no range check (report hung over 2 minutes on 5e-324).
     let e = d.join("e");
     copy_dir(&a, &e);
@@ -716,12 +841,33 @@ fn csv_fields_never_start_a_formula() {
 #[test]
 fn terminal_output_holds_no_control_characters() {
     let d = tmpdir("terminal");
+    let clean = |o: &Output| {
+        let all = [o.stdout.as_slice(), o.stderr.as_slice()].concat();
+        let raw = all.iter().any(|b| [0x1b, 0x07].contains(b)) || String::from_utf8_lossy(&all).contains('\u{202e}');
+        assert!(!raw, "a control character reached the terminal: {:?}", String::from_utf8_lossy(&all));
+    };
     let bad = d.join("bad\u{1b}[2J.obj");
     std::fs::write(&bad, "v 1 2 \u{1b}]0;PWNED\u{7}\nf 1 1 1\n").unwrap();
     let o = bin().args(["stats", s(&bad)]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(!o.stderr.contains(&0x1b) && !o.stderr.contains(&0x07), "{:?}", String::from_utf8_lossy(&o.stderr));
+    clean(&o);
     assert!(String::from_utf8_lossy(&o.stderr).contains("\\u{1b}"), "the escape is shown, not lost");
+    // A warning that quotes the file (an mtllib name), on stats and render alike.
+    let warn = d.join("warn.obj");
+    std::fs::write(&warn, format!("mtllib \u{1b}]0;PWNED\u{7}\u{202e}.mtl\n{OCTAHEDRON}")).unwrap();
+    let o = ok(&["stats", s(&warn)]);
+    clean(&o);
+    let o = ok(&["render", "--mesh", s(&warn), "--width", "8", "--height", "6", "--out", s(&d.join("w.png"))]);
+    clean(&o);
+    // compare in every format, of a run whose mesh name holds escapes.
+    let a = tiny_run(&d, "a");
+    for f in ["summary.csv", "raw.csv"] {
+        set_column(&a, f, "mesh", "m\u{1b}]0;PWNED\u{7}\u{202e}");
+    }
+    for format in ["md", "csv", "json"] {
+        let o = bin().args(["compare", s(&a), s(&a), "--format", format]).output().unwrap();
+        clean(&o);
+    }
 }
 
 #[test]
@@ -755,6 +901,26 @@ fn smaller_input_faults_are_explained() {
     let o = bin().args(["run", s(&long), "--out", s(&d.join("o"))]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(o.stderr.len() < 4096, "{} bytes of message", o.stderr.len());
+    // A current folder whose name is not UTF-8: the shards still find it.
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let odd = d.join(std::ffi::OsStr::from_bytes(b"cw\xff"));
+        std::fs::create_dir_all(&odd).unwrap();
+        let m = repo().join("meshes");
+        let two = odd.join("two.toml");
+        std::fs::write(
+            &two,
+            format!(
+                "meshes = [\"{}\", \"{}\"]\nmodes = [{{ mode = \"none\" }}]\nwidth = 8\nheight = 6\nrepetitions = 1\n\
+                 warmup = 0\n",
+                s(&m.join("dolphin.obj")),
+                s(&m.join("apel.obj"))
+            ),
+        )
+        .unwrap();
+        let o = bin().current_dir(&odd).args(["run", "two.toml", "--shards", "2", "--out", "out"]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
     // --jobs has a cap.
     let tiny = d.join("tiny.toml");
     expect_exit_2(&["run", s(&tiny), "--shards", "1", "--jobs", "100000", "--out", s(&d.join("j"))], &["--jobs"]);

@@ -17,7 +17,8 @@ pub fn run(base: &Path, new: &Path, tol: f64, format: &str) -> Result<ExitCode> 
     if format == "json"
         && let Err(e) = &r
     {
-        println!("{}", serde_json::json!({ "error": format!("{e:#}"), "difference": null }));
+        let msg = crate::results::escape::message(&format!("{e:#}"));
+        println!("{}", crate::results::escape::json(&serde_json::json!({ "error": msg, "difference": null })));
     }
     r
 }
@@ -39,15 +40,18 @@ fn compare(base: &Path, new: &Path, tol: f64, format: &str) -> Result<ExitCode> 
     let r = compare_dirs_report(base, new, tol)?;
     match format {
         "md" => print!("{}", markdown(&r, base, new, tol)),
-        "json" => println!("{}", serde_json::to_string_pretty(&json(&r, base, new, tol))?),
+        "json" => println!("{}", crate::results::escape::json(&json(&r, base, new, tol))),
         _ => {
             let mut w = csv::Writer::from_writer(Vec::new());
             for row in &r.rows {
                 w.serialize(row)?;
             }
             let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+            // To stdout, a terminal as much as a file: formulas quoted and control characters
+            // shown (`\u{1b}`), as every other output does.
+            let csv = crate::results::folders::escape_csv(&bytes)?;
             use std::io::Write as _;
-            std::io::stdout().write_all(&crate::results::folders::escape_csv(&bytes)?)?;
+            std::io::stdout().write_all(crate::results::escape::terminal(&String::from_utf8_lossy(&csv)).as_bytes())?;
         }
     }
     Ok(if r.bad { ExitCode::from(1) } else { ExitCode::SUCCESS })

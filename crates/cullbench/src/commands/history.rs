@@ -47,6 +47,9 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
     let repo = repo()?;
     let commits = history::commits(&repo, &a.commits)?;
     let mut store = open_store(&a.store)?;
+    // One history run (or bisect) per store at a time: two would build into one worktree
+    // folder and record each other's failures.
+    let _lock = crate::results::lock::lock_exclusive(&store.root)?;
     if let Some(t) = &a.target_dir {
         store.target = std::path::absolute(t).with_context(|| format!("--target-dir {}", t.display()))?;
     }
@@ -64,7 +67,7 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
             }
             BuildStatus::BuildFailed => {
                 failed += 1;
-                format!("does not build: {}", r.message.lines().last().unwrap_or(""))
+                format!("does not build: {}", terminal(r.message.lines().last().unwrap_or("")))
             }
         };
         eprintln!(
@@ -80,7 +83,7 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
         experiments: experiments.clone(),
         quick: a.quick,
     };
-    let unfinished = execute::run_plan(&store, &plan, engine, &me, &|m| eprintln!("{m}"))?;
+    let unfinished = execute::run_plan(&store, &plan, engine, &me, &|m| eprintln!("{}", terminal(m)))?;
     let mut ran_failed = 0;
     for c in &commits {
         for e in &experiments {
@@ -108,7 +111,7 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
 /// A copy of this binary in the store, for engine tasks (`/proc/self/exe` still reads when the
 /// file was replaced since this process started).
 fn task_program(store: &Store) -> Result<PathBuf> {
-    let dir = store.root.join(".build").join("tasks");
+    let dir = store.tasks_dir()?;
     std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
     let dest = dir.join("cullbench");
     let me = std::env::current_exe().context("cannot find this binary")?;
@@ -170,7 +173,7 @@ fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
             }
         }
     }
-    eprintln!("wrote {} and history.csv", a.out.join("index.html").display());
+    eprintln!("wrote {} and history.csv", terminal(&a.out.join("index.html").display().to_string()));
     Ok(ExitCode::SUCCESS)
 }
 
@@ -195,7 +198,8 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
         bail!("--good {} is not an ancestor of --bad {} on its first-parent line", good.short(), bad.short());
     }
     let store = open_store(&a.store)?;
-    eprintln!("bisecting {}/{} ({}) over {} commits", mesh, mode, a.metric, commits.len());
+    let _lock = crate::results::lock::lock_exclusive(&store.root)?;
+    eprintln!("bisecting {}/{} ({}) over {} commits", terminal(mesh), terminal(mode), a.metric, commits.len());
     let b = Bisect {
         store: &store,
         repo: &repo,
@@ -205,7 +209,7 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
         metric,
         confidence: a.confidence,
         max_rounds: a.max_rounds,
-        log: &|m| eprintln!("{m}"),
+        log: &|m| eprintln!("{}", terminal(m)),
     };
     let ans = b.run(&commits)?;
     println!("| commit | subject | runs | {} | P(bad) |\n|---|---|---|---|---|", a.metric);

@@ -150,6 +150,6 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
             return Err(e);
         }
     };
-    eprintln!("cullbench: merged {cells} cells into {}", out.display());
+    eprintln!("cullbench: merged {cells} cells into {}", crate::results::escape::terminal(&out.display().to_string()));
     Ok(if bad { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }

@@ -99,7 +99,7 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
     check_args(a)?;
     let mesh = source::load_mesh(&a.mesh)?;
     for w in &mesh.warnings {
-        eprintln!("cullbench: warning: {w}");
+        eprintln!("cullbench: warning: {}", crate::results::escape::terminal(w));
     }
     let scene_desc = a.scene.as_deref().map(scene_file::read).transpose()?;
     let origin = a.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "default scene".into());
@@ -163,7 +163,7 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
         out: a.out.display().to_string(),
     };
     if a.json {
-        println!("{}", serde_json::to_string(&report)?);
+        println!("{}", crate::results::escape::json_line(&report));
     } else {
         print_text(&report);
     }
@@ -175,10 +175,10 @@ fn print_text(r: &RenderReport) {
         (Some(d), Some(f)) => format!("angle {d} deg ({f})"),
         _ => r.mode.to_string(),
     };
-    println!("mesh        {} ({} triangles)", r.mesh, r.triangles);
+    println!("mesh        {} ({} triangles)", crate::results::escape::terminal(&r.mesh), r.triangles);
     let isa = r.simd_isa.map(|i| format!(" on {i}")).unwrap_or_default();
     println!("mode        {mode} ({} kernel{isa}, {} triangle test)", r.kernel, r.triangle_test);
-    println!("image       {}x{} -> {}", r.width, r.height, r.out);
+    println!("image       {}x{} -> {}", r.width, r.height, crate::results::escape::terminal(&r.out));
     println!("threads     {}", r.threads);
     println!("render      {:.4} s", r.time_s);
     println!("preprocess  {:.6} s", r.preprocess_s);

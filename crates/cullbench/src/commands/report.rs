@@ -37,7 +37,10 @@ pub fn run(dir: &Path) -> Result<ExitCode> {
         let _lock = lock_exclusive(dir)?;
         let (m, rows, description) = load(dir)?;
         report::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
-        eprintln!("cullbench: rewrote {}", dir.join("REPORT.md").display());
+        eprintln!(
+            "cullbench: rewrote {}",
+            crate::results::escape::terminal(&dir.join("REPORT.md").display().to_string())
+        );
         return Ok(ExitCode::SUCCESS);
     }
     let mut data = Vec::new();
@@ -56,6 +59,6 @@ pub fn run(dir: &Path) -> Result<ExitCode> {
         .collect();
     let manifests: Vec<Manifest> = data.iter().map(|d| d.0.clone()).collect();
     report::write_outputs(dir, REPRODUCE_TITLE, &groups, &manifests)?;
-    eprintln!("cullbench: rewrote {}", dir.join("REPORT.md").display());
+    eprintln!("cullbench: rewrote {}", crate::results::escape::terminal(&dir.join("REPORT.md").display().to_string()));
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 
 use crate::config::experiment::Experiment;
 use crate::report::{self, Group};
+use crate::results::escape::terminal;
 use crate::results::folders::{PAPER_EXPERIMENTS, load_cells};
 use crate::results::{Manifest, SummaryRow, write_csv};
 use crate::run::engine::{self, Arg, Engine, Outcome, Tasks};
@@ -31,12 +32,12 @@ fn run_and_report(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
 }
 
 fn report_outcome(name: &str, out: &Path, o: &RunOutcome) -> ExitCode {
-    eprintln!("cullbench: {name}: {} cells in {}", o.rows.len(), out.display());
+    eprintln!("cullbench: {name}: {} cells in {}", o.rows.len(), terminal(&out.display().to_string()));
     if o.conservative_failures.is_empty() {
         ExitCode::SUCCESS
     } else {
         for f in &o.conservative_failures {
-            eprintln!("cullbench: DIFFERENCE: conservative mode changed the image: {f}");
+            eprintln!("cullbench: DIFFERENCE: conservative mode changed the image: {}", terminal(f));
         }
         ExitCode::from(1)
     }
@@ -104,14 +105,11 @@ pub fn run_sharded(file: &Path, out: Option<PathBuf>, quick: bool, shards: usize
     // One sharded run per output: a second one (or a rerun while the first still runs) is refused.
     let _lock = crate::results::lock::lock_exclusive(&work)?;
     let file_abs = file.canonicalize().with_context(|| format!("{}: cannot open", file.display()))?;
-    let mut args: Vec<Arg> = vec![
-        "run".into(),
-        file_abs.to_string_lossy().into_owned().into(),
-        "--shard".into(),
-        Arg::Index(String::new(), format!("/{shards}")),
-    ];
-    let shard_dir = format!("{}/", work.to_string_lossy());
-    args.extend(["--out".into(), Arg::Index(shard_dir, String::new()), "--resume".into()]);
+    let mut args: Vec<Arg> =
+        vec!["run".into(), file_abs.as_path().into(), "--shard".into(), Arg::index("", format!("/{shards}"))];
+    let mut shard_dir = work.as_os_str().to_owned();
+    shard_dir.push("/");
+    args.extend(["--out".into(), Arg::index(shard_dir, ""), "--resume".into()]);
     if quick {
         args.push("--quick".into());
     }
@@ -183,6 +181,6 @@ pub fn reproduce(folder: Folder, quick: bool) -> Result<ExitCode> {
     report::write_outputs(&out, REPRODUCE_TITLE, &groups, &manifests)?;
     let all: Vec<SummaryRow> = exps.iter().flat_map(|(_, r, _)| r.iter().cloned()).collect();
     write_csv(&out.join("summary.csv"), &all)?;
-    eprintln!("cullbench: report in {}", out.join("REPORT.md").display());
+    eprintln!("cullbench: report in {}", terminal(&out.join("REPORT.md").display().to_string()));
     Ok(code)
 }

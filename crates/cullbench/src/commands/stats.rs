@@ -3,6 +3,7 @@
 use crate::cli::StatsArgs;
 use crate::mesh::properties::MeshProperties;
 use crate::mesh::source;
+use crate::results::escape::terminal;
 use anyhow::Result;
 use std::fmt::Write as _;
 use std::process::ExitCode;
@@ -12,14 +13,14 @@ pub fn run(a: &StatsArgs) -> Result<ExitCode> {
     for f in &a.files {
         let (mesh, st) = source::load_with_properties(f)?;
         for w in &mesh.warnings {
-            eprintln!("cullbench: warning: {w}");
+            eprintln!("cullbench: warning: {}", terminal(w));
         }
         all.push(st);
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&all)?);
+        println!("{}", crate::results::escape::json(&all));
     } else {
-        print!("{}", stats_table(&all));
+        print!("{}", terminal(&stats_table(&all)));
     }
     Ok(ExitCode::SUCCESS)
 }

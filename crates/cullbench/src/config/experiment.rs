@@ -309,6 +309,14 @@ fn check_sweep(
             (cells as f64 * (width as f64 * height as f64) * BYTES_PER_CELL_PIXEL as f64) / 1e9
         );
     }
+    if cells * groups > crate::results::limits::MAX_RUN_CELLS {
+        bail!(
+            "{p}: {cells} cells per mesh x {groups} groups = {} cells, over the limit of {} a run may hold; split \
+             the sweep into several experiment files",
+            cells * groups,
+            crate::results::limits::MAX_RUN_CELLS
+        );
+    }
     if groups > MAX_GROUPS {
         bail!(
             "{p}: keys `meshes` and `conditions`: {meshes} meshes x {conditions} conditions = {groups} groups, over \

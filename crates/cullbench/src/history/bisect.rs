@@ -154,7 +154,7 @@ impl Bisect<'_> {
             if !ok {
                 return Ok(false);
             }
-            let dir = self.store.run_dir(&c.id, &self.experiment.name);
+            let dir = self.store.run_dir(&c.id, &self.experiment.name)?;
             match run_value(&dir, &self.mesh, &self.mode, self.metric)? {
                 Some(v) => have.push(v),
                 None => return Ok(false),

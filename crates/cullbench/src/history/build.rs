@@ -35,18 +35,28 @@ fn cargo(worktree: &Path, target: &Path, args: &[&str]) -> Result<std::process::
     crate::run::child::output(&mut c).context("cannot start cargo")
 }
 
-/// What `cullbench version --json` of `binary` says, or `None` for a binary that predates it.
+/// How long `version --json` of a fresh build may take before it is a failed build (it answers
+/// in milliseconds; a binary that hangs must not hang history).
+const VERSION_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// What `cullbench version --json` of `binary` says, or `None` for a binary that predates it
+/// (or that does not answer within [`VERSION_TIMEOUT`]). Supervised, as every child is.
 pub fn build_info(binary: &Path) -> Option<BuildInfo> {
-    let o = Command::new(binary).args(["version", "--json"]).output().ok()?;
+    let mut c = Command::new(binary);
+    c.args(["version", "--json"]);
+    let o = crate::run::child::output_within(&mut c, VERSION_TIMEOUT).ok()??;
     o.status.success().then(|| serde_json::from_slice(&o.stdout).ok()).flatten()
 }
 
-/// The commit's binary in the store: an earlier build when its record says built and the
-/// binary is unchanged, else a new build. A commit that does not build is recorded as such.
+/// The commit's binary in the store: an earlier build when its record is this machine's (sealed,
+/// `store::is_sealed`) and says built with the binary unchanged (or says the commit does not
+/// build), else a new build. A commit that does not build is recorded as such.
 pub fn ensure_built(store: &Store, repo: &Path, commit: &Commit) -> Result<BuildRecord> {
-    if let Some(r) = store.build_record(&commit.id)? {
+    if let Some(r) = store.build_record(&commit.id)?
+        && super::store::is_sealed(&r)
+    {
         let intact = r.status == BuildStatus::BuildFailed
-            || sha256_file(&store.binary(&commit.id)).is_ok_and(|h| h == r.binary_sha256);
+            || sha256_file(&store.binary(&commit.id)?).is_ok_and(|h| h == r.binary_sha256);
         if intact {
             return Ok(r);
         }
@@ -67,12 +77,13 @@ fn failed(commit: &Commit, message: String) -> BuildRecord {
         binary_sha256: String::new(),
         seconds: 0.0,
         message,
+        seal: String::new(),
     }
 }
 
 fn build(store: &Store, repo: &Path, commit: &Commit) -> Result<BuildRecord> {
-    let wt = store.worktree(&commit.id);
-    let target = store.target_dir();
+    let wt = store.worktree(&commit.id)?;
+    let target = store.target_dir()?;
     if wt.exists() {
         let _ = git(repo, &["worktree", "remove", "--force", "--end-of-options", &wt.to_string_lossy()]);
         let _ = std::fs::remove_dir_all(&wt);
@@ -115,8 +126,8 @@ fn build_in(store: &Store, wt: &Path, target: &Path, commit: &Commit) -> Result<
         }
         None => Proof::CleanRebuild,
     };
-    let dest = store.binary(&commit.id);
-    crate::results::atomic::create_dir(&store.commit_dir(&commit.id))?;
+    let dest = store.binary(&commit.id)?;
+    crate::results::atomic::create_dir(&store.commit_dir(&commit.id)?)?;
     let tmp = dest.with_extension("tmp");
     std::fs::copy(&built, &tmp).with_context(|| format!("{}: cannot copy the binary", tmp.display()))?;
     std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
@@ -128,5 +139,6 @@ fn build_in(store: &Store, wt: &Path, target: &Path, commit: &Commit) -> Result<
         binary_sha256: sha256_file(&dest)?,
         seconds: 0.0,
         message: String::new(),
+        seal: String::new(),
     })
 }

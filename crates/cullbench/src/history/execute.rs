@@ -9,7 +9,7 @@
 use super::store::{BuildStatus, RunRecord, RunStatus, Store, sha256_file};
 use crate::run::engine::{self, Arg, Engine, Outcome, Tasks};
 use crate::run::provenance::now_rfc3339;
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -52,7 +52,9 @@ pub fn is_stored(store: &Store, commit: &str, exp: &ExperimentFile) -> Result<bo
 }
 
 fn has_summary(store: &Store, commit: &str, exp: &ExperimentFile) -> bool {
-    store.run_dir(commit, &exp.name).join("summary.csv").is_file()
+    store
+        .run_dir(commit, &exp.name)
+        .is_ok_and(|d| std::fs::symlink_metadata(d.join("summary.csv")).is_ok_and(|m| m.file_type().is_file()))
 }
 
 /// Runs every experiment of `plan` with one commit's binary (one task). Errors are the store's
@@ -62,10 +64,8 @@ pub fn run_commit(store: &Store, plan: &Plan, commit: &str) -> Result<()> {
     if build.status != BuildStatus::Built {
         return Ok(());
     }
-    let bin = store.binary(commit);
-    if sha256_file(&bin)? != build.binary_sha256 {
-        bail!("{}: the binary changed since it was built; remove the commit's folder to rebuild it", bin.display());
-    }
+    // Only a binary this machine built runs (`Store::trusted_binary`).
+    let (bin, build) = store.trusted_binary(commit)?;
     for exp in &plan.experiments {
         if is_stored(store, commit, exp)? {
             continue;
@@ -76,7 +76,8 @@ pub fn run_commit(store: &Store, plan: &Plan, commit: &str) -> Result<()> {
 }
 
 fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, exp: &ExperimentFile) -> Result<()> {
-    let dir = store.run_dir(commit, &exp.name);
+    let dir = store.run_dir(commit, &exp.name)?;
+    let cwd = store.commit_dir(commit)?;
     let interrupted = store.run_record(commit, &exp.name)?.is_some_and(|r| {
         r.status == RunStatus::Running && r.experiment_sha256 == exp.sha256 && r.binary_sha256 == bin_sha
     });
@@ -95,7 +96,7 @@ fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, 
     let start = Instant::now();
     let mut out = None;
     if interrupted && dir.exists() {
-        let o = invoke(bin, exp, &dir, plan.quick, true, &store.commit_dir(commit))?;
+        let o = invoke(bin, exp, &dir, plan.quick, true, &cwd)?;
         if o.status.success() {
             out = Some(o);
         }
@@ -106,7 +107,7 @@ fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, 
             if dir.exists() {
                 std::fs::remove_dir_all(&dir).with_context(|| format!("{}: cannot remove", dir.display()))?;
             }
-            invoke(bin, exp, &dir, plan.quick, false, &store.commit_dir(commit))?
+            invoke(bin, exp, &dir, plan.quick, false, &cwd)?
         }
     };
     rec.seconds = start.elapsed().as_secs_f64();
@@ -124,7 +125,8 @@ fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, 
 /// folder `<commit>/bisect/<experiment>-<round>/`, kept (so an interrupted bisect reuses it).
 /// `None` when the binary cannot run it.
 pub fn extra_round(store: &Store, commit: &str, exp: &ExperimentFile, round: usize) -> Result<Option<PathBuf>> {
-    let dir = store.commit_dir(commit).join("bisect").join(format!("{}-{round}", exp.name));
+    let cwd = store.commit_dir(commit)?;
+    let dir = store.checked(&cwd.join("bisect").join(format!("{}-{round}", exp.name)))?;
     let done = dir.join(".complete");
     if done.is_file() {
         return Ok(Some(dir));
@@ -133,7 +135,8 @@ pub fn extra_round(store: &Store, commit: &str, exp: &ExperimentFile, round: usi
         std::fs::remove_dir_all(&dir).with_context(|| format!("{}: cannot remove", dir.display()))?;
     }
     crate::results::atomic::create_dir(dir.parent().unwrap_or(&dir))?;
-    let o = invoke(&store.binary(commit), exp, &dir, false, false, &store.commit_dir(commit))?;
+    let (bin, _) = store.trusted_binary(commit)?;
+    let o = invoke(&bin, exp, &dir, false, false, &cwd)?;
     if !(matches!(o.status.code(), Some(0 | 1)) && dir.join("summary.csv").is_file()) {
         return Ok(None);
     }
@@ -183,7 +186,7 @@ pub fn run_plan(
         return Ok(Vec::new());
     }
     let sub = Plan { commits: todo.iter().map(|c| c.to_string()).collect(), ..plan.clone() };
-    let work = store.root.join(".build").join("tasks");
+    let work = store.tasks_dir()?;
     crate::results::atomic::create_dir(&work)?;
     let plan_path = work.join("plan.json");
     crate::results::write_atomic(&plan_path, serde_json::to_string_pretty(&sub)?.as_bytes())?;
@@ -196,11 +199,11 @@ pub fn run_plan(
             "history".into(),
             "task".into(),
             "--store".into(),
-            store.root.to_string_lossy().into_owned().into(),
+            store.root.as_path().into(),
             "--plan".into(),
-            plan_path.to_string_lossy().into_owned().into(),
+            plan_path.as_path().into(),
             "--index".into(),
-            Arg::Index(String::new(), String::new()),
+            Arg::index("", ""),
         ],
         first: 0,
         count: sub.commits.len(),

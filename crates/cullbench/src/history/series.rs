@@ -152,6 +152,7 @@ fn read_machine(dir: &Path, fingerprint: Fingerprint, repo: Option<&Path>) -> Re
         for e in std::fs::read_dir(dir.join(&b.commit.id)).into_iter().flatten().flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
             if let Some(stem) = name.strip_suffix(".json").filter(|s| *s != "build")
+                && crate::results::labels::check_experiment_name(stem).is_ok()
                 && !experiments.iter().any(|x| x == stem)
             {
                 experiments.push(stem.to_string());
@@ -179,6 +180,8 @@ fn read_machine(dir: &Path, fingerprint: Fingerprint, repo: Option<&Path>) -> Re
             }
             match store::stored_run(&cdir, e)? {
                 Some(r) if r.status == RunStatus::Ok => {
+                    // The run folder itself must be the store's, not a link to some other folder.
+                    crate::results::input::check_no_links(dir, &Path::new(&b.commit.id).join(e))?;
                     let cells = cell_points(&Point { status: "ok".into(), ..base }, &cdir.join(e))?;
                     points.extend(cells);
                 }

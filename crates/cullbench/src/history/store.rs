@@ -12,6 +12,15 @@
 //! ```
 //! Records are written atomically; a run record says `running` until the run ends, so an
 //! interrupted run is found and resumed.
+//!
+//! A store may come from someone else (it is data, as a run folder is), so:
+//! - every path of it that history reads, writes, runs or removes is checked first: no component
+//!   below the store's root may be a symbolic link ([`Store::path`]);
+//! - a binary runs only if this machine built it: its record carries a seal, an HMAC-SHA-256 of
+//!   the commit and the binary's sha256 under a key that never leaves this machine (in
+//!   `$XDG_STATE_HOME/cullbench/`, else `~/.local/state/cullbench/`). A record without a valid
+//!   seal (a store copied from elsewhere, a record edited by hand) is rebuilt, never run;
+//! - one `history run` or `bisect` at a time holds the store's lock (`results::lock`).
 
 use super::Commit;
 use crate::results::manifest::Fingerprint;
@@ -49,6 +58,10 @@ pub struct BuildRecord {
     pub seconds: f64,
     /// Why it failed (the end of cargo's output), or empty.
     pub message: String,
+    /// This machine's seal on the record ([`seal`]); empty in records of other machines and of
+    /// stores made before seals, which are built again before anything runs their binary.
+    #[serde(default)]
+    pub seal: String,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -128,6 +141,67 @@ fn write_json<T: Serialize>(p: &Path, v: &T) -> Result<()> {
     write_atomic(p, serde_json::to_string_pretty(v)?.as_bytes())
 }
 
+/// This machine's key for sealing build records: 32 random bytes in a file of the user's state
+/// folder, made on first use. `None` where there is no such folder (then nothing is trusted:
+/// every commit is built again).
+fn machine_key() -> Option<Vec<u8>> {
+    use std::io::Read;
+    let base = std::env::var_os("XDG_STATE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local").join("state")))?;
+    let dir = base.join("cullbench");
+    let path = dir.join("store-key");
+    if let Ok(k) = std::fs::read(&path)
+        && k.len() == 32
+    {
+        return Some(k);
+    }
+    std::fs::create_dir_all(&dir).ok()?;
+    let mut k = vec![0u8; 32];
+    std::fs::File::open("/dev/urandom").ok()?.read_exact(&mut k).ok()?;
+    let tmp = dir.join(format!(".store-key.tmp{}", std::process::id()));
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        let mut f = std::fs::OpenOptions::new().write(true).create_new(true).mode(0o600).open(&tmp).ok()?;
+        std::io::Write::write_all(&mut f, &k).ok()?;
+    }
+    // Another process may have made the key meanwhile: the first rename wins, both then read it.
+    if std::fs::hard_link(&tmp, &path).is_err() {
+        let _ = std::fs::remove_file(&tmp);
+        return std::fs::read(&path).ok().filter(|k| k.len() == 32);
+    }
+    let _ = std::fs::remove_file(&tmp);
+    Some(k)
+}
+
+/// HMAC-SHA-256 of `msg` under `key` (RFC 2104).
+fn hmac_sha256(key: &[u8], msg: &[u8]) -> [u8; 32] {
+    use sha2::Digest;
+    let mut k = [0u8; 64];
+    k[..key.len().min(64)].copy_from_slice(&key[..key.len().min(64)]);
+    let pad = |b: u8| k.iter().map(|x| x ^ b).collect::<Vec<u8>>();
+    let inner = sha2::Sha256::new().chain_update(pad(0x36)).chain_update(msg).finalize();
+    sha2::Sha256::new().chain_update(pad(0x5c)).chain_update(inner).finalize().into()
+}
+
+/// What a seal vouches for: the commit, the status, the proof and the binary's hash.
+fn sealed_text(r: &BuildRecord) -> String {
+    format!("cullbench build record v1\n{}\n{:?}\n{:?}\n{}", r.commit.id, r.status, r.proof, r.binary_sha256)
+}
+
+/// The seal of `r` under this machine's key (empty without a key).
+pub fn seal(r: &BuildRecord) -> String {
+    machine_key().map_or_else(String::new, |k| {
+        hmac_sha256(&k, sealed_text(r).as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
+    })
+}
+
+/// Whether this machine sealed `r` (a constant-time comparison is not needed: the seal is not
+/// a password, and a guess costs a build).
+pub fn is_sealed(r: &BuildRecord) -> bool {
+    !r.seal.is_empty() && r.seal == seal(r)
+}
+
 impl Store {
     /// Opens (creating) the store for this machine: `fingerprint` is this machine's, with
     /// `build` describing how `history run` builds.
@@ -136,6 +210,8 @@ impl Store {
     pub fn open(root: &Path, fingerprint: Fingerprint) -> Result<Store> {
         let root = std::path::absolute(root).with_context(|| format!("--store {}: bad path", root.display()))?;
         let s = Store { target: root.join(".build").join("target"), root, fingerprint };
+        s.path(&s.machine_rel())?;
+        s.path(&Path::new(".build").join("target"))?;
         std::fs::create_dir_all(s.machine_dir())
             .with_context(|| format!("{}: cannot create the store", s.root.display()))?;
         write_atomic(&s.machine_dir().join("fingerprint.toml"), toml::to_string(&s.fingerprint)?.as_bytes())?;
@@ -145,36 +221,86 @@ impl Store {
     pub fn machine_dir(&self) -> PathBuf {
         self.root.join(self.fingerprint.id())
     }
-    /// A commit's folder; `commit` must be a checked id ([`is_commit_id`]), which every caller
-    /// holds (from git, or checked where a store or plan was read).
-    pub fn commit_dir(&self, commit: &str) -> PathBuf {
-        debug_assert!(is_commit_id(commit), "{commit:?}");
-        self.machine_dir().join(commit)
+
+    /// `rel` below the store's root, refused when any component of it is a symbolic link (a
+    /// linked commit or run folder would make history write, run or remove elsewhere).
+    pub fn path(&self, rel: &Path) -> Result<PathBuf> {
+        crate::results::input::check_no_links(&self.root, rel)
+            .with_context(|| format!("the store {}", self.root.display()))?;
+        Ok(self.root.join(rel))
     }
-    pub fn binary(&self, commit: &str) -> PathBuf {
-        self.commit_dir(commit).join("cullbench")
+
+    fn machine_rel(&self) -> PathBuf {
+        PathBuf::from(self.fingerprint.id())
     }
-    pub fn run_dir(&self, commit: &str, experiment: &str) -> PathBuf {
-        self.commit_dir(commit).join(experiment)
+
+    /// A commit's folder; `commit` must be a checked id ([`is_commit_id`]).
+    pub fn commit_dir(&self, commit: &str) -> Result<PathBuf> {
+        check_commit_id(commit, &self.root)?;
+        self.path(&self.machine_rel().join(commit))
     }
-    pub fn target_dir(&self) -> PathBuf {
-        self.target.clone()
+    pub fn binary(&self, commit: &str) -> Result<PathBuf> {
+        Ok(self.commit_dir(commit)?.join("cullbench")).and_then(|p| self.checked(&p))
     }
-    pub fn worktree(&self, commit: &str) -> PathBuf {
-        self.root.join(".build").join("worktrees").join(commit)
+    pub fn run_dir(&self, commit: &str, experiment: &str) -> Result<PathBuf> {
+        crate::results::labels::check_experiment_name(experiment).map_err(anyhow::Error::msg)?;
+        self.checked(&self.commit_dir(commit)?.join(experiment))
+    }
+    /// `p` (a path below the root) checked as [`Store::path`] does.
+    pub fn checked(&self, p: &Path) -> Result<PathBuf> {
+        let rel = p.strip_prefix(&self.root).with_context(|| format!("{}: not inside the store", p.display()))?;
+        self.path(rel)
+    }
+    pub fn target_dir(&self) -> Result<PathBuf> {
+        if self.target.starts_with(&self.root) { self.checked(&self.target) } else { Ok(self.target.clone()) }
+    }
+    /// A commit's worktree while this process builds it (the pid keeps two builds apart).
+    pub fn worktree(&self, commit: &str) -> Result<PathBuf> {
+        check_commit_id(commit, &self.root)?;
+        self.path(&Path::new(".build").join("worktrees").join(format!("{commit}-{}", std::process::id())))
+    }
+    /// The folder of engine tasks (plan, script, logs).
+    pub fn tasks_dir(&self) -> Result<PathBuf> {
+        self.path(&Path::new(".build").join("tasks"))
     }
 
     pub fn build_record(&self, commit: &str) -> Result<Option<BuildRecord>> {
-        read_json(&self.commit_dir(commit).join("build.json"))
+        read_json(&self.commit_dir(commit)?.join("build.json"))
     }
+    /// Seals (this machine's key) and saves a build record.
     pub fn save_build(&self, r: &BuildRecord) -> Result<()> {
-        write_json(&self.commit_dir(&r.commit.id).join("build.json"), r)
+        let mut r = r.clone();
+        r.seal = seal(&r);
+        write_json(&self.commit_dir(&r.commit.id)?.join("build.json"), &r)
     }
     pub fn run_record(&self, commit: &str, experiment: &str) -> Result<Option<RunRecord>> {
-        read_json(&self.commit_dir(commit).join(format!("{experiment}.json")))
+        crate::results::labels::check_experiment_name(experiment).map_err(anyhow::Error::msg)?;
+        read_json(&self.commit_dir(commit)?.join(format!("{experiment}.json")))
     }
     pub fn save_run(&self, r: &RunRecord) -> Result<()> {
-        write_json(&self.commit_dir(&r.commit).join(format!("{}.json", r.experiment)), r)
+        crate::results::labels::check_experiment_name(&r.experiment).map_err(anyhow::Error::msg)?;
+        write_json(&self.commit_dir(&r.commit)?.join(format!("{}.json", r.experiment)), r)
+    }
+
+    /// The binary of a commit this machine built, ready to run: its record sealed here, built,
+    /// and the file's hash the record's. Anything else is an error (a foreign store's binary is
+    /// never run).
+    pub fn trusted_binary(&self, commit: &str) -> Result<(PathBuf, BuildRecord)> {
+        let r = self.build_record(commit)?.with_context(|| format!("commit {commit}: not built in the store"))?;
+        if !is_sealed(&r) {
+            anyhow::bail!(
+                "commit {commit}: its build record was not made on this machine (no valid seal): it is built again \
+                 before its binary runs"
+            );
+        }
+        if r.status != BuildStatus::Built {
+            anyhow::bail!("commit {commit}: did not build");
+        }
+        let bin = self.binary(commit)?;
+        if sha256_file(&bin)? != r.binary_sha256 {
+            anyhow::bail!("{}: the binary changed since it was built; remove the commit's folder", bin.display());
+        }
+        Ok((bin, r))
     }
 }
 

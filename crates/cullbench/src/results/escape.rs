@@ -47,6 +47,33 @@ pub fn terminal(s: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
+/// JSON text for a terminal or a file: serde_json escapes C0 controls, but C1 controls and the
+/// bidirectional overrides stay raw; each becomes its `\uXXXX` escape (they only occur inside
+/// strings, where the escape is the same character).
+pub fn json(v: &impl serde::Serialize) -> String {
+    visible_json(serde_json::to_string_pretty(v).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}")))
+}
+
+/// [`json`] on one line (for a consumer that reads one object per line).
+pub fn json_line(v: &impl serde::Serialize) -> String {
+    visible_json(serde_json::to_string(v).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}")))
+}
+
+fn visible_json(text: String) -> String {
+    if !text.chars().any(is_control) {
+        return text;
+    }
+    let mut out = String::with_capacity(text.len() + 16);
+    for c in text.chars() {
+        if is_control(c) && c != '\n' {
+            let _ = write!(out, "\\u{:04x}", c as u32);
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// Markdown text: a backslash before every character that can start inline markup anywhere
 /// (`` \ ` * [ ] < | & ~ ``, and `_` at a word's edge: emphasis, code spans, links and images,
 /// autolinks and raw HTML, entities, table pipes, strike-through) and before a block marker that

@@ -51,8 +51,26 @@ fn parse_csv<T: for<'de> Deserialize<'de>>(path: &Path, bytes: &[u8]) -> Result<
 pub fn read_summary(dir: &Path) -> Result<Vec<SummaryRow>> {
     let path = dir.join("summary.csv");
     let rows: Vec<SummaryRow> = read_folder_csv(dir, "summary.csv")?;
+    if rows.len() > super::limits::MAX_RUN_CELLS {
+        bail!(
+            "{}: {} cells, over the limit of {} a run may hold",
+            path.display(),
+            rows.len(),
+            super::limits::MAX_RUN_CELLS
+        );
+    }
+    let mut seen: std::collections::HashMap<(&str, &str), usize> = std::collections::HashMap::new();
     for (i, r) in rows.iter().enumerate() {
         r.check().map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 2))?;
+        if let Some(first) = seen.insert((r.mesh.as_str(), r.mode.as_str()), i + 2) {
+            bail!(
+                "{}: row {}: cell {} / {} appears twice (also row {first}); a run holds each cell once",
+                path.display(),
+                i + 2,
+                super::escape::excerpt(&r.mesh, 80),
+                super::escape::excerpt(&r.mode, 80)
+            );
+        }
     }
     Ok(rows)
 }

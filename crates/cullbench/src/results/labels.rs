@@ -60,11 +60,22 @@ pub fn mode_label(m: &CullMode) -> String {
 /// case-insensitive file systems).
 pub const RESERVED_NAMES: [&str; 8] = ["REPORT", "claims", "summary", "raw", "manifest", "images", "plots", "README"];
 
+/// The longest experiment name: it becomes file names (`<name>_table.csv`, `<name>.json` in a
+/// store), which file systems cap at 255 bytes.
+pub const MAX_EXPERIMENT_NAME: usize = 64;
+
 /// An experiment's name names files and folders, so it must be letters, digits, `-` or `_`
 /// (no path separators, no `..`) and not one of [`RESERVED_NAMES`].
 pub fn check_experiment_name(name: &str) -> Result<(), String> {
+    if name.len() > MAX_EXPERIMENT_NAME {
+        return Err(format!(
+            "{:?} is {} characters long; a name is at most {MAX_EXPERIMENT_NAME} (it names files)",
+            crate::results::escape::excerpt(name, 40),
+            name.chars().count()
+        ));
+    }
     if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
-        return Err(format!("{name:?} must be letters, digits, - or _"));
+        return Err(format!("{:?} must be letters, digits, - or _", crate::results::escape::excerpt(name, 80)));
     }
     if RESERVED_NAMES.iter().any(|r| r.eq_ignore_ascii_case(name)) {
         return Err(format!(

@@ -32,3 +32,7 @@ pub const BYTES_PER_CELL_PIXEL: u64 = 40;
 /// The most image memory one group may need (cells x pixels x [`BYTES_PER_CELL_PIXEL`]): 8 GB, a
 /// third of the 24 GiB machines this runs on.
 pub const MAX_GROUP_IMAGE_BYTES: u64 = 8_000_000_000;
+/// Most cells in one run (all groups): what a run folder may hold too. Above it `report` needed
+/// minutes and gigabytes (10,000 cells of a 6 MB summary.csv: 38 s and 2 GB); the sensitivity
+/// study, the largest committed run, has 714.
+pub const MAX_RUN_CELLS: usize = 5_000;

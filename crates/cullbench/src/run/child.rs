@@ -148,6 +148,49 @@ pub fn output(cmd: &mut Command) -> std::io::Result<Output> {
     wait_output(spawn(cmd)?)
 }
 
+/// `cmd.output()`, supervised, killed (its whole group) after `limit`: `Ok(None)` then.
+pub fn output_within(cmd: &mut Command, limit: Duration) -> std::io::Result<Option<Output>> {
+    use std::io::Read;
+    cmd.stdin(std::process::Stdio::null()).stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped());
+    let mut child = spawn(cmd)?;
+    let pgid = child.id() as i32;
+    // Drain both pipes on threads, so a chatty child cannot block on a full pipe.
+    let mut out = child.stdout.take();
+    let mut err = child.stderr.take();
+    let t_out = std::thread::spawn(move || {
+        let mut v = Vec::new();
+        if let Some(o) = out.as_mut() {
+            let _ = o.read_to_end(&mut v);
+        }
+        v
+    });
+    let t_err = std::thread::spawn(move || {
+        let mut v = Vec::new();
+        if let Some(e) = err.as_mut() {
+            let _ = e.read_to_end(&mut v);
+        }
+        v
+    });
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait()? {
+            break Some(s);
+        }
+        if t0.elapsed() > limit {
+            // SAFETY: killpg with the child's own group id.
+            unsafe {
+                libc::killpg(pgid, libc::SIGKILL);
+            }
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    unregister(pgid);
+    let (stdout, stderr) = (t_out.join().unwrap_or_default(), t_err.join().unwrap_or_default());
+    Ok(status.map(|status| Output { status, stdout, stderr }))
+}
+
 /// Ends this process when its supervisor is gone: a background thread that checks every half
 /// second (see the module doc). Nothing happens without the environment variables.
 pub fn watch_supervisor() {

@@ -18,6 +18,7 @@
 
 use super::child;
 use anyhow::{Context, Result, bail};
+use std::ffi::{OsStr, OsString};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -59,13 +60,20 @@ impl Engine {
     }
 }
 
-/// One argument of a task's command.
+/// One argument of a task's command (bytes as the OS gives them: a path need not be UTF-8).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Arg {
     /// Passed as it is.
-    Text(String),
+    Text(OsString),
     /// `before`, the task's index, `after` (`--shard 3/4`: `Index("", "/4")`).
-    Index(String, String),
+    Index(OsString, OsString),
+}
+
+impl Arg {
+    /// `before`, the index, `after`.
+    pub fn index(before: impl Into<OsString>, after: impl Into<OsString>) -> Arg {
+        Arg::Index(before.into(), after.into())
+    }
 }
 
 impl From<&str> for Arg {
@@ -76,7 +84,13 @@ impl From<&str> for Arg {
 
 impl From<String> for Arg {
     fn from(s: String) -> Arg {
-        Arg::Text(s)
+        Arg::Text(s.into())
+    }
+}
+
+impl From<&Path> for Arg {
+    fn from(p: &Path) -> Arg {
+        Arg::Text(p.as_os_str().to_owned())
     }
 }
 
@@ -98,31 +112,50 @@ pub enum Outcome {
     NeverFinished,
 }
 
-/// A shell word in single quotes: inside them sh expands nothing, and a quote is `'\''`.
-fn quote(s: &str) -> String {
-    format!("'{}'", s.replace('\'', r"'\''"))
+/// A shell word in single quotes, as bytes: inside them sh expands nothing, and a quote is
+/// `'\''`. Any byte but NUL (which no path or argument holds) passes through as it is.
+fn quote(s: &OsStr) -> Vec<u8> {
+    use std::os::unix::ffi::OsStrExt;
+    let mut out = vec![b'\''];
+    for &b in s.as_bytes() {
+        if b == b'\'' {
+            out.extend_from_slice(b"'\\''");
+        } else {
+            out.push(b);
+        }
+    }
+    out.push(b'\'');
+    out
 }
 
-fn word(a: &Arg) -> String {
+fn word(a: &Arg) -> Vec<u8> {
     match a {
         Arg::Text(t) => quote(t),
-        Arg::Index(before, after) => format!("{}\"$i\"{}", quote(before), quote(after)),
+        Arg::Index(before, after) => [quote(before), b"\"$i\"".to_vec(), quote(after)].concat(),
     }
 }
 
-fn script(t: &Tasks, cwd: &Path) -> String {
-    let cmd: Vec<String> =
-        std::iter::once(quote(&t.program.to_string_lossy())).chain(t.args.iter().map(word)).collect();
-    let dir = quote(&t.work_dir.to_string_lossy());
-    format!(
-        "#!/bin/sh\n# Written by cullbench (run/engine.rs): one task of {count}.\ni=\"${{1:-$SLURM_ARRAY_TASK_ID}}\"\n\
-         case \"$i\" in ''|*[!0-9]*) echo 'task.sh: no task index' >&2; exit 2;; esac\n\
-         rm -f {dir}/task-\"$i\".rc\nexec > {dir}/task-\"$i\".log 2>&1\ncd {cwd} || exit 2\n{cmd}\nrc=$?\n\
-         echo $rc > {dir}/task-\"$i\".rc\nexit $rc\n",
-        count = t.count,
-        cwd = quote(&cwd.to_string_lossy()),
-        cmd = cmd.join(" "),
+fn script(t: &Tasks, cwd: &Path) -> Vec<u8> {
+    let cmd: Vec<Vec<u8>> = std::iter::once(quote(t.program.as_os_str())).chain(t.args.iter().map(word)).collect();
+    let (dir, cwd) = (quote(t.work_dir.as_os_str()), quote(cwd.as_os_str()));
+    let mut s = format!(
+        "#!/bin/sh\n# Written by cullbench (run/engine.rs): one task of {}.\ni=\"${{1:-$SLURM_ARRAY_TASK_ID}}\"\n\
+         case \"$i\" in ''|*[!0-9]*) echo 'task.sh: no task index' >&2; exit 2;; esac\n",
+        t.count
     )
+    .into_bytes();
+    let line = |s: &mut Vec<u8>, parts: &[&[u8]]| {
+        parts.iter().for_each(|p| s.extend_from_slice(p));
+        s.push(b'\n');
+    };
+    line(&mut s, &[b"rm -f ", &dir, b"/task-\"$i\".rc"]);
+    line(&mut s, &[b"exec > ", &dir, b"/task-\"$i\".log 2>&1"]);
+    line(&mut s, &[b"cd ", &cwd, b" || exit 2"]);
+    line(&mut s, &[&cmd.join(&b' ')]);
+    line(&mut s, &[b"rc=$?"]);
+    line(&mut s, &[b"echo $rc > ", &dir, b"/task-\"$i\".rc"]);
+    line(&mut s, &[b"exit $rc"]);
+    s
 }
 
 /// A fixed program with fixed arguments, started in `dir`, supervised.
@@ -150,7 +183,7 @@ pub fn run_tasks(engine: Engine, t: &Tasks) -> Result<Vec<Outcome>> {
     std::fs::create_dir_all(t.work_dir).with_context(|| format!("{}: cannot create", t.work_dir.display()))?;
     let cwd = std::env::current_dir().context("cannot read the current folder")?;
     let script_path = t.work_dir.join("task.sh");
-    crate::results::write_atomic(&script_path, script(t, &cwd).as_bytes())?;
+    crate::results::write_atomic(&script_path, &script(t, &cwd))?;
     let indices: Vec<String> = (t.first..t.first + t.count).map(|i| i.to_string()).collect();
     for i in &indices {
         let _ = std::fs::remove_file(t.work_dir.join(format!("task-{i}.rc")));
@@ -234,7 +267,7 @@ mod tests {
                 "-c".into(),
                 "echo \"it's $1 $2\"; exit $1".into(),
                 "x".into(),
-                Arg::Index(String::new(), String::new()),
+                Arg::index("", ""),
                 "{i} $(id) ; '\"".into(),
             ],
             first: 1,

@@ -44,7 +44,8 @@ pub fn machine() -> Manifest {
         cpu_model,
         simd: tracer::simd::simd_isa(),
         cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
-        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        // args_os: a path that is not UTF-8 must not panic (std::env::args does).
+        command_line: std::env::args_os().map(|a| a.to_string_lossy().into_owned()).collect::<Vec<_>>().join(" "),
         started: now_rfc3339(),
         ..Manifest::default()
     }

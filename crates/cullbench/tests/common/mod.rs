@@ -96,3 +96,11 @@ pub fn browser_check(page: &Path, name: &str) {
     );
     assert!(std::fs::metadata(&shot).unwrap().len() > 1000);
 }
+
+/// A build record as a store holds it, sealed with this machine's key (what `history` builds
+/// write), from its JSON.
+pub fn sealed_record(json: serde_json::Value) -> String {
+    let mut r: cullbench::history::store::BuildRecord = serde_json::from_value(json).unwrap();
+    r.seal = cullbench::history::store::seal(&r);
+    serde_json::to_string(&r).unwrap()
+}
