@@ -1,6 +1,7 @@
 //! Run folders on arbitrary bytes: the input is split into the files of one folder, written to a
 //! fresh temporary folder, and fed to `compare` (the folder against itself), `report` (rewrites
-//! REPORT.md, the tables and the plots in place) and `merge` (into a sibling folder that does not
+//! REPORT.md, the tables and the plots in place, and the timing estimates of summary.csv and
+//! the manifest's A/A control from raw.csv) and `merge` (into a sibling folder that does not
 //! exist yet). An `Err` is the right answer to a corrupted folder; a panic, a hang or an
 //! out-of-memory is a bug, and so is any change to the input files or any file written beside
 //! the two folders (nothing a run folder says may make cullbench write outside `--out`). A report
@@ -135,7 +136,7 @@ fuzz_target!(|data: &[u8]| {
         fs::write(p, bytes).expect("write an input file");
     }
 
-    let r = cullbench::analysis::compare::compare_dirs(&dir, &dir, 0.1);
+    let r = cullbench::analysis::compare::compare_dirs(&dir, &dir, &Default::default());
     assert_no_escape("compare", &r);
     let r = cullbench::commands::report::run(&dir);
     assert_no_escape("report", &r);
@@ -157,8 +158,9 @@ fuzz_target!(|data: &[u8]| {
         }
     }
 
-    // No input changed (none is an output of report or merge), nothing written beside the folders.
-    for (p, bytes) in &inputs {
+    // No input changed but the two report rewrites (summary.csv's estimates and the manifest's
+    // A/A control, recomputed from raw.csv), nothing written beside the folders.
+    for (p, bytes) in inputs.iter().filter(|(p, _)| !p.ends_with("summary.csv") && !p.ends_with("manifest.toml")) {
         let now = fs::read(p).unwrap_or_else(|e| panic!("{}: input file gone: {e}", p.display()));
         assert!(now == *bytes, "{}: input file changed ({} bytes, was {})", p.display(), now.len(), bytes.len());
     }

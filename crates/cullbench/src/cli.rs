@@ -151,14 +151,16 @@ pub struct VersionArgs {
 pub struct CompareArgs {
     pub baseline: PathBuf,
     pub new: PathBuf,
-    /// The smallest relative change of a cell's time ratio that counts (a regression also needs a
-    /// significant t-test on the raw samples, see `cullbench compare --help` / README).
-    #[arg(long, default_value_t = 0.10)]
-    pub time_tolerance: f64,
-    /// Judge counters and images only; show ratios without judging them (for CI on shared
-    /// machines, where wall time is noise).
+    /// The smallest relative change of a cell's time that counts as slower or faster (0.03:
+    /// 3 %); the change must also be significant (docs/comparing-runs.md).
+    #[arg(long, alias = "time-tolerance", default_value_t = 0.03)]
+    pub min_effect: f64,
+    /// Judge counters and images only; every cell's time then reads "not judged".
     #[arg(long)]
     pub no_timing: bool,
+    /// Exit 1 when any cell's time was not judged (another machine, --no-timing, too few rounds).
+    #[arg(long)]
+    pub require_judged: bool,
     /// md, csv or json.
     #[arg(long, default_value = "md")]
     pub format: String,

@@ -1,5 +1,6 @@
 //! `cullbench compare` and `run --baseline`: equal runs compare clean; a changed counter, a
-//! changed image, a regressed ratio and a missing cell are each reported and exit 1.
+//! changed image, a slower cell (its ratio, or its time: a reference, a shared slowdown, a short
+//! render) and a missing cell are each reported and exit 1; no cell reads "ok" unjudged.
 
 mod common;
 use common::*;
@@ -41,6 +42,7 @@ fn scale_raw(dir: &Path, mode: &str, factor: f64) {
 
 #[test]
 fn raw_samples_decide_timing_verdicts_and_classes() {
+    let _serial = timing_lock();
     let d = tmpdir("raw");
     let exp = d.join("five.toml");
     let mesh = repo().join("meshes/dolphin.obj");
@@ -56,15 +58,13 @@ fn raw_samples_decide_timing_verdicts_and_classes() {
     let a = d.join("a");
     let o = bin().arg("run").arg(&exp).arg("--out").arg(&a).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // An A/A copy: nothing changed, exit 0.
+    // An A/A copy: nothing changed, exit 0, every cell judged.
     let same = d.join("same");
     assert!(bin().arg("merge").arg(&a).arg("--out").arg(&same).status().unwrap().success());
-    let (code, out) = compare(&a, &same, &[]);
+    let (code, out) = compare(&a, &same, &["--require-judged"]);
     assert_eq!(code, Some(0), "{out}");
-    assert!(out.contains("Noise floor (A/A control): baseline +-"), "{out}");
-    // One cell's raw samples 3x slower: a constant-factor regression of that cell only. (3x, not
-    // the 1.5x of the issue, so the test holds when the suite's own parallel tests load the
-    // machine: a change must also exceed the run's noise floor, which can pass 50 % under load.)
+    assert!(out.contains("judged 3 of 3 cells: 0 slower, 0 faster"), "{out}");
+    // One cell's raw samples 3x slower: a constant-factor regression of that cell.
     let slow = d.join("slow");
     assert!(bin().arg("merge").arg(&a).arg("--out").arg(&slow).status().unwrap().success());
     scale_raw(&slow, "distance", 3.0);
@@ -73,18 +73,79 @@ fn raw_samples_decide_timing_verdicts_and_classes() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let cells = v["cells"].as_array().unwrap();
     let distance = cells.iter().find(|c| c["mode"] == "distance").unwrap();
-    assert_eq!(distance["verdict"], "RATIO REGRESSED", "{out}");
+    assert_eq!(distance["verdict"], "slower", "{out}");
     assert_eq!(distance["class"], "constant-factor");
-    assert!((distance["ratio_change_pct"].as_f64().unwrap() - 200.0).abs() < 1.0, "{out}");
+    assert!((distance["ratio"]["change_pct"].as_f64().unwrap() - 200.0).abs() < 1.0, "{out}");
+    assert_eq!(distance["ratio"]["verdict"], "slower");
     let angle = cells.iter().find(|c| c["mode"] == "angle-30").unwrap();
     assert_eq!(angle["class"], "noise", "{out}");
-    // --no-timing does not judge it.
-    let (code, _) = compare(&a, &slow, &["--no-timing"]);
+    // --no-timing does not judge it, and says so.
+    let (code, out) = compare(&a, &slow, &["--no-timing"]);
     assert_eq!(code, Some(0));
+    assert!(out.contains("not judged (--no-timing)") && out.contains("judged 0 of 3 cells"), "{out}");
+    let (code, _) = compare(&a, &slow, &["--no-timing", "--require-judged"]);
+    assert_eq!(code, Some(1));
+}
+
+/// A copy of run `a` with `factor` on the raw samples of the modes `pick` chooses (not the
+/// yardstick: the machine did not change).
+fn slowed(d: &Path, a: &Path, name: &str, pick: &dyn Fn(&str) -> bool, factor: f64) -> std::path::PathBuf {
+    let out = d.join(name);
+    assert!(bin().arg("merge").arg(a).arg("--out").arg(&out).status().unwrap().success());
+    let text = std::fs::read_to_string(out.join("raw.csv")).unwrap();
+    let modes: std::collections::BTreeSet<String> =
+        read_rows(&out.join("raw.csv")).iter().map(|r| r["mode"].clone()).collect();
+    let _ = text;
+    for m in modes.iter().filter(|m| m.as_str() != "yardstick" && pick(m)) {
+        scale_raw(&out, m, factor);
+    }
+    out
+}
+
+#[test]
+fn a_reference_a_shared_and_a_short_render_slowdown_exit_1() {
+    let _serial = timing_lock();
+    // Each of these read `ok` on 4de85c0: a reference's time was never judged, code every mode
+    // shares left every ratio as it was, and renders under 10 ms were not judged at all.
+    let d = tmpdir("unseen");
+    let exp = d.join("t.toml");
+    let mesh = repo().join("meshes/dolphin.obj");
+    std::fs::write(
+        &exp,
+        format!(
+            "meshes = [\"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}, {{ mode = \"bvh\" }}]\n\
+             width = 64\nheight = 48\nrepetitions = 5\nwarmup = 1\n",
+            mesh.display()
+        ),
+    )
+    .unwrap();
+    let a = d.join("a");
+    assert!(bin().arg("run").arg(&exp).arg("--out").arg(&a).status().unwrap().success());
+    let verdict = |b: &Path, mode: &str| {
+        let (code, out) = compare(&a, b, &["--format", "json"]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let c = v["cells"].as_array().unwrap().iter().find(|c| c["mode"] == mode).unwrap().clone();
+        (code, c["verdict"].as_str().unwrap().to_string(), out)
+    };
+    // x2: a 64x48 render on this shared machine moves up to 15 % from round to round, so a
+    // 5-round comparison detects about 30 %; the test asserts that these cells are judged at
+    // all (tests/gate.rs and the simulations in analysis/compare/tests.rs measure how finely).
+    let b = slowed(&d, &a, "ref", &|m| m == "none" || m == "none-control", 2.0);
+    let (code, v, out) = verdict(&b, "none");
+    assert_eq!((code, v.as_str()), (Some(1), "slower"), "a reference's slowdown: {out}");
+    let b = slowed(&d, &a, "shared", &|_| true, 2.0);
+    for mode in ["none", "distance", "bvh"] {
+        let (code, v, out) = verdict(&b, mode);
+        assert_eq!((code, v.as_str()), (Some(1), "slower"), "a shared slowdown, {mode}: {out}");
+    }
+    let b = slowed(&d, &a, "short", &|m| m == "bvh", 2.0);
+    let (code, v, out) = verdict(&b, "bvh");
+    assert_eq!((code, v.as_str()), (Some(1), "slower"), "a short render's slowdown: {out}");
 }
 
 #[test]
 fn compare_reports_each_kind_of_change() {
+    let _serial = timing_lock();
     let d = tmpdir("kinds");
     let (a, b) = (d.join("a"), d.join("b"));
     assert!(smoke(&a, None).status.success());
@@ -93,19 +154,18 @@ fn compare_reports_each_kind_of_change() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("| smoke | dolphin | distance |"), "{out}");
     assert!(!out.contains("COUNTERS CHANGED") && !out.contains("IMAGE CHANGED"), "{out}");
-    let (code, out) = compare(&a, &b, &["--time-tolerance", "10"]);
+    let (code, out) = compare(&a, &b, &["--min-effect", "9"]);
     assert_eq!(code, Some(0), "{out}");
-    assert!(out.contains("4 cells compared, 0 with a difference"), "{out}");
+    assert!(out.contains("judged 4 of 4 cells") && out.contains("0 with a difference in the work"), "{out}");
 
     // A changed counter is reported with both values.
     // (`object_tests`: a total of full tests must match its parts by ray kind, or the row is corrupt.)
     edit_summary(&b, "distance", "object_tests", "12345");
-    let (code, out) = compare(&a, &b, &["--time-tolerance", "10"]);
+    let (code, out) = compare(&a, &b, &["--min-effect", "9"]);
     assert_eq!(code, Some(1));
     assert!(out.contains("COUNTERS CHANGED") && out.contains("object_tests") && out.contains("-> 12345"), "{out}");
-
-    // Two rounds are too few for a timing verdict: said, not judged.
-    assert!(out.contains("too few samples"), "{out}");
+    let (_, out) = compare(&a, &b, &["--min-effect", "9", "--format", "csv"]);
+    assert!(out.contains(",algorithmic,"), "{out}");
 
     // A changed image.
     let b3 = d.join("b3");
@@ -114,10 +174,10 @@ fn compare_reports_each_kind_of_change() {
     let mut i = image::open(&img).unwrap().to_rgb8();
     i.put_pixel(3, 3, image::Rgb([255, 0, 255]));
     i.save(&img).unwrap();
-    let (code, out) = compare(&a, &b3, &["--time-tolerance", "10", "--format", "csv"]);
+    let (code, out) = compare(&a, &b3, &["--min-effect", "9", "--format", "csv"]);
     assert_eq!(code, Some(1));
-    assert!(out.contains("IMAGE CHANGED"), "{out}");
-    assert!(out.lines().next().unwrap().starts_with("experiment,mesh,mode,verdict"), "{out}");
+    assert!(out.contains("image changed"), "{out}");
+    assert!(out.lines().next().unwrap().starts_with("experiment,mesh,mode,verdict,differences"), "{out}");
 
     // A cell missing from the new run is listed, never skipped.
     let b4 = d.join("b4");
@@ -125,9 +185,9 @@ fn compare_reports_each_kind_of_change() {
     let text = std::fs::read_to_string(b4.join("summary.csv")).unwrap();
     let kept: Vec<&str> = text.lines().filter(|l| !l.contains(",angle-45,")).collect();
     std::fs::write(b4.join("summary.csv"), kept.join("\n") + "\n").unwrap();
-    let (code, out) = compare(&a, &b4, &["--time-tolerance", "10"]);
+    let (code, out) = compare(&a, &b4, &["--min-effect", "9"]);
     assert_eq!(code, Some(1));
-    assert!(out.contains("| angle-45 | MISSING in new |"), "{out}");
+    assert!(out.contains("| angle-45 | MISSING IN NEW, not judged"), "{out}");
 
     // Not a run folder: exit 2 with the path.
     let o = bin().arg("compare").arg(&a).arg(d.join("nothing")).output().unwrap();
@@ -139,14 +199,15 @@ fn compare_reports_each_kind_of_change() {
 /// images (results/baseline/smoke, see its README). Timing is not judged (`--no-timing`).
 #[test]
 fn committed_smoke_baseline_still_holds() {
+    let _serial = timing_lock();
     let d = tmpdir("baseline");
     let new = d.join("smoke");
     assert!(smoke(&new, None).status.success());
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../results/baseline/smoke");
     let (code, out) = compare(&base, &new, &["--no-timing"]);
     assert_eq!(code, Some(0), "the smoke run moved away from results/baseline/smoke:\n{out}");
-    assert!(out.contains("ratios are shown but not judged"), "{out}");
-    assert!(out.contains("4 cells compared, 0 with a difference."), "{out}");
+    assert!(out.contains("times are not judged: \\--no-timing"), "{out}");
+    assert!(out.contains("judged 0 of 4 cells") && out.contains("0 with a difference in the work"), "{out}");
     // And the same comparison through `run --baseline`.
     let again = d.join("again");
     let exp = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/smoke.toml");
@@ -160,5 +221,11 @@ fn committed_smoke_baseline_still_holds() {
         .arg("--no-timing")
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
 }

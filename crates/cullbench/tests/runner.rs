@@ -104,7 +104,7 @@ fn smoke_experiment_end_to_end() {
     let rows = read_rows(&out.join("summary.csv"));
     assert_eq!(rows.len(), 4, "none, angle-5, angle-45, distance");
     let raw = read_rows(&out.join("raw.csv"));
-    assert_eq!(raw.len(), (4 + 1) * 2, "every sample kept: four cells and the A/A control, two rounds");
+    assert_eq!(raw.len(), (4 + 1 + 1) * 2, "every sample kept: 4 cells, the A/A control, the yardstick, 2 rounds");
     for r in &rows {
         for k in [
             "time_median_s",
@@ -301,7 +301,7 @@ fn sigkill_at_several_points_then_resume_loses_and_duplicates_nothing() {
         assert_eq!(cell(&resumed, &old["mesh"], &old["mode"])["time_median_s"], old["time_median_s"]);
     }
     let raw: Vec<Row> = read_rows(&part.join("raw.csv"));
-    assert_eq!(raw.len(), (8 + 4) * 3, "one raw row per cell (and each mesh's control) and repetition");
+    assert_eq!(raw.len(), (8 + 4 + 4) * 3, "one raw row per cell (and each mesh's control and yardstick) and round");
 }
 
 #[test]

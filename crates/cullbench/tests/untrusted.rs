@@ -729,7 +729,7 @@ fn compare_says_what_it_compared() {
     let o = bin().args(["compare", s(&a), s(&b), "--format", "json"]).output().unwrap();
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let cell = v["cells"].as_array().unwrap().iter().find(|c| c["mode"] == "distance").unwrap().clone();
-    let change = cell["ratio_change_pct"].as_f64().unwrap();
+    let change = cell["ratio"]["change_pct"].as_f64().unwrap();
     assert!((change - 4.0).abs() < 0.01, "{cell}");
     // An error is JSON too.
     let o = bin().args(["compare", s(&a), s(&d.join("missing")), "--format", "json"]).output().unwrap();

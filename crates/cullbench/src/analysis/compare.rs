@@ -1,83 +1,160 @@
-//! Two runs cell by cell. Counters must be equal (they are deterministic, so any change is
-//! reported exactly); images are diffed pixel by pixel; the speedup of each mode over its
-//! reference is compared as a ratio (so drift between runs cancels), decided from the raw paired
-//! samples in raw.csv, so anyone can recompute it: each round's log-ratio, Welch's t-test between
-//! the two runs ([`super::significance`]), the p-values of one experiment's cells adjusted
-//! together (Benjamini-Hochberg, false discovery rate [`ALPHA`]), and a minimum effect (the time
-//! tolerance). Each cell is classed by its work: *algorithmic* (counters changed),
-//! *constant-factor* (same counters, a significant time change beyond the tolerance), *noise*
-//! (neither). An image change is always a failure, even when faster. Times are judged only
-//! between runs of one machine fingerprint. A baseline cell missing from the new run is a
-//! difference; cells only in the new run are listed.
+//! Two runs cell by cell (issue 30: verdicts that see).
+//!
+//! - **Work**: counters must be equal (they are deterministic, any change is reported exactly);
+//!   images are diffed pixel by pixel; an image change is always a difference, even when faster.
+//! - **Time**, two quantities per cell, each from the raw samples (`analysis::cells`): its ratio
+//!   to its reference (the median of per-round ratios; every cell but a reference), and its
+//!   absolute time against the run's yardstick (every cell, references and accelerators
+//!   included, so a slowdown of `none` or of code every mode shares is seen). For each, the shift
+//!   between the runs' medians with a variance that adds the between-run noise `tau`, estimated
+//!   from the comparison's own cells (`estimate::between_run_tau`, per kernel family, floored at
+//!   what this machine measured), and for absolute times half the yardstick's own move (the
+//!   machine's speed changed by that much, and the yardstick corrects for an unknown part of
+//!   it). The p-values of all tests of the comparison are adjusted together (Benjamini-Hochberg,
+//!   false discovery rate [`ALPHA`]).
+//! - **Verdict** per cell: `slower` / `faster` (significant and beyond the minimum effect),
+//!   `same` (the interval inside plus or minus the minimum effect), `inconclusive` (with the
+//!   smallest change the comparison could detect at power 0.8), or `not judged (why)`: never an
+//!   unexplained "ok". A cell whose rounds ran on a busy machine (another process's load) in
+//!   more than a third of either run's rounds is inconclusive whatever its numbers.
+//! - Times are judged only between runs of one machine fingerprint. A baseline cell missing from
+//!   the new run is a difference; cells only in the new run are listed, not judged.
 
-use super::significance::{MIN_SAMPLES, benjamini_hochberg, log_ratios, welch};
+use super::cells::{CellStats, TAU_FLOOR_TIME, cell_stats};
+use super::estimate::{Location, Shift, TAU_FLOOR, Verdict, between_run_tau, detectable, judge, shift};
+use super::significance::benjamini_hochberg;
 use crate::results::folders::{load_cells, read_raw, run_folders};
-use crate::results::limits::MIN_RELIABLE_SAMPLE_S;
-use crate::results::manifest::{Fingerprint, NoiseFloor};
+use crate::results::manifest::Fingerprint;
 use crate::results::rows::{BY_KIND, COUNTER_NAMES, SummaryRow, named_counters};
 use crate::results::{Manifest, RawRow};
 use anyhow::Result;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// The false discovery rate of the timing verdicts of one experiment's table.
-pub const ALPHA: f64 = 0.05;
+/// The false discovery rate of the timing verdicts of one comparison (every test of it, ratio
+/// and time of every cell, adjusted together): 2 %. Simulated 25-cell tables of 5 rounds with the
+/// noise of an idle machine (0.7 % a round; `compare/tests.rs`, `rates`): A/A comparisons with
+/// any cell called slower or faster, 1 in 200 (5 %: 2 in 200, 1 %: 1 in 200); one cell made 5 %
+/// slower, caught 478 times in 500 (5 %: 490, 1 %: 464). At 2 % noise a round only 15 % are:
+/// then rounds, not the test's level, are what is missing, and the detectable effect says so.
+pub const ALPHA: f64 = super::cells::FDR;
+
+/// The default minimum effect: a change smaller than 3 % is not called slower or faster (at 2.5 %
+/// one simulated A/A comparison in a hundred called a 2.45 % drift of a run's level faster).
+pub const DEFAULT_MIN_EFFECT: f64 = 0.03;
+
+/// How a comparison judges times.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// The smallest relative change that counts (0.025: 2.5 %).
+    pub min_effect: f64,
+    /// Whether times are judged at all (`--no-timing`: counters and images only).
+    pub timing: bool,
+    /// The false discovery rate (default [`ALPHA`]).
+    pub fdr: f64,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options { min_effect: DEFAULT_MIN_EFFECT, timing: true, fdr: ALPHA }
+    }
+}
+
+/// One timing quantity of a cell, judged.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Timing {
+    /// The change, percent (new over baseline, minus 1).
+    pub change_pct: f64,
+    /// Its 95 % interval, percent.
+    pub low_pct: f64,
+    pub high_pct: f64,
+    pub p: f64,
+    pub p_adjusted: f64,
+    /// The smallest change this comparison detects at power 0.8, percent.
+    pub detectable_pct: f64,
+    pub verdict: Verdict,
+    /// Why the verdict is inconclusive whatever the numbers (a busy machine), or empty.
+    pub caveat: String,
+    pub rounds_baseline: usize,
+    pub rounds_new: usize,
+    pub busy_rounds_baseline: usize,
+    pub busy_rounds_new: usize,
+}
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CompareRow {
     pub experiment: String,
     pub mesh: String,
     pub mode: String,
+    /// `slower`, `faster`, `same`, `inconclusive`, or `not-judged`: the timing verdict.
     pub verdict: String,
+    /// What differs in the work (`counters changed`, `image changed`, `missing in new`, ...):
+    /// each is a difference (exit 1), whatever the time did.
+    pub differences: Vec<String>,
+    /// Why times were not judged (empty when they were).
+    pub not_judged: String,
+    /// `algorithmic` (counters changed), `constant-factor` (same counters, slower or faster),
+    /// `noise` (neither), or empty for unmatched cells.
+    pub class: String,
     pub counters_changed: String,
     pub image_pixels_differing: Option<u64>,
     pub ratio_baseline: Option<f64>,
     pub ratio_new: Option<f64>,
-    /// The change of the cell's ratio: of the geometric mean of its per-round ratios where both
-    /// runs have raw samples, else of the medians.
-    pub ratio_change_pct: Option<f64>,
-    /// `algorithmic`, `constant-factor` or `noise` (empty for unmatched cells).
-    pub class: String,
-    /// The Benjamini-Hochberg adjusted p-value of the time change (empty: not tested).
-    pub p_adjusted: Option<f64>,
-    /// Per-round samples of the cell in the baseline and the new run.
-    pub samples_baseline: usize,
-    pub samples_new: usize,
-}
-
-/// The timing evidence of one matched cell.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Timing {
-    /// Relative change of the geometric-mean ratio (0.5: 50 % slower relative to the reference).
-    pub effect: f64,
-    /// Adjusted p-value; `None` with too few samples.
-    pub p_adjusted: Option<f64>,
-    pub samples_baseline: usize,
-    pub samples_new: usize,
+    /// The ratio to the reference (`None` for a reference cell or when not judged).
+    pub ratio: Option<Timing>,
+    /// The time against the yardstick (`None` when a run has no yardstick or not judged).
+    pub time: Option<Timing>,
 }
 
 impl CompareRow {
-    fn new(r: &SummaryRow, verdict: String) -> CompareRow {
+    fn new(r: &SummaryRow) -> CompareRow {
         CompareRow {
             experiment: r.experiment.clone(),
             mesh: r.mesh.clone(),
             mode: r.mode.clone(),
-            verdict,
+            verdict: "not-judged".into(),
+            differences: Vec::new(),
+            not_judged: String::new(),
+            class: String::new(),
             counters_changed: String::new(),
             image_pixels_differing: None,
             ratio_baseline: None,
             ratio_new: None,
-            ratio_change_pct: None,
-            class: String::new(),
-            p_adjusted: None,
-            samples_baseline: 0,
-            samples_new: 0,
+            ratio: None,
+            time: None,
         }
     }
 
-    /// Whether this row is a difference (anything but "ok" and a cell new in the new run).
+    /// Whether this row fails the comparison: a difference in the work, or slower.
     pub fn is_difference(&self) -> bool {
-        !self.verdict.starts_with("ok") && !self.verdict.starts_with("new cell")
+        !self.differences.is_empty() || self.verdict == "slower"
+    }
+
+    /// Whether the cell's time was judged (slower, faster, same or inconclusive).
+    pub fn judged(&self) -> bool {
+        self.verdict != "not-judged"
+    }
+
+    /// The verdict as a table shows it: the differences, then the timing verdict with its
+    /// evidence or the reason it was not judged.
+    pub fn describe(&self) -> String {
+        let mut parts: Vec<String> = self.differences.iter().map(|d| d.to_uppercase()).collect();
+        let t = match (self.verdict.as_str(), &self.ratio, &self.time) {
+            ("not-judged", ..) => format!("not judged ({})", self.not_judged),
+            (v, r, t) => {
+                let caveat = [r, t].iter().flat_map(|x| x.iter()).map(|x| x.caveat.clone()).find(|c| !c.is_empty());
+                match (v, caveat) {
+                    ("inconclusive", Some(c)) => format!("inconclusive ({c})"),
+                    ("inconclusive", None) => {
+                        let d = [r, t].iter().flat_map(|x| x.iter()).map(|x| x.detectable_pct).fold(0.0, f64::max);
+                        format!("inconclusive (could detect {d:.1} %)")
+                    }
+                    (v, _) => v.to_string(),
+                }
+            }
+        };
+        parts.push(t);
+        parts.join(", ")
     }
 }
 
@@ -119,196 +196,293 @@ pub fn changed_counters(a: &SummaryRow, b: &SummaryRow) -> Vec<String> {
         .collect()
 }
 
-/// The verdict on one matched pair of cells; `img` is the number of pixels their images differ
-/// in (`None`: unreadable); `timing` the evidence from raw samples (`None`: times not judged, for
-/// `--no-timing` or runs of two machines; see `why_not`).
-pub fn judge(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, timing: Option<Timing>, tol: f64) -> CompareRow {
-    let mut row = CompareRow::new(ra, String::new());
-    row.ratio_baseline = Some(ra.ratio_vs_ref);
-    row.ratio_new = Some(rb.ratio_vs_ref);
-    if (ra.width, ra.height, ra.triangles) != (rb.width, rb.height, rb.triangles) {
-        row.verdict = format!(
-            "NOT COMPARABLE: {}x{}, {} triangles against {}x{}, {} triangles",
-            ra.width, ra.height, ra.triangles, rb.width, rb.height, rb.triangles
-        );
-        return row;
-    }
-    let changed = changed_counters(ra, rb);
-    let is_ref = ra.is_reference();
-    row.counters_changed = changed.join("; ");
-    row.image_pixels_differing = img;
-    let finite = ra.ratio_vs_ref.is_finite() && rb.ratio_vs_ref.is_finite();
-    if !is_ref && !finite {
-        row.verdict = "RATIO NOT A NUMBER".into();
-        return row;
-    }
-    // Renders too short for their times to mean anything (see MIN_RELIABLE_SAMPLE_S): shown, not judged.
-    let short = [ra.time_median_s, rb.time_median_s].iter().any(|&t| t < MIN_RELIABLE_SAMPLE_S);
-    let timing = if short { None } else { timing };
-    let median_change = rb.ratio_vs_ref / ra.ratio_vs_ref - 1.0;
-    row.ratio_change_pct = (!is_ref).then(|| 100.0 * timing.map_or(median_change, |t| t.effect));
-    if let Some(t) = timing {
-        (row.p_adjusted, row.samples_baseline, row.samples_new) = (t.p_adjusted, t.samples_baseline, t.samples_new);
-    }
-    let significant = |t: &Timing| t.p_adjusted.is_some_and(|p| p <= ALPHA);
-    let regressed = !is_ref && timing.is_some_and(|t| significant(&t) && t.effect > tol);
-    let improved = !is_ref && timing.is_some_and(|t| significant(&t) && t.effect < -tol);
-    row.class = if !changed.is_empty() {
-        "algorithmic"
-    } else if regressed || improved {
-        "constant-factor"
-    } else {
-        "noise"
-    }
-    .into();
-    let mut verdict = Vec::new();
-    if !changed.is_empty() {
-        verdict.push("COUNTERS CHANGED");
-    }
-    match img {
-        Some(0) => {}
-        Some(_) => verdict.push("IMAGE CHANGED"),
-        None => verdict.push("IMAGE UNREADABLE"),
-    }
-    if regressed {
-        verdict.push("RATIO REGRESSED");
-    }
-    if verdict.is_empty() {
-        let few = !is_ref && timing.is_some_and(|t| t.p_adjusted.is_none());
-        verdict.push(if improved {
-            "ok (faster)"
-        } else if short && !is_ref && tol.is_finite() {
-            "ok (timing not judged: renders under 10 ms)"
-        } else if few {
-            "ok (timing inconclusive: too few samples)"
-        } else {
-            "ok"
-        });
-    }
-    row.verdict = verdict.join(", ");
-    row
-}
-
-/// Per run folder, its raw samples by (mesh, mode): (round, seconds).
-type RawIndex = HashMap<PathBuf, HashMap<(String, String), Vec<(u32, f64)>>>;
+/// Each run folder's raw samples (what the timing verdicts are computed from).
+pub type RawIndex = HashMap<PathBuf, Vec<RawRow>>;
 
 fn index_raw(cells: &[Cell]) -> Result<RawIndex> {
-    let mut out: RawIndex = HashMap::new();
+    let mut out = RawIndex::new();
     for (_, dir) in cells {
-        if out.contains_key(dir) {
-            continue;
+        if !out.contains_key(dir) {
+            out.insert(dir.clone(), read_raw(dir)?);
         }
-        let mut m: HashMap<(String, String), Vec<(u32, f64)>> = HashMap::new();
-        for r in read_raw(dir)? {
-            let RawRow { mesh, mode, repetition, time_s, .. } = r;
-            m.entry((mesh, mode)).or_default().push((repetition, time_s));
-        }
-        out.insert(dir.clone(), m);
     }
     Ok(out)
 }
 
-/// The log-ratios of a cell's rounds from a raw index.
-fn cell_log_ratios(raw: &RawIndex, r: &SummaryRow, dir: &Path) -> Vec<f64> {
-    let Some(m) = raw.get(dir) else { return Vec::new() };
-    let get = |mode: &str| m.get(&(r.mesh.clone(), mode.to_string())).cloned().unwrap_or_default();
-    log_ratios(&get(&r.reference), &get(&r.mode))
+/// The kernel family a cell's between-run noise is pooled over (SIMD cells move between runs
+/// more than scalar ones, accelerators otherwise again).
+fn family(r: &SummaryRow) -> String {
+    if matches!(r.mode_kind.as_str(), "bvh" | "embree") { "accelerator".into() } else { r.kernel.clone() }
 }
 
-/// The timing evidence of every matched, non-reference pair (`pairs[i]` = (baseline cell, new
-/// cell)), adjusted per experiment.
-fn timings(pairs: &[(&Cell, &Cell)], raw_a: &RawIndex, raw_b: &RawIndex) -> Vec<Option<Timing>> {
-    let tests: Vec<Option<(f64, f64, usize, usize)>> = pairs
+/// The median log-time of the yardstick of `mesh` in a run's raw rows.
+fn yardstick_level(raw: &[RawRow], mesh: &str) -> Option<f64> {
+    let v: Vec<f64> = raw
         .iter()
-        .map(|((ra, da), (rb, db))| {
-            if ra.is_reference() {
-                return None;
-            }
-            let (a, b) = (cell_log_ratios(raw_a, ra, da), cell_log_ratios(raw_b, rb, db));
-            let w = welch(&a, &b);
-            // The change is the geometric means' whatever the test can say: with too few rounds
-            // for Welch's test it is still the change (it read +0.0 % while the ratio moved 4 %).
-            let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-            let effect = match (mean(&a), mean(&b)) {
-                (Some(x), Some(y)) => (y - x).exp() - 1.0,
-                _ => f64::NAN,
-            };
-            Some((w.map_or(f64::NAN, |w| w.p), effect, a.len(), b.len()))
+        .filter(|r| r.mesh == mesh && r.mode == crate::results::labels::YARDSTICK && r.time_s > 0.0)
+        .map(|r| r.time_s.ln())
+        .collect();
+    super::estimate::locate(&v).map(|l| l.estimate)
+}
+
+/// One test before the multiplicity correction.
+struct Test {
+    pair: usize,
+    time: bool,
+    a: Location,
+    b: Location,
+    family: String,
+    /// Extra variance (the yardstick's move, for times).
+    extra_var: f64,
+    busy: (usize, usize),
+}
+
+/// The paired cells' timing stats, when times are judged.
+struct Stats {
+    a: CellStats,
+    b: CellStats,
+    yard_shift: Option<f64>,
+}
+
+/// Why a pair's times cannot be judged, or its stats.
+fn pair_stats(ca: &Cell, cb: &Cell, raw: (&RawIndex, &RawIndex)) -> Result<Stats, String> {
+    let ((ra, da), (rb, db)) = (ca, cb);
+    let (xa, xb) = (raw.0.get(da).map_or(&[][..], Vec::as_slice), raw.1.get(db).map_or(&[][..], Vec::as_slice));
+    let a = cell_stats(xa, &ra.mesh, &ra.mode, &ra.reference).ok_or("no raw samples in the baseline")?;
+    let b = cell_stats(xb, &rb.mesh, &rb.mode, &rb.reference).ok_or("no raw samples in the new run")?;
+    if a.rounds < 2 || b.rounds < 2 {
+        return Err(format!("{} and {} rounds: a run needs 2 or more to show its spread", a.rounds, b.rounds));
+    }
+    let yard_shift = yardstick_level(xb, &rb.mesh).zip(yardstick_level(xa, &ra.mesh)).map(|(y, x)| y - x);
+    Ok(Stats { a, b, yard_shift })
+}
+
+/// The timing verdicts of every judged test: tau per (quantity, family), shifts, the
+/// multiplicity correction, the verdicts.
+fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
+    // Each side's median scale, a floor for any one cell's (a spuriously tight MAD of few rounds).
+    let floor_of = |time: bool, pick: fn(&Test) -> &Location| {
+        let mut v: Vec<f64> =
+            tests.iter().filter(|t| t.time == time).map(|t| pick(t).scale).filter(|s| s.is_finite()).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0) * 0.25
+    };
+    let floors = |time: bool| (floor_of(time, |t| &t.a), floor_of(time, |t| &t.b));
+    let (fr, ft) = (floors(false), floors(true));
+    let w = |t: &Test| {
+        let f = if t.time { ft } else { fr };
+        t.a.se(f.0).powi(2) + t.b.se(f.1).powi(2)
+    };
+    let mut taus: HashMap<(bool, String), f64> = HashMap::new();
+    for t in tests {
+        let key = (t.time, t.family.clone());
+        if taus.contains_key(&key) {
+            continue;
+        }
+        let of = |same_family: bool| -> Vec<(f64, f64)> {
+            tests
+                .iter()
+                .filter(|u| u.time == t.time && (!same_family || u.family == t.family))
+                .map(|u| (u.b.estimate - u.a.estimate, w(u)))
+                .collect()
+        };
+        let fam = of(true);
+        let cells = if fam.len() >= 4 { fam } else { of(false) };
+        let floor = if t.time { TAU_FLOOR_TIME } else { TAU_FLOOR };
+        taus.insert(key, between_run_tau(&cells).max(floor));
+    }
+    let shifts: Vec<Shift> = tests
+        .iter()
+        .map(|t| {
+            let tau = taus[&(t.time, t.family.clone())];
+            let tau = (tau * tau + t.extra_var / 2.0).sqrt();
+            let f = if t.time { ft } else { fr };
+            shift(&t.a, &t.b, tau, f.0.max(f.1))
         })
         .collect();
-    let mut adjusted: Vec<Option<f64>> = vec![None; pairs.len()];
-    let experiments: Vec<&str> = {
-        let mut e: Vec<&str> = pairs.iter().map(|p| p.0.0.experiment.as_str()).collect();
-        e.sort();
-        e.dedup();
-        e
-    };
-    for e in experiments {
-        let idx: Vec<usize> = (0..pairs.len())
-            .filter(|&i| pairs[i].0.0.experiment == e && tests[i].is_some_and(|t| t.0.is_finite()))
-            .collect();
-        let p: Vec<f64> = idx.iter().map(|&i| tests[i].map_or(1.0, |t| t.0)).collect();
-        for (k, q) in idx.iter().zip(benjamini_hochberg(&p)) {
-            adjusted[*k] = Some(q);
-        }
-    }
+    let adjusted = benjamini_hochberg(&shifts.iter().map(|s| s.p).collect::<Vec<_>>());
+    let min = opts.min_effect.ln_1p();
+    let alpha_one = opts.fdr / tests.len().max(1) as f64;
+    let pct = |x: f64| 100.0 * x.exp_m1();
     tests
         .iter()
-        .zip(adjusted)
-        .map(|(t, p)| {
-            t.filter(|t| t.1.is_finite()).map(|(_, effect, na, nb)| Timing {
-                effect,
-                p_adjusted: p.filter(|_| na >= MIN_SAMPLES && nb >= MIN_SAMPLES),
-                samples_baseline: na,
-                samples_new: nb,
-            })
+        .zip(shifts.iter().zip(adjusted))
+        .map(|(t, (s, q))| {
+            let caveat = if t.busy.0 + t.busy.1 > 0 {
+                format!(
+                    "machine busy: {} of {} and {} of {} rounds ran beside another process's load",
+                    t.busy.0, t.a.n, t.busy.1, t.b.n
+                )
+            } else {
+                String::new()
+            };
+            let verdict = if caveat.is_empty() { judge(s, q, opts.fdr, min) } else { Verdict::Inconclusive };
+            Timing {
+                change_pct: pct(s.d),
+                low_pct: pct(s.low),
+                high_pct: pct(s.high),
+                p: s.p,
+                p_adjusted: q,
+                detectable_pct: pct(detectable(s.sd, alpha_one)),
+                verdict,
+                caveat,
+                rounds_baseline: t.a.n,
+                rounds_new: t.b.n,
+                busy_rounds_baseline: t.busy.0,
+                busy_rounds_new: t.busy.1,
+            }
         })
         .collect()
 }
 
+/// The combined timing verdict of a cell's quantities: slower if any is, faster if any is and
+/// none slower, same if all are, else inconclusive.
+fn combine(ts: &[&Timing]) -> Verdict {
+    if ts.iter().any(|t| t.verdict == Verdict::Slower) {
+        Verdict::Slower
+    } else if ts.iter().any(|t| t.verdict == Verdict::Faster) {
+        Verdict::Faster
+    } else if !ts.is_empty() && ts.iter().all(|t| t.verdict == Verdict::Same) {
+        Verdict::Same
+    } else {
+        Verdict::Inconclusive
+    }
+}
+
+/// The work part of a pair's row: comparability, counters, image.
+fn work_row(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>) -> CompareRow {
+    let mut row = CompareRow::new(ra);
+    row.ratio_baseline = Some(ra.ratio_vs_ref);
+    row.ratio_new = Some(rb.ratio_vs_ref);
+    if (ra.width, ra.height, ra.triangles) != (rb.width, rb.height, rb.triangles) {
+        row.differences.push(format!(
+            "not comparable: {}x{}, {} triangles against {}x{}, {} triangles",
+            ra.width, ra.height, ra.triangles, rb.width, rb.height, rb.triangles
+        ));
+        row.not_judged = "the cells are not comparable".into();
+        return row;
+    }
+    let changed = changed_counters(ra, rb);
+    row.counters_changed = changed.join("; ");
+    if !changed.is_empty() {
+        row.differences.push("counters changed".into());
+    }
+    row.image_pixels_differing = img;
+    match img {
+        Some(0) => {}
+        Some(_) => row.differences.push("image changed".into()),
+        None => row.differences.push("image unreadable".into()),
+    }
+    if !(ra.is_reference() || ra.ratio_vs_ref.is_finite() && rb.ratio_vs_ref.is_finite()) {
+        row.differences.push("ratio not a number".into());
+    }
+    row.class = if changed.is_empty() { "noise" } else { "algorithmic" }.into();
+    row
+}
+
 /// Compares two lists of cells; `raw` holds both sides' raw samples when times are to be
-/// judged; `image_diff` counts the pixels two images (each a run folder and a path inside it)
-/// differ in. Returns the rows and whether
-/// anything is a difference.
+/// judged (`None`: `why_not` says why not); `image_diff` counts the pixels two images (each a
+/// run folder and a path inside it) differ in. Returns the rows in the baseline's order, then
+/// the new run's cells the baseline lacks.
 pub fn compare_cells(
     a: &[Cell],
     b: &[Cell],
-    tol: f64,
-    raw: Option<(&RawIndex, &RawIndex)>,
+    raw: Result<(&RawIndex, &RawIndex), String>,
+    opts: &Options,
     image_diff: impl Fn((&Path, &str), (&Path, &str)) -> Option<u64>,
-) -> (Vec<CompareRow>, bool) {
+) -> Vec<CompareRow> {
     let rows_of = |v: &[Cell]| v.iter().map(|(r, _)| r.clone()).collect::<Vec<_>>();
     let key = cell_key(&rows_of(a), &rows_of(b));
-    let pairs: Vec<(&Cell, &Cell)> =
-        a.iter().filter_map(|ca| b.iter().find(|cb| key(&cb.0) == key(&ca.0)).map(|cb| (ca, cb))).collect();
-    let times = match raw {
-        Some((ra, rb)) if tol.is_finite() => timings(&pairs, ra, rb),
-        _ => vec![None; pairs.len()],
-    };
     let mut rows = Vec::new();
+    let mut tests: Vec<Test> = Vec::new();
     for ca in a {
-        match pairs.iter().position(|p| std::ptr::eq(p.0, ca)) {
-            None => {
-                let mut r = CompareRow::new(&ca.0, "MISSING in new".into());
-                r.ratio_baseline = Some(ca.0.ratio_vs_ref);
-                rows.push(r);
+        let Some(cb) = b.iter().find(|cb| key(&cb.0) == key(&ca.0)) else {
+            let mut r = CompareRow::new(&ca.0);
+            r.ratio_baseline = Some(ca.0.ratio_vs_ref);
+            r.differences.push("missing in new".into());
+            r.not_judged = "the cell is missing from the new run".into();
+            rows.push(r);
+            continue;
+        };
+        let ((ra, da), (rb, db)) = (ca, cb);
+        let mut row = work_row(ra, rb, image_diff((da, &ra.image), (db, &rb.image)));
+        let stats = match (&raw, row.not_judged.is_empty()) {
+            (Err(why), _) => Err(why.clone()),
+            (Ok(_), false) => Err(row.not_judged.clone()),
+            (Ok(r), true) => pair_stats(ca, cb, *r),
+        };
+        match stats {
+            Err(why) => row.not_judged = why,
+            Ok(s) => {
+                // Busy rounds left out of an estimate are no caveat; busy rounds that could not be
+                // (too many) make the cell's timing inconclusive.
+                let unexcluded = |c: &CellStats| if c.busy_left_out { 0 } else { c.busy_rounds };
+                let busy = (unexcluded(&s.a), unexcluded(&s.b));
+                if let (Some(x), Some(y)) = (s.a.ratio, s.b.ratio) {
+                    tests.push(Test {
+                        pair: rows.len(),
+                        time: false,
+                        a: x,
+                        b: y,
+                        family: family(ra),
+                        extra_var: 0.0,
+                        busy,
+                    });
+                }
+                match (s.a.vs_yardstick, s.b.vs_yardstick) {
+                    (Some(x), Some(y)) => {
+                        let extra_var = s.yard_shift.map_or(0.0, |d| (d / 2.0).powi(2));
+                        tests.push(Test {
+                            pair: rows.len(),
+                            time: true,
+                            a: x,
+                            b: y,
+                            family: family(ra),
+                            extra_var,
+                            busy,
+                        });
+                    }
+                    _ if ra.is_reference() => {
+                        row.not_judged = "a reference cell's time needs a yardstick in both runs (runs made before it \
+                                          have none)"
+                            .into();
+                    }
+                    _ => {}
+                }
             }
-            Some(i) => {
-                let ((ra, da), (rb, db)) = pairs[i];
-                let img = image_diff((da, &ra.image), (db, &rb.image));
-                rows.push(judge(ra, rb, img, times[i], tol));
+        }
+        rows.push(row);
+    }
+    if opts.timing {
+        for (t, timing) in tests.iter().zip(judge_tests(&tests, opts)) {
+            let row = &mut rows[t.pair];
+            if t.time { row.time = Some(timing) } else { row.ratio = Some(timing) }
+        }
+    }
+    for row in &mut rows {
+        let ts: Vec<&Timing> = row.ratio.iter().chain(row.time.iter()).collect();
+        if ts.is_empty() {
+            if row.not_judged.is_empty() {
+                row.not_judged = if opts.timing { "no timing quantity both runs have" } else { "--no-timing" }.into();
             }
+            continue;
+        }
+        row.not_judged.clear();
+        let v = combine(&ts);
+        row.verdict = v.word().into();
+        if row.class == "noise" && matches!(v, Verdict::Slower | Verdict::Faster) {
+            row.class = "constant-factor".into();
         }
     }
     for (rb, _) in b {
         if !a.iter().any(|(ra, _)| key(ra) == key(rb)) {
-            let mut r = CompareRow::new(rb, "new cell (not in baseline)".into());
+            let mut r = CompareRow::new(rb);
             r.ratio_new = Some(rb.ratio_vs_ref);
+            r.not_judged = "new cell, not in the baseline".into();
             rows.push(r);
         }
     }
-    let bad = rows.iter().any(CompareRow::is_difference);
-    (rows, bad)
+    rows
 }
 
 /// Pixels that differ between two PNGs, each a run folder and a path inside it, read without
@@ -324,17 +498,33 @@ pub struct CompareReport {
     pub rows: Vec<CompareRow>,
     /// Any difference (exit 1).
     pub bad: bool,
-    /// Why times were not judged (`None`: they were).
+    /// Why times were not judged at all (`None`: they were, cell by cell).
     pub timing_not_judged: Option<String>,
-    /// The smallest change that counts: the time tolerance or the wider noise floor.
-    pub min_effect: f64,
-    /// Each side's noise floor (the A/A control), where it has one.
-    pub noise_floors: (Option<NoiseFloor>, Option<NoiseFloor>),
+    pub options: Options,
     /// Each side's machine fingerprint id.
     pub fingerprints: (String, String),
     /// What a reader must know before reading the rows: runs of different experiment files
     /// paired by cell name, cells only one side has.
     pub notes: Vec<String>,
+}
+
+impl CompareReport {
+    /// `judged N of M cells: ...`, the last line of every output.
+    pub fn tally(&self) -> String {
+        let n = |v: &str| self.rows.iter().filter(|r| r.verdict == v).count();
+        let judged = self.rows.iter().filter(|r| r.judged()).count();
+        format!(
+            "judged {judged} of {} cells: {} slower, {} faster, {} same, {} inconclusive, {} not judged; {} with a \
+             difference in the work",
+            self.rows.len(),
+            n("slower"),
+            n("faster"),
+            n("same"),
+            n("inconclusive"),
+            self.rows.len() - judged,
+            self.rows.iter().filter(|r| !r.differences.is_empty()).count()
+        )
+    }
 }
 
 /// The experiments of a folder's runs: (name, sha256 of the file), sorted.
@@ -365,35 +555,29 @@ fn notes(base: &Path, new: &Path, rows: &[CompareRow]) -> Result<Vec<String>> {
             names(&ea)
         ));
     }
-    let only_new = rows.iter().filter(|r| r.verdict.starts_with("new cell")).count();
+    let only_new = rows.iter().filter(|r| r.not_judged.starts_with("new cell")).count();
     if only_new > 0 {
         out.push(format!("{only_new} cells of the new run are not in the baseline: they are listed, not judged"));
     }
-    let missing = rows.iter().filter(|r| r.verdict.starts_with("MISSING")).count();
+    let missing = rows.iter().filter(|r| r.differences.iter().any(|d| d == "missing in new")).count();
     if missing > 0 {
         out.push(format!("{missing} cells of the baseline are missing from the new run (a difference)"));
     }
     Ok(out)
 }
 
-/// The fingerprint of a folder's runs, if they all share one, and its noise floor (the widest).
-fn folder_facts(dir: &Path) -> Result<(Option<Fingerprint>, Option<NoiseFloor>)> {
+/// The fingerprint of a folder's runs, if they all share one.
+fn folder_fingerprint(dir: &Path) -> Result<Option<Fingerprint>> {
     let manifests: Vec<Manifest> = run_folders(dir)?.iter().map(|d| Manifest::read(d)).collect::<Result<_>>()?;
-    let fp = manifests.first().map(|m| m.fingerprint.clone()).filter(|f| manifests.iter().all(|m| m.fingerprint == *f));
-    let floor = manifests.iter().filter_map(|m| m.noise_floor).reduce(|a, b| NoiseFloor {
-        low: a.low.min(b.low),
-        high: a.high.max(b.high),
-        stable: a.stable && b.stable,
-    });
-    Ok((fp, floor))
+    Ok(manifests.first().map(|m| m.fingerprint.clone()).filter(|f| manifests.iter().all(|m| m.fingerprint == *f)))
 }
 
 /// Compares two run (or reproduce) folders.
-pub fn compare_dirs_report(base: &Path, new: &Path, tol: f64) -> Result<CompareReport> {
+pub fn compare_dirs_report(base: &Path, new: &Path, opts: &Options) -> Result<CompareReport> {
     let (a, b) = (load_cells(base)?, load_cells(new)?);
-    let ((fa, na), (fb, nb)) = (folder_facts(base)?, folder_facts(new)?);
+    let (fa, fb) = (folder_fingerprint(base)?, folder_fingerprint(new)?);
     let id = |f: &Option<Fingerprint>| f.as_ref().map(Fingerprint::id).unwrap_or_default();
-    let timing_not_judged = if !tol.is_finite() {
+    let timing_not_judged = if !opts.timing {
         Some("--no-timing".to_string())
     } else if id(&fa).is_empty() || id(&fb).is_empty() {
         Some("a run has no machine fingerprint (made before fingerprints existed)".to_string())
@@ -402,123 +586,27 @@ pub fn compare_dirs_report(base: &Path, new: &Path, tol: f64) -> Result<CompareR
     } else {
         None
     };
-    // A run marked unstable (its A/A control's interval excludes 1) is still judged, but only
-    // through its wider noise floor: withholding every verdict made 5-round runs on a busy
-    // machine useless (3 of 8 were marked), and the floor already carries the instability.
-    // A change smaller than either run's noise floor (the A/A control's spread) cannot be told
-    // from the machine's noise: the minimum effect is the tolerance or the wider noise floor.
-    let floor = [na, nb].iter().flatten().map(|n| n.half_width_pct() / 100.0).fold(0.0, f64::max);
-    let min_effect = tol.max(floor);
     let (raw_a, raw_b) = (index_raw(&a)?, index_raw(&b)?);
-    let raw = timing_not_judged.is_none().then_some((&raw_a, &raw_b));
-    let (rows, bad) = compare_cells(&a, &b, min_effect, raw, png_pixels_differing);
+    let raw = match &timing_not_judged {
+        None => Ok((&raw_a, &raw_b)),
+        Some(why) => Err(why.clone()),
+    };
+    let rows = compare_cells(&a, &b, raw, opts, png_pixels_differing);
     Ok(CompareReport {
         notes: notes(base, new, &rows)?,
+        bad: rows.iter().any(CompareRow::is_difference),
         rows,
-        bad,
         timing_not_judged,
-        min_effect,
-        noise_floors: (na, nb),
+        options: *opts,
         fingerprints: (id(&fa), id(&fb)),
     })
 }
 
 /// [`compare_dirs_report`]'s rows and verdict.
-pub fn compare_dirs(base: &Path, new: &Path, tol: f64) -> Result<(Vec<CompareRow>, bool)> {
-    let r = compare_dirs_report(base, new, tol)?;
+pub fn compare_dirs(base: &Path, new: &Path, opts: &Options) -> Result<(Vec<CompareRow>, bool)> {
+    let r = compare_dirs_report(base, new, opts)?;
     Ok((r.rows, r.bad))
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn row(exp: &str, mesh: &str, mode: &str, ratio: f64, ci: (f64, f64)) -> SummaryRow {
-        SummaryRow {
-            experiment: exp.into(),
-            mesh: mesh.into(),
-            mode: mode.into(),
-            reference: "none".into(),
-            width: 8,
-            height: 8,
-            triangles: 10,
-            time_median_s: 1.0,
-            ratio_vs_ref: ratio,
-            ratio_ci_low: ci.0,
-            ratio_ci_high: ci.1,
-            image: format!("{mesh}__{mode}.png"),
-            ..SummaryRow::default()
-        }
-    }
-
-    fn cells(rows: &[SummaryRow]) -> Vec<Cell> {
-        rows.iter().map(|r| (r.clone(), PathBuf::from("x"))).collect()
-    }
-
-    #[test]
-    fn cells_match_by_mesh_and_mode_when_single_experiments_differ_in_name() {
-        let a = [row("x", "m", "none", 1.0, (1.0, 1.0)), row("x", "m", "distance", 0.5, (0.45, 0.55))];
-        let b = [row("x-variant", "m", "none", 1.0, (1.0, 1.0)), row("x-variant", "m", "distance", 0.5, (0.4, 0.6))];
-        let (rows, bad) = compare_cells(&cells(&a), &cells(&b), 0.1, None, |_, _| Some(0));
-        assert!(!bad, "{rows:?}");
-        assert!(rows.iter().all(|r| r.verdict == "ok"));
-        // Two experiments on one side: names must match, so nothing does.
-        let b2 = [b[0].clone(), row("y", "m", "distance", 0.5, (0.4, 0.6))];
-        let (rows, bad) = compare_cells(&cells(&a), &cells(&b2), 0.1, None, |_, _| Some(0));
-        assert!(bad);
-        assert_eq!(rows.iter().filter(|r| r.verdict == "MISSING in new").count(), 2);
-        assert_eq!(rows.iter().filter(|r| r.verdict.starts_with("new cell")).count(), 2);
-    }
-
-    fn timing(effect: f64, p: Option<f64>) -> Option<Timing> {
-        Some(Timing { effect, p_adjusted: p, samples_baseline: 5, samples_new: 5 })
-    }
-
-    #[test]
-    fn a_ratio_regresses_only_when_significant_and_beyond_tolerance() {
-        let base = row("x", "m", "distance", 0.5, (0.48, 0.52));
-        let slow = row("x", "m", "distance", 0.75, (0.7, 0.8));
-        let j = judge(&base, &slow, Some(0), timing(0.5, Some(0.001)), 0.1);
-        assert_eq!((j.verdict.as_str(), j.class.as_str()), ("RATIO REGRESSED", "constant-factor"));
-        // 50 % slower but not significant: noise.
-        let j = judge(&base, &slow, Some(0), timing(0.5, Some(0.2)), 0.1);
-        assert_eq!((j.verdict.as_str(), j.class.as_str()), ("ok", "noise"));
-        // Significant but under the tolerance: noise.
-        assert_eq!(judge(&base, &slow, Some(0), timing(0.05, Some(0.001)), 0.1).class, "noise");
-        // Too few samples: says so, not a failure.
-        assert!(judge(&base, &slow, Some(0), timing(0.5, None), 0.1).verdict.contains("too few samples"));
-        // Times not judged (--no-timing, another machine).
-        assert_eq!(judge(&base, &slow, Some(0), None, 0.1).verdict, "ok");
-        // Faster beyond noise.
-        let j = judge(&base, &slow, Some(0), timing(-0.3, Some(0.001)), 0.1);
-        assert_eq!((j.verdict.as_str(), j.class.as_str()), ("ok (faster)", "constant-factor"));
-        // A NaN ratio is a difference, never "ok".
-        let nan = row("x", "m", "distance", f64::NAN, (f64::NAN, f64::NAN));
-        assert_eq!(judge(&base, &nan, Some(0), None, 0.1).verdict, "RATIO NOT A NUMBER");
-        assert!(judge(&base, &nan, Some(0), None, 0.1).is_difference());
-    }
-
-    #[test]
-    fn an_image_change_fails_even_when_faster_and_changed_counters_are_algorithmic() {
-        let base = row("x", "m", "distance", 0.5, (0.48, 0.52));
-        let mut fast = row("x", "m", "distance", 0.3, (0.28, 0.32));
-        let j = judge(&base, &fast, Some(7), timing(-0.4, Some(0.001)), 0.1);
-        assert!(j.is_difference() && j.verdict.contains("IMAGE CHANGED"), "{j:?}");
-        fast.cull_tests = 99;
-        assert_eq!(judge(&base, &fast, Some(0), timing(-0.4, Some(0.001)), 0.1).class, "algorithmic");
-    }
-
-    #[test]
-    fn counters_and_images_are_exact() {
-        let base = row("x", "m", "distance", 0.5, (0.48, 0.52));
-        let mut other = base.clone();
-        other.triangle_tests = 7;
-        let j = judge(&base, &other, Some(3), None, f64::INFINITY);
-        assert_eq!(j.verdict, "COUNTERS CHANGED, IMAGE CHANGED");
-        assert_eq!(j.counters_changed, "triangle_tests 0 -> 7");
-        assert_eq!(judge(&base, &base, None, None, 0.1).verdict, "IMAGE UNREADABLE");
-        let mut bigger = base.clone();
-        bigger.width = 16;
-        assert!(judge(&base, &bigger, Some(0), None, 0.1).verdict.starts_with("NOT COMPARABLE"));
-    }
-}
+mod tests;

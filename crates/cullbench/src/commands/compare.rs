@@ -1,20 +1,27 @@
 //! `cullbench compare BASELINE NEW`: two run folders cell by cell (see `analysis::compare`).
 //!
-//! Exit code: 0 nothing regressed; 1 a counter or an image changed, a ratio regressed, or a
-//! baseline cell is missing from the new run; 2 error.
+//! Exit code: 0 nothing changed in the work and nothing is slower; 1 a counter or an image
+//! changed, a cell is slower beyond the minimum effect, a baseline cell is missing from the new
+//! run, or (with `--require-judged`) a cell's time was not judged; 2 error.
 
-use crate::analysis::compare::compare_dirs_report;
-use crate::report::compare::{json, markdown};
+use crate::analysis::compare::{Options, compare_dirs_report};
+use crate::report::compare::{csv, json, markdown};
 use anyhow::{Result, bail};
 use std::path::Path;
 use std::process::ExitCode;
 
-/// `tol = f64::INFINITY` judges counters and images only (`--no-timing`). With `--format json`
-/// an error is JSON too (`{"error": ...}` on stdout, beside the message on stderr), so a
-/// script reading stdout never gets nothing.
-pub fn run(base: &Path, new: &Path, tol: f64, format: &str) -> Result<ExitCode> {
-    let r = compare(base, new, tol, format);
-    if format == "json"
+/// What `compare` is asked.
+pub struct Ask<'a> {
+    pub options: Options,
+    pub format: &'a str,
+    pub require_judged: bool,
+}
+
+/// With `--format json` an error is JSON too (`{"error": ...}` on stdout, beside the message on
+/// stderr), so a script reading stdout never gets nothing.
+pub fn run(base: &Path, new: &Path, ask: &Ask) -> Result<ExitCode> {
+    let r = compare(base, new, ask);
+    if ask.format == "json"
         && let Err(e) = &r
     {
         let msg = crate::results::escape::message(&format!("{e:#}"));
@@ -23,12 +30,13 @@ pub fn run(base: &Path, new: &Path, tol: f64, format: &str) -> Result<ExitCode> 
     r
 }
 
-fn compare(base: &Path, new: &Path, tol: f64, format: &str) -> Result<ExitCode> {
-    if !(tol >= 0.0) {
-        bail!("--time-tolerance {tol}: must be 0 or more");
+fn compare(base: &Path, new: &Path, ask: &Ask) -> Result<ExitCode> {
+    let m = ask.options.min_effect;
+    if !(0.0..10.0).contains(&m) {
+        bail!("--min-effect {m}: must be in [0, 10) (0.025: 2.5 %)");
     }
-    if !["md", "csv", "json"].contains(&format) {
-        bail!("--format {format}: md, csv or json");
+    if !["md", "csv", "json"].contains(&ask.format) {
+        bail!("--format {:?}: md, csv or json", crate::results::escape::excerpt(ask.format, 20));
     }
     // Both sides are read under shared locks: a folder that a run is writing is refused.
     let mut _readers = Vec::new();
@@ -37,22 +45,20 @@ fn compare(base: &Path, new: &Path, tol: f64, format: &str) -> Result<ExitCode> 
             _readers.push(crate::results::lock::lock_shared(&f)?);
         }
     }
-    let r = compare_dirs_report(base, new, tol)?;
-    match format {
-        "md" => print!("{}", markdown(&r, base, new, tol)),
-        "json" => println!("{}", crate::results::escape::json(&json(&r, base, new, tol))),
+    let r = compare_dirs_report(base, new, &ask.options)?;
+    match ask.format {
+        "md" => print!("{}", markdown(&r, base, new)),
+        "json" => println!("{}", crate::results::escape::json(&json(&r, base, new))),
         _ => {
-            let mut w = csv::Writer::from_writer(Vec::new());
-            for row in &r.rows {
-                w.serialize(row)?;
-            }
-            let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
             // To stdout, a terminal as much as a file: formulas quoted and control characters
             // shown (`\u{1b}`), as every other output does.
-            let csv = crate::results::folders::escape_csv(&bytes)?;
+            let bytes = crate::results::folders::escape_csv(&csv(&r)?)?;
             use std::io::Write as _;
-            std::io::stdout().write_all(crate::results::escape::terminal(&String::from_utf8_lossy(&csv)).as_bytes())?;
+            std::io::stdout()
+                .write_all(crate::results::escape::terminal(&String::from_utf8_lossy(&bytes)).as_bytes())?;
         }
     }
-    Ok(if r.bad { ExitCode::from(1) } else { ExitCode::SUCCESS })
+    eprintln!("cullbench: {}", r.tally());
+    let unjudged = ask.require_judged && r.rows.iter().any(|c| !c.judged());
+    Ok(if r.bad || unjudged { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }

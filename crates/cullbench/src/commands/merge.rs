@@ -97,7 +97,8 @@ fn merge_into(dirs: &[PathBuf], tmp: &Path) -> Result<(usize, bool)> {
         .collect::<Vec<_>>()
         .join(", ");
     m.finished = manifests.iter().map(|m| m.finished.clone()).max().unwrap_or_default();
-    m.noise_floor = crate::analysis::timing::noise_floor(&raw);
+    m.noise_floor = None;
+    m.aa_control = crate::analysis::cells::aa_control(&raw, crate::analysis::cells::alpha_one(rows.len()));
     m.write(tmp)?;
     let name = m.experiment.clone();
     let g = Group { name: &name, description: "", rows: &rows, prefix: String::new() };

@@ -27,9 +27,9 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
             run::run_sharded(&a.file, a.out, a.quick, n, engine)
         }
         Command::Run(a) => {
-            let tol = if a.no_timing { f64::INFINITY } else { 0.10 };
+            let options = crate::analysis::compare::Options { timing: !a.no_timing, ..Default::default() };
             let folder = run::Folder { out: a.out, resume: a.resume, overwrite: a.overwrite };
-            run::run(&a.file, folder, a.quick, a.shard.as_deref(), a.baseline.as_deref().map(|b| (b, tol)))
+            run::run(&a.file, folder, a.quick, a.shard.as_deref(), a.baseline.as_deref().map(|b| (b, options)))
         }
         Command::Reproduce(a) => {
             run::reproduce(run::Folder { out: a.out, resume: a.resume, overwrite: a.overwrite }, a.quick)
@@ -37,8 +37,13 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Merge(a) => merge::run(&a.dirs, &a.out),
         Command::Report(a) => report::run(&a.dir),
         Command::Compare(a) => {
-            let tol = if a.no_timing { f64::INFINITY } else { a.time_tolerance };
-            compare::run(&a.baseline, &a.new, tol, &a.format)
+            let options = crate::analysis::compare::Options {
+                min_effect: a.min_effect,
+                timing: !a.no_timing,
+                ..Default::default()
+            };
+            let ask = compare::Ask { options, format: &a.format, require_judged: a.require_judged };
+            compare::run(&a.baseline, &a.new, &ask)
         }
         Command::Version(a) => version::run(a.json),
         Command::History(h) => history::run(h),

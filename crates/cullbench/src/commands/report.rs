@@ -4,18 +4,30 @@
 use super::run::REPRODUCE_TITLE;
 use crate::config::experiment::Experiment;
 use crate::report::{self, Group};
-use crate::results::folders::{read_finished, run_folders};
-use crate::results::lock::{lock_exclusive, lock_shared};
+use crate::results::folders::{read_finished, read_raw, run_folders};
+use crate::results::lock::lock_exclusive;
 use crate::results::{Manifest, SummaryRow};
 use anyhow::{Result, bail};
 use std::path::Path;
 use std::process::ExitCode;
 
 /// A finished run folder's manifest, rows and experiment description (empty if the file
-/// moved); an unfinished run is refused, as `compare` refuses it ([`read_finished`]).
+/// moved); an unfinished run is refused, as `compare` refuses it ([`read_finished`]). Every
+/// timing estimate of the rows, and the manifest's A/A control, is computed again from raw.csv
+/// (`analysis::cells`) and written back: a folder made before the paired estimates gets them,
+/// its counters, images and raw samples untouched.
 fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
-    let m = Manifest::read(s)?;
-    let rows = read_finished(s)?;
+    let mut m = Manifest::read(s)?;
+    let mut rows = read_finished(s)?;
+    let raw = read_raw(s)?;
+    if !raw.is_empty() {
+        crate::analysis::cells::refresh(&mut rows, &raw);
+        crate::results::write_csv(&s.join("summary.csv"), &rows)?;
+        if let Some(c) = crate::analysis::cells::aa_control(&raw, crate::analysis::cells::alpha_one(rows.len())) {
+            m.aa_control = Some(c);
+            m.write(s)?;
+        }
+    }
     // The manifest names the file; its description is used only when the file is still the one
     // that ran (same sha256), so a manifest cannot make report read some other file.
     let description = Experiment::load(Path::new(&m.experiment_file), m.quick)
@@ -26,8 +38,8 @@ fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
     Ok((m, rows, description))
 }
 
-/// Rewrites the report of `dir`, holding its lock (and a shared lock on each run folder of a
-/// reproduce folder).
+/// Rewrites the report of `dir`, holding its lock (and each run folder's of a reproduce folder:
+/// their summaries are rewritten too).
 pub fn run(dir: &Path) -> Result<ExitCode> {
     if !dir.is_dir() {
         bail!("{}: not a folder", dir.display());
@@ -48,7 +60,7 @@ pub fn run(dir: &Path) -> Result<ExitCode> {
     let _lock = lock_exclusive(dir)?;
     let mut _readers = Vec::new();
     for s in subs {
-        _readers.push(lock_shared(&s)?);
+        _readers.push(lock_exclusive(&s)?);
         let (m, rows, description) = load(&s)?;
         let prefix = format!("{}/", s.file_name().and_then(|x| x.to_str()).unwrap_or(""));
         data.push((m, rows, description, prefix));

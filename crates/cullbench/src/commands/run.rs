@@ -58,7 +58,7 @@ pub fn run(
     folder: Folder,
     quick: bool,
     shard: Option<&str>,
-    baseline: Option<(&Path, f64)>,
+    baseline: Option<(&Path, crate::analysis::compare::Options)>,
 ) -> Result<ExitCode> {
     let exp = Experiment::load(file, quick)?;
     let shard = shard.map(parse_shard).transpose()?;
@@ -71,8 +71,9 @@ pub fn run(
     let code = report_outcome(&exp.name, &out, &o);
     match baseline {
         None => Ok(code),
-        Some((base, tol)) => {
-            let cmp = super::compare::run(base, &out, tol, "md")?;
+        Some((base, options)) => {
+            let ask = super::compare::Ask { options, format: "md", require_judged: false };
+            let cmp = super::compare::run(base, &out, &ask)?;
             Ok(if code != ExitCode::SUCCESS { code } else { cmp })
         }
     }

@@ -72,6 +72,9 @@ pub struct ExperimentFile {
     /// Worker threads, 0 = every core.
     #[serde(default)]
     pub threads: usize,
+    /// Each timed sample repeats its render until it lasts at least this long, seconds (default
+    /// 0.05; 0: one render per sample): raw.csv records the iterations, `time_s` is per render.
+    pub min_sample_s: Option<f64>,
     /// CSV of the paper's figures (relative to this file's folder) to show beside ours.
     pub paper: Option<String>,
     /// Brute-force kernels to run every mode with: `scalar` (the paper's algorithm) and/or `simd`.
@@ -190,6 +193,8 @@ pub struct Experiment {
     /// `precision`, `max_repetitions` and `time_budget_s` (None: a fixed count, `repetitions`).
     pub precision: Option<Precision>,
     pub threads: usize,
+    /// The shortest timed sample, seconds (`min_sample_s`).
+    pub min_sample_s: f64,
     pub paper: Option<PathBuf>,
     /// At least one (see [`Condition`]).
     pub conditions: Vec<Condition>,
@@ -262,6 +267,10 @@ impl Experiment {
             bail!("{p}: key `threads`: {} is over the limit of {MAX_THREADS} (0 = every core)", f.threads);
         }
         check_sweep(path, &modes, &kernels, meshes.len(), conditions.len(), (width, height))?;
+        let min_sample_s = f.min_sample_s.unwrap_or(DEFAULT_MIN_SAMPLE_S);
+        if !(0.0..=MAX_MIN_SAMPLE_S).contains(&min_sample_s) {
+            bail!("{p}: key `min_sample_s`: {min_sample_s} must be in [0, {MAX_MIN_SAMPLE_S}] seconds");
+        }
         Ok(Experiment {
             name,
             description: f.description,
@@ -280,11 +289,19 @@ impl Experiment {
             warmup: warmup as u32,
             precision,
             threads: f.threads,
+            min_sample_s,
             paper,
             conditions,
         })
     }
 }
+
+/// The default shortest timed sample: 50 ms, far above the timer's resolution and the
+/// scheduler's quantum, so that no cell is too short to judge (the 10 ms rule this replaced left
+/// every BVH cell of the reproduction unjudged).
+pub const DEFAULT_MIN_SAMPLE_S: f64 = 0.05;
+/// The longest `min_sample_s` accepted.
+pub const MAX_MIN_SAMPLE_S: f64 = 10.0;
 
 /// The sweep's size against the limits (`results::limits`): cells per mesh (modes x kernels),
 /// groups (meshes x conditions), and the images one group keeps in memory, with the estimate in

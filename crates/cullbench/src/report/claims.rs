@@ -39,7 +39,7 @@ pub enum Verdict {
     Holds,
     HoldsInPart,
     DoesNotHold,
-    /// The intervals do not decide it (or too few samples, or an unstable machine).
+    /// The intervals do not decide it (or too few samples).
     Inconclusive,
     NotEvaluated,
 }
@@ -75,11 +75,11 @@ fn below(lo: f64, hi: f64, limit: f64) -> Tri {
 pub struct Conditions {
     /// A `--quick` run: verdicts say they are unsure.
     pub quick: bool,
-    /// The A/A control's interval excludes 1: timing verdicts say so (their intervals, and claim
-    /// 6's noise floor, already carry the instability).
-    pub unstable: bool,
-    /// The noise floor's half-width as a fraction (0.05: the A/A control's interval is +-5 %);
-    /// claim 6, which has no interval of its own, is judged on deviations widened by it.
+    /// Some rounds ran beside another process's load: timing verdicts say so (their intervals
+    /// leave those rounds out where enough remain, and widen where they cannot).
+    pub busy: bool,
+    /// The A/A control's interval half-width as a fraction (0.05: +-5 %); claim 6, which has no
+    /// interval of its own, is judged on deviations widened by it.
     pub noise: Option<f64>,
 }
 
@@ -127,7 +127,7 @@ pub struct ClaimDef {
     pub statement: &'static str,
     pub missing: &'static str,
     pub judge: fn(&[SummaryRow], &Conditions) -> Option<Judged>,
-    /// Whether the verdict rests on timings (an unstable machine or too few samples make it
+    /// Whether the verdict rests on timings (a busy machine or too few samples make it
     /// inconclusive); claim 5 rests on images only.
     pub timed: bool,
 }
@@ -191,8 +191,8 @@ pub fn claims(rows: &[SummaryRow], c: &Conditions) -> Vec<Claim> {
             if d.timed && j.verdict != Verdict::NotEvaluated {
                 let reason = ((fewest as usize) < MIN_SAMPLES)
                     .then(|| format!("too few samples ({fewest} repetitions; {MIN_SAMPLES} at least) to decide"));
-                if c.unstable {
-                    j.evidence += " (machine unstable: the A/A control's interval excludes 1)";
+                if c.busy {
+                    j.evidence += " (the machine was busy in some rounds: see the A/A control in REPORT.md)";
                 }
                 if let Some(reason) = reason {
                     j.verdict = Verdict::Inconclusive;
@@ -493,7 +493,7 @@ fn linear(rows: &[SummaryRow], c: &Conditions) -> Option<Judged> {
         return None;
     }
     let (on_medians, on_minima) = (linear_class(worst), linear_class(worst_min));
-    // Widened by the run's noise floor: a class that a deviation +- the noise could leave is
+    // Widened by the A/A control's interval half-width: a class that a deviation +- that could leave is
     // not decided.
     let nf = c.noise.unwrap_or(0.0);
     let noisy = linear_class((worst - nf).max(0.0)) != linear_class(worst + nf);
@@ -506,7 +506,7 @@ fn linear(rows: &[SummaryRow], c: &Conditions) -> Option<Judged> {
              image the mesh covers, which changes the secondary and shadow rays",
             100.0 * LINEAR_HOLDS,
             if noisy {
-                "inconclusive: the run's noise floor could move the deviation across a threshold"
+                "inconclusive: the A/A control's interval could move the deviation across a threshold"
             } else if on_medians == on_minima {
                 "they agree"
             } else {
@@ -579,12 +579,12 @@ mod tests {
     }
 
     #[test]
-    fn too_few_samples_make_timing_claims_inconclusive_and_an_unstable_machine_is_named() {
+    fn too_few_samples_make_timing_claims_inconclusive_and_a_busy_machine_is_named() {
         let mut fast = cell("a", "angle", Some(30.0), 0.7, (0.65, 0.75), 12);
         let lossy = cell("a", "distance", None, 0.43, (0.42, 0.44), 3);
-        let unstable = Conditions { unstable: true, ..Conditions::default() };
+        let unstable = Conditions { busy: true, ..Conditions::default() };
         let c = &claims(std::slice::from_ref(&fast), &unstable)[0];
-        assert!(c.evidence.contains("machine unstable"), "{}", c.evidence);
+        assert!(c.evidence.contains("machine was busy"), "{}", c.evidence);
         // The image claim does not rest on timings.
         assert_eq!(verdict_in(std::slice::from_ref(&lossy), 5, &unstable), Verdict::DoesNotHold);
         fast.repetitions = 2;
@@ -621,13 +621,13 @@ mod tests {
         b.time_median_s = 4.0;
         b.time_min_s = 4.0;
         assert_eq!(verdict(&[a.clone(), b.clone()], 6), Verdict::DoesNotHold);
-        // The deviation is 44 %; a noise floor of +-5 % cannot move it under 35 %: still decided.
+        // The deviation is 44 %; an A/A half-width of 5 % cannot move it under 35 %: still decided.
         let noisy = Conditions { noise: Some(0.05), ..Conditions::default() };
         assert_eq!(verdict_in(&[a.clone(), b.clone()], 6, &noisy), Verdict::DoesNotHold);
         // A busy machine slowed the medians, the fastest samples are linear: inconclusive.
         b.time_min_s = 2.0;
         assert_eq!(verdict(&[a.clone(), b], 6), Verdict::Inconclusive);
-        // A 10 % deviation (holds) with a +-10 % noise floor could be 20 % (holds in part).
+        // A 10 % deviation (holds) with an A/A half-width of 10 % could be 20 % (holds in part).
         let mut c = a.clone();
         (c.mesh, c.triangles, c.time_median_s, c.time_min_s) = ("c".into(), 2000, 2.2, 2.2);
         assert_eq!(verdict(&[a.clone(), c.clone()], 6), Verdict::Holds);

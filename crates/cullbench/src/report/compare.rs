@@ -1,39 +1,64 @@
-//! What `cullbench compare` prints: Markdown (a table with the verdict, the class, the evidence)
-//! and JSON (the same rows with what the timing verdicts rest on).
+//! What `cullbench compare` prints: Markdown (a table with the verdict, the evidence of each
+//! timing quantity and what the comparison could detect), CSV and JSON (the same rows).
 
-use crate::analysis::compare::{ALPHA, CompareReport};
+use crate::analysis::compare::{ALPHA, CompareReport, CompareRow, Timing};
 use crate::results::escape::{md, md_code};
 use std::fmt::Write as _;
 use std::path::Path;
 
-fn floor_text(f: &Option<crate::results::manifest::NoiseFloor>) -> String {
-    f.map_or_else(|| "none recorded".into(), |n| n.describe())
+/// `+5.1 % (+2.0 to +8.3)`, or `-`.
+fn timing_cell(t: &Option<Timing>) -> String {
+    t.as_ref().map_or_else(
+        || "-".into(),
+        |t| format!("{:+.1} % ({:+.1} to {:+.1}): {}", t.change_pct, t.low_pct, t.high_pct, t.verdict.word()),
+    )
 }
 
-pub fn markdown(r: &CompareReport, base: &Path, new: &Path, tol: f64) -> String {
+/// The largest detectable change of a row's quantities, percent.
+fn detectable(c: &CompareRow) -> String {
+    let d = c.ratio.iter().chain(c.time.iter()).map(|t| t.detectable_pct).fold(f64::NAN, f64::max);
+    if d.is_finite() { format!("{d:.1} %") } else { "-".into() }
+}
+
+fn rounds(c: &CompareRow) -> String {
+    c.ratio.as_ref().or(c.time.as_ref()).map_or_else(
+        || "-".into(),
+        |t| {
+            let busy = t.busy_rounds_baseline + t.busy_rounds_new;
+            let b = if busy > 0 {
+                format!(" ({} + {} busy)", t.busy_rounds_baseline, t.busy_rounds_new)
+            } else {
+                String::new()
+            };
+            format!("{}/{}{b}", t.rounds_baseline, t.rounds_new)
+        },
+    )
+}
+
+pub fn markdown(r: &CompareReport, base: &Path, new: &Path) -> String {
     let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
+    let min = 100.0 * r.options.min_effect;
     let timing = match &r.timing_not_judged {
         None => format!(
-            "a ratio regresses when its per-round ratios (raw.csv) grew by more than {:.0} % (the time tolerance \
-             {:.0} %, or the wider noise floor) and Welch's t-test on their logs is significant at a false discovery \
-             rate of {:.0} % over each experiment's cells (Benjamini-Hochberg)",
-            100.0 * r.min_effect,
-            100.0 * tol,
+            "each cell's time is judged twice from the raw samples: its ratio to its reference (the median of the \
+             per-round ratios) and its time against the run's yardstick (so a reference, an accelerator and code \
+             every cell shares are judged too). A quantity is slower or faster when its change is significant at a \
+             false discovery rate of {:.0} % over all the comparison's tests and beyond the minimum effect of \
+             {min:.1} %, the same when its 95 % interval lies within plus or minus {min:.1} %, else inconclusive; \
+             the variance of a change includes the between-run noise measured on the comparison's cells. *Could \
+             detect* is the smallest change the comparison sees with probability 0.8",
             100.0 * ALPHA
         ),
-        Some(why) => format!("ratios are shown but not judged: {why}"),
+        Some(why) => format!("times are not judged: {}", md(why)),
     };
     let mut s = format!(
         "# cullbench compare\n\nbaseline {} against new {}. Counters must be equal; images are diffed pixel by \
-         pixel; {timing}. Classes: algorithmic (counters changed), constant-factor (same counters, a significant time \
-         change beyond the tolerance), noise (neither).\n\nNoise floor (A/A control): baseline {}, new {}. Machine \
-         fingerprints: baseline {}, new {}.\n\n{}| experiment | mesh | mode | verdict | class | ratio baseline | \
-         ratio new | change | p (adjusted) | samples | pixels differing | counters changed |\n\
-         |---|---|---|---|---|---:|---:|---:|---:|---:|---:|---|\n",
+         pixel; {timing}. Machine fingerprints: baseline {}, new {}.\n\n{}| experiment | mesh | mode | verdict | \
+         ratio baseline | ratio new | ratio change (95 % CI) | time change against the yardstick (95 % CI) | could \
+         detect | rounds | pixels differing | counters changed |\n\
+         |---|---|---|---|---:|---:|---|---|---:|---:|---:|---|\n",
         md_code(&base.display().to_string()),
         md_code(&new.display().to_string()),
-        floor_text(&r.noise_floors.0),
-        floor_text(&r.noise_floors.1),
         if r.fingerprints.0.is_empty() { "-".into() } else { md_code(&r.fingerprints.0) },
         if r.fingerprints.1.is_empty() { "-".into() } else { md_code(&r.fingerprints.1) },
         r.notes.iter().map(|n| format!("**Note:** {}.\n\n", md(n))).collect::<String>(),
@@ -45,40 +70,86 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path, tol: f64) -> String 
             md(&c.experiment),
             md(&c.mesh),
             md(&c.mode),
-            md(&c.verdict),
-            if c.class.is_empty() { "-".into() } else { md(&c.class) },
+            md(&c.describe()),
             f(c.ratio_baseline),
             f(c.ratio_new),
-            c.ratio_change_pct.map(|c| format!("{c:+.1} %")).unwrap_or_else(|| "-".into()),
-            c.p_adjusted.map(|p| format!("{p:.2e}")).unwrap_or_else(|| "-".into()),
-            if c.samples_baseline + c.samples_new > 0 {
-                format!("{}/{}", c.samples_baseline, c.samples_new)
-            } else {
-                "-".into()
-            },
+            timing_cell(&c.ratio),
+            timing_cell(&c.time),
+            detectable(c),
+            rounds(c),
             c.image_pixels_differing.map(|p| p.to_string()).unwrap_or_else(|| "-".into()),
             md(&c.counters_changed)
         );
     }
-    let bad = r.rows.iter().filter(|c| c.is_difference()).count();
-    let _ = writeln!(s, "\n{} cells compared, {} with a difference.", r.rows.len(), bad);
+    let _ = writeln!(s, "\n{}.", r.tally());
     s
 }
 
+/// One flat CSV row per cell (the JSON's nested timings as columns).
+#[derive(serde::Serialize)]
+struct CsvRow<'a> {
+    experiment: &'a str,
+    mesh: &'a str,
+    mode: &'a str,
+    verdict: &'a str,
+    differences: String,
+    class: &'a str,
+    not_judged: &'a str,
+    ratio_baseline: Option<f64>,
+    ratio_new: Option<f64>,
+    ratio_change_pct: Option<f64>,
+    ratio_verdict: Option<&'static str>,
+    ratio_p_adjusted: Option<f64>,
+    time_change_pct: Option<f64>,
+    time_verdict: Option<&'static str>,
+    time_p_adjusted: Option<f64>,
+    detectable_pct: Option<f64>,
+    image_pixels_differing: Option<u64>,
+    counters_changed: &'a str,
+}
+
+/// The rows as CSV (escaped by the caller).
+pub fn csv(r: &CompareReport) -> anyhow::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for c in &r.rows {
+        let d = c.ratio.iter().chain(c.time.iter()).map(|t| t.detectable_pct).reduce(f64::max);
+        w.serialize(CsvRow {
+            experiment: &c.experiment,
+            mesh: &c.mesh,
+            mode: &c.mode,
+            verdict: &c.verdict,
+            differences: c.differences.join("; "),
+            class: &c.class,
+            not_judged: &c.not_judged,
+            ratio_baseline: c.ratio_baseline,
+            ratio_new: c.ratio_new,
+            ratio_change_pct: c.ratio.as_ref().map(|t| t.change_pct),
+            ratio_verdict: c.ratio.as_ref().map(|t| t.verdict.word()),
+            ratio_p_adjusted: c.ratio.as_ref().map(|t| t.p_adjusted),
+            time_change_pct: c.time.as_ref().map(|t| t.change_pct),
+            time_verdict: c.time.as_ref().map(|t| t.verdict.word()),
+            time_p_adjusted: c.time.as_ref().map(|t| t.p_adjusted),
+            detectable_pct: d,
+            image_pixels_differing: c.image_pixels_differing,
+            counters_changed: &c.counters_changed,
+        })?;
+    }
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
+}
+
 /// One JSON object: the verdict, what it rests on, and every row.
-pub fn json(r: &CompareReport, base: &Path, new: &Path, tol: f64) -> serde_json::Value {
+pub fn json(r: &CompareReport, base: &Path, new: &Path) -> serde_json::Value {
     serde_json::json!({
         "baseline": base.display().to_string(),
         "new": new.display().to_string(),
-        "time_tolerance": if tol.is_finite() { Some(tol) } else { None },
-        "min_effect": if r.min_effect.is_finite() { Some(r.min_effect) } else { None },
+        "min_effect": r.options.min_effect,
         "false_discovery_rate": ALPHA,
         "timing_not_judged": r.timing_not_judged,
-        "noise_floor_baseline": r.noise_floors.0,
-        "noise_floor_new": r.noise_floors.1,
         "fingerprint_baseline": r.fingerprints.0,
         "fingerprint_new": r.fingerprints.1,
         "difference": r.bad,
+        "judged": r.rows.iter().filter(|c| c.judged()).count(),
+        "summary": r.tally(),
         "notes": r.notes,
         "cells": r.rows,
     })

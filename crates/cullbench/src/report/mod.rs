@@ -41,19 +41,25 @@ pub fn distinct<T: PartialEq + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
     v
 }
 
-/// The noise floor, precision and fingerprint rows of a manifest's table.
+/// The A/A control, precision and fingerprint rows of a manifest's table.
 fn measurement_md(m: &Manifest) -> String {
-    let floor =
-        m.noise_floor.map_or_else(|| "not measured (no control cell, or fewer than 3 rounds)".into(), |n| n.describe());
+    let floor = match (&m.aa_control, &m.noise_floor) {
+        (Some(c), _) => c.describe(),
+        (None, Some(n)) => format!("{} (a run made before issue 30: a bootstrap interval of medians)", n.describe()),
+        (None, None) => "not measured (no control cell)".into(),
+    };
     let precision = match m.precision_target {
-        Some(p) => format!("every ratio's 95 % interval within +-{:.1} % asked (see `precision_reached`)", 100.0 * p),
+        Some(p) => format!(
+            "rounds added until every ratio's detectable change is at most {:.1} % (see `detectable_ratio`)",
+            100.0 * p
+        ),
         None => {
             format!("{} fixed repetitions{}", m.repetitions, if m.quick { " (--quick: verdicts unsure)" } else { "" })
         }
     };
     let id = m.fingerprint.id();
     format!(
-        "| noise floor (A/A control) | {floor} |\n| repetitions | {precision} |\n| machine fingerprint | {} |\n",
+        "| A/A control | {floor} |\n| repetitions | {precision} |\n| machine fingerprint | {} |\n",
         if id.is_empty() {
             "-".to_string()
         } else {
@@ -149,8 +155,8 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, r
     let stem = format!("{}_ratios", g.name);
     if plots::ratios(plots_dir, &stem, g.rows)? {
         let what = format!(
-            "{}: each mode's median time over {reference}'s on the same mesh and kernel, with its 95 % \
-             bootstrap interval (circle: scalar kernel, triangle: SIMD, square: hierarchy; hollow diamond: the \
+            "{}: each mode's time over {reference}'s on the same mesh and kernel, the median of the per-round \
+             ratios with its interval (circle: scalar kernel, triangle: SIMD, square: hierarchy; hollow diamond: the \
              paper's ratio).",
             md(g.name)
         );
@@ -284,10 +290,15 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
         report.push_str(&sensitivity::section_md(st, &fig));
         report.push('\n');
     }
+    let noise = |m: &Manifest| match (&m.aa_control, &m.noise_floor) {
+        (Some(c), _) => Some((c.ci_high - c.ci_low) / 2.0),
+        (None, Some(n)) => Some(n.half_width_pct() / 100.0),
+        _ => None,
+    };
     let cond = claims::Conditions {
         quick: manifests.iter().any(|m| m.quick),
-        unstable: manifests.iter().any(|m| m.noise_floor.is_some_and(|n| !n.stable)),
-        noise: manifests.iter().filter_map(|m| m.noise_floor).map(|n| n.half_width_pct() / 100.0).reduce(f64::max),
+        busy: manifests.iter().any(|m| m.aa_control.is_some_and(|c| c.busy_rounds > 0)),
+        noise: manifests.iter().filter_map(noise).reduce(f64::max),
     };
     let mut claims_text = claims::claims_md(&all, &cond);
     if let Some(st) = &study {

@@ -52,14 +52,16 @@ pub fn table_md(g: &Group) -> (String, String) {
         let _ = writeln!(
             out,
             "{}x{} pixels, {} threads, median of {} repetitions after {} warm-up. Each cell: **our median time** \
-             (our ratio to {}, 95 % bootstrap CI) and, where the paper has the cell, *the paper's time (its ratio)*. \
-             CORRUPTED marks a cell whose image differs from the reference.\n",
+             (our ratio to {}: the median of the per-round ratios, with its order-statistic interval{}) and, where \
+             the paper has the cell, *the paper's time (its ratio)*. CORRUPTED marks a cell whose image differs from \
+             the reference.\n",
             r.width,
             r.height,
             r.threads,
             r.repetitions,
             r.warmup,
-            md_code(&r.reference)
+            md_code(&r.reference),
+            r.ci_confidence.map(|c| format!(" at {:.1} %", 100.0 * c)).unwrap_or_default()
         );
     }
     out.push_str("| mode |");

@@ -4,6 +4,10 @@
 
 use tracer::{AngleForm, CullMode, Kernel};
 
+/// The yardstick's mode label in raw.csv (`run::yardstick`): a fixed workload timed once per
+/// round, not a cell.
+pub const YARDSTICK: &str = "yardstick";
+
 /// Every mode name an experiment file or the CLI accepts, in the order messages list them.
 pub const MODE_NAMES: [&str; 6] = ["none", "angle", "distance", "sphere", "bvh", "embree"];
 

@@ -36,3 +36,7 @@ pub const MAX_GROUP_IMAGE_BYTES: u64 = 8_000_000_000;
 /// minutes and gigabytes (10,000 cells of a 6 MB summary.csv: 38 s and 2 GB); the sensitivity
 /// study, the largest committed run, has 714.
 pub const MAX_RUN_CELLS: usize = 5_000;
+/// The load (other processes' CPU, in cores, `run::yardstick::LoadMeter`) above which a round
+/// counts as run on a busy machine: a quarter of a core; an idle 2-core machine reads a few
+/// hundredths, a `yes` hog about 1.
+pub const BUSY_CORES: f64 = 0.25;

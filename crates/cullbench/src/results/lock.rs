@@ -128,7 +128,12 @@ mod tests {
         assert!(lock_shared(&d).unwrap_err().to_string().contains("being written"));
         assert!(!is_abandoned(&d));
         drop(held);
-        assert!(is_abandoned(&d));
+        // Another test of this binary that forks a child in the instant the lock was held gives
+        // the child a copy of the descriptor until it execs (the lock is the open file's):
+        // allow that child a moment.
+        let free =
+            (0..200).any(|_| is_abandoned(&d) || (std::thread::sleep(std::time::Duration::from_millis(10)), false).1);
+        assert!(free);
         let r1 = lock_shared(&d).unwrap().unwrap();
         let r2 = lock_shared(&d).unwrap().unwrap();
         assert!(lock_exclusive(&d).is_err());

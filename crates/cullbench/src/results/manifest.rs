@@ -53,11 +53,48 @@ pub struct Manifest {
     /// `run::measure`.
     #[serde(default)]
     pub precision_target: Option<f64>,
-    /// The run's noise floor: the 95 % interval of the control cell's ratio (the reference timed
-    /// twice, an A/A pair), over all meshes (the lowest low, the highest high). The machine is
-    /// stable when every mesh's interval includes 1.
-    #[serde(default)]
+    /// Runs made before issue 30: the bootstrap interval of the control cell's ratio, pooled
+    /// over meshes (read, shown for those runs, no longer written: see `aa_control`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise_floor: Option<NoiseFloor>,
+    /// The A/A control (the first reference timed twice every round): what the run could tell
+    /// apart, and how busy the machine was (`analysis::cells::aa_control`).
+    #[serde(default)]
+    pub aa_control: Option<AaControl>,
+}
+
+/// The A/A control of a run: over its meshes, the control's ratio to its reference (the median
+/// of per-round ratios: 1 on a machine whose two renders of one cell agree), its intervals'
+/// widest bounds, the largest change a comparison of this run with an equal one detects (power
+/// 0.8), and the rounds run while other processes loaded the machine.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, Default, PartialEq)]
+pub struct AaControl {
+    pub ratio_low: f64,
+    pub ratio_high: f64,
+    /// The lowest and highest bound of the meshes' intervals.
+    pub ci_low: f64,
+    pub ci_high: f64,
+    /// Relative (0.031: 3.1 %).
+    pub detectable: f64,
+    pub rounds: u32,
+    pub busy_rounds: u32,
+}
+
+impl AaControl {
+    /// `ratio 0.99-1.01 (interval 0.97-1.03); detects 3.1 %; 0 of 5 rounds busy`.
+    pub fn describe(&self) -> String {
+        format!(
+            "ratio {:.3}-{:.3} (interval {:.3}-{:.3}); a comparison with an equal run detects {:.1} %; {} of {} rounds \
+             ran beside another process's load",
+            self.ratio_low,
+            self.ratio_high,
+            self.ci_low,
+            self.ci_high,
+            100.0 * self.detectable,
+            self.busy_rounds,
+            self.rounds
+        )
+    }
 }
 
 /// The 95 % interval of the A/A control ratio (see [`Manifest::noise_floor`]).

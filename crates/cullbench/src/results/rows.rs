@@ -20,7 +20,19 @@ pub struct RawRow {
     pub repetition: u32,
     /// Position of this render within its round (0 = first).
     pub position: u32,
+    /// Seconds per render: the sample's total time over its `iterations`.
     pub time_s: f64,
+    /// Renders in the sample (runs made before batching: 1).
+    #[serde(default = "one")]
+    pub iterations: u32,
+    /// Other processes' CPU load during the sample's round, in cores (`run::yardstick`); empty
+    /// in runs made before it was measured, or where `/proc/stat` cannot be read.
+    #[serde(default)]
+    pub load_cores: Option<f64>,
+}
+
+fn one() -> u32 {
+    1
 }
 
 /// One cell (mesh x mode): flat, long format, units in the column names.
@@ -133,6 +145,30 @@ pub struct SummaryRow {
     /// the cold one.
     #[serde(default)]
     pub preprocess_cold_s: Option<f64>,
+    /// The order-statistic interval of the median time (`analysis::cells`), and the exact
+    /// confidence of the cell's intervals (0.9375 with 5 rounds). Empty in older runs.
+    #[serde(default)]
+    pub time_ci_low_s: Option<f64>,
+    #[serde(default)]
+    pub time_ci_high_s: Option<f64>,
+    #[serde(default)]
+    pub ci_confidence: Option<f64>,
+    /// The median per-round time over the yardstick's (absolute time on the round's machine);
+    /// empty in runs made before the yardstick.
+    #[serde(default)]
+    pub time_vs_yardstick: Option<f64>,
+    /// The smallest change a comparison with an equal run would detect (power 0.8, level 1 %),
+    /// relative: of the ratio, and of the time against the yardstick.
+    #[serde(default)]
+    pub detectable_ratio: Option<f64>,
+    #[serde(default)]
+    pub detectable_time: Option<f64>,
+    /// Rounds run while another process loaded the machine (`results::limits::BUSY_CORES`).
+    #[serde(default)]
+    pub busy_rounds: Option<u32>,
+    /// Renders per timed sample (the sample lasts at least the experiment's `min_sample_s`).
+    #[serde(default)]
+    pub iterations: Option<u32>,
 }
 
 /// The work counters a cell records: one list, from which the conversions to and from the tracer's
@@ -383,7 +419,14 @@ impl RawRow {
     pub fn check(&self) -> Result<(), String> {
         check_size(self.width, self.height)?;
         check_angle(self.angle_deg)?;
-        check_time("time_s", self.time_s)
+        check_time("time_s", self.time_s)?;
+        if self.iterations == 0 {
+            return Err("`iterations` = 0: a sample has at least one render".into());
+        }
+        match self.load_cores {
+            Some(l) if !(l.is_finite() && (0.0..=1e6).contains(&l)) => Err(format!("`load_cores` = {l} is not a load")),
+            _ => Ok(()),
+        }
     }
 }
 

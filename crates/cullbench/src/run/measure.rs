@@ -12,7 +12,8 @@
 
 use super::plan::Plan;
 use super::progress::Progress;
-use crate::analysis::timing::{median, ratio_ci};
+use super::yardstick::{LoadMeter, Yardstick};
+use crate::analysis::timing::median;
 use crate::config::experiment::Experiment;
 use crate::results::RawRow;
 use anyhow::{Result, bail};
@@ -45,31 +46,32 @@ pub struct Measured {
     pub samples: Vec<Vec<f64>>,
     /// The control cell's samples (the first reference timed again, in the same rounds).
     pub control: Vec<f64>,
+    /// The yardstick's samples, one per round (`run::yardstick`).
+    pub yardstick: Vec<f64>,
     pub raw: Vec<RawRow>,
 }
+
+pub use crate::results::labels::YARDSTICK;
 
 /// The label of the control cell of a reference (`none-control`).
 pub fn control_label(reference: &str) -> String {
     format!("{reference}-control")
 }
 
-/// The relative half-width of the 95 % interval of `median(cell) / median(reference)`.
-pub fn relative_half_width(reference: &[f64], cell: &[f64]) -> f64 {
-    half_width_of(ratio_ci(reference, cell), median(cell) / median(reference))
-}
-
-/// The relative half-width of an interval `(lo, hi)` around `ratio`.
-pub fn half_width_of((lo, hi): (f64, f64), ratio: f64) -> f64 {
-    (hi - lo) / 2.0 / ratio
-}
-
-/// Whether every cell (and the control) is within the precision target.
+/// Whether every cell (and the control) would be told apart from an equal run by a change of
+/// `target` or more (`analysis::cells::detectable_change` of its ratio, at the level of one
+/// test of a comparison of the whole run): the `precision` of an experiment.
 fn precise_enough(g: &Group, samples: &[Vec<f64>], control: &[f64], target: f64) -> bool {
+    use crate::analysis::cells::{alpha_one, detectable_change};
+    use crate::analysis::estimate::{TAU_FLOOR, locate};
     let p = g.plan;
-    let cells_ok = (0..p.cells.len())
-        .filter(|&k| p.ref_of[k] != k)
-        .all(|k| relative_half_width(&samples[p.ref_of[k]], &samples[k]) <= target);
-    cells_ok && relative_half_width(&samples[0], control) <= target
+    let alpha = alpha_one(p.cells.len() * g.exp.groups().len());
+    let ok = |reference: &[f64], cell: &[f64]| {
+        let logs: Vec<f64> = cell.iter().zip(reference).map(|(c, r)| (c / r).ln()).collect();
+        locate(&logs).is_some_and(|l| l.n >= 3 && detectable_change(&l, TAU_FLOOR, alpha) <= target)
+    };
+    (0..p.cells.len()).filter(|&k| p.ref_of[k] != k).all(|k| ok(&samples[p.ref_of[k]], &samples[k]))
+        && ok(&samples[0], control)
 }
 
 /// A cell's pre-processing times in seconds: the first preparation (cold: fresh pages, the
@@ -131,28 +133,68 @@ fn prepare_and_count(g: &Group) -> Result<(Preps, Vec<Frame>)> {
     Ok((preps, counted))
 }
 
-/// Warm-up, then the interleaved, rotated timed rounds; each timed render is checked against the
-/// cell's counting render.
+/// The most renders one sample may batch (a render of a few microseconds would otherwise ask
+/// for millions).
+pub const MAX_ITERATIONS: u32 = 100_000;
+
+/// Renders per sample for a render of `t` seconds to last at least `min_s`.
+pub fn iterations_for(t: f64, min_s: f64) -> u32 {
+    if !(t > 0.0) || min_s <= 0.0 { 1 } else { ((min_s / t).ceil() as u32).clamp(1, MAX_ITERATIONS) }
+}
+
+/// What a slot of a round times.
+#[derive(Clone, Copy, PartialEq)]
+enum Slot {
+    Cell(usize),
+    /// The first reference timed again: the A/A control.
+    Control,
+    Yardstick,
+}
+
+/// The warm-up renders, then the iterations per sample of each cell (from one more render of
+/// each) and of the yardstick (from one more run).
+fn warm_up(g: &Group, preps: &Preps, frame: &mut Frame, yard: &mut Yardstick) -> (Vec<u32>, u32) {
+    let (exp, plan, slug) = (g.exp, g.plan, g.slug);
+    for w in 0..exp.warmup {
+        g.progress.msg(format!("{slug}: warm-up {}/{}", w + 1, exp.warmup));
+        for (k, (prep, _)) in preps.iter().enumerate() {
+            g.progress.detail(format!("{slug} {}: warm-up {}/{}", plan.labels[k], w + 1, exp.warmup));
+            g.renderer.render_into(g.scene, g.mesh, prep, frame);
+            g.progress.inc();
+        }
+    }
+    let iters: Vec<u32> = preps
+        .iter()
+        .map(|(prep, _)| {
+            let t0 = Instant::now();
+            g.renderer.render_into(g.scene, g.mesh, prep, frame);
+            iterations_for(t0.elapsed().as_secs_f64(), exp.min_sample_s)
+        })
+        .collect();
+    // The yardstick's samples are four times longer: it is timed once a round for every cell of
+    // the group, so its own noise must be the smaller.
+    let yard_iters = iterations_for(yard.time(g.renderer), 4.0 * exp.min_sample_s);
+    (iters, yard_iters)
+}
+
+/// Warm-up, the iteration count of each cell (its samples last at least `min_sample_s`), then
+/// the interleaved, rotated timed rounds: every cell, the control and the yardstick once per
+/// round, the order rotated by one each round; the round's load (other processes' CPU) recorded
+/// on its rows. Each timed render is checked against the cell's counting render.
 pub fn measure(g: &Group) -> Result<Measured> {
     let (exp, plan, slug) = (g.exp, g.plan, g.slug);
     let (preps, counted) = prepare_and_count(g)?;
     // One frame for every timed render of the group (`Renderer::render_into`): its buffers are
     // allocated and touched once, in the warm-up, not inside a timing.
     let mut frame = counted[0].clone();
-    for w in 0..exp.warmup {
-        g.progress.msg(format!("{slug}: warm-up {}/{}", w + 1, exp.warmup));
-        for (k, (prep, _)) in preps.iter().enumerate() {
-            g.progress.detail(format!("{slug} {}: warm-up {}/{}", plan.labels[k], w + 1, exp.warmup));
-            g.renderer.render_into(g.scene, g.mesh, prep, &mut frame);
-            g.progress.inc();
-        }
-    }
-    // Slots of a round: every cell, then the control (cell 0 timed again).
+    let mut yard = Yardstick::new(g.renderer.threads());
+    let (iters, yard_iters) = warm_up(g, &preps, &mut frame, &mut yard);
     let m = plan.cells.len();
-    let slots = m + 1;
+    let slots: Vec<Slot> = (0..m).map(Slot::Cell).chain([Slot::Control, Slot::Yardstick]).collect();
     let control_name = control_label(&plan.labels[0]);
     let mut samples = vec![Vec::new(); m];
     let mut control = Vec::new();
+    let mut yardstick = Vec::new();
     let mut raw = Vec::new();
     let t_start = Instant::now();
     let budget_s = exp.precision.and_then(|p| p.time_budget_s).map(|b| b / g.meshes_to_run.max(1) as f64);
@@ -168,37 +210,62 @@ pub fn measure(g: &Group) -> Result<Measured> {
             }
         }
         g.progress.msg(format!("{slug}: repetition {}/{}", rep + 1, exp.repetitions.max(rep + 1)));
-        for pos in 0..slots {
-            let slot = (pos + rep as usize) % slots;
-            let k = if slot == m { 0 } else { slot };
-            let label = if slot == m { &control_name } else { &plan.labels[k] };
+        let meter = LoadMeter::start();
+        let first_row = raw.len();
+        for pos in 0..slots.len() {
+            let slot = slots[(pos + rep as usize) % slots.len()];
+            let (label, n) = match slot {
+                Slot::Cell(k) => (plan.labels[k].as_str(), iters[k]),
+                Slot::Control => (control_name.as_str(), iters[0]),
+                Slot::Yardstick => (YARDSTICK, yard_iters),
+            };
             g.progress.detail(format!("{slug} {label}: repetition {}", rep + 1));
             let t0 = Instant::now();
-            g.renderer.render_into(g.scene, g.mesh, &preps[k].0, &mut frame);
-            let dt = t0.elapsed().as_secs_f64();
-            if frame.rgb != counted[k].rgb {
-                bail!("internal error: {slug} {label}: the timed render differs from the counting render");
+            match slot {
+                Slot::Yardstick => {
+                    for _ in 0..n {
+                        yard.time(g.renderer);
+                    }
+                }
+                Slot::Cell(_) | Slot::Control => {
+                    let k = if let Slot::Cell(k) = slot { k } else { 0 };
+                    for _ in 0..n {
+                        g.renderer.render_into(g.scene, g.mesh, &preps[k].0, &mut frame);
+                    }
+                    if frame.rgb != counted[k].rgb {
+                        bail!("internal error: {slug} {label}: the timed render differs from the counting render");
+                    }
+                }
             }
-            if slot == m {
-                control.push(dt)
-            } else {
-                samples[k].push(dt)
+            let dt = t0.elapsed().as_secs_f64() / n as f64;
+            match slot {
+                Slot::Cell(k) => samples[k].push(dt),
+                Slot::Control => control.push(dt),
+                Slot::Yardstick => yardstick.push(dt),
             }
             raw.push(RawRow {
                 experiment: exp.name.clone(),
                 mesh: slug.to_string(),
-                mode: label.clone(),
-                angle_deg: if slot == m { None } else { plan.cells[k].0.angle_deg() },
+                mode: label.to_string(),
+                angle_deg: if let Slot::Cell(k) = slot { plan.cells[k].0.angle_deg() } else { None },
                 width: exp.width,
                 height: exp.height,
                 threads: g.renderer.threads(),
                 repetition: rep,
                 position: pos as u32,
                 time_s: dt,
+                iterations: n,
+                load_cores: None,
             });
-            g.progress.inc();
+            if slot != Slot::Yardstick {
+                g.progress.inc();
+            }
+        }
+        let load = meter.cores();
+        for r in &mut raw[first_row..] {
+            r.load_cores = load.is_finite().then_some(load);
         }
         rep += 1;
     }
-    Ok(Measured { preps, counted, samples, control, raw })
+    Ok(Measured { preps, counted, samples, control, yardstick, raw })
 }

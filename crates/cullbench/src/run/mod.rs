@@ -19,8 +19,9 @@ pub mod plan;
 pub mod progress;
 pub mod provenance;
 pub mod summarise;
+pub mod yardstick;
 
-use crate::analysis::timing::noise_floor;
+use crate::analysis::cells::{aa_control, alpha_one};
 use crate::config::experiment::Condition;
 use crate::config::experiment::Experiment;
 use crate::config::paper::PaperFigures;
@@ -83,6 +84,21 @@ fn preflight(exp: &Experiment, todo: &[usize], descs: &[Option<SceneFile>]) -> R
     Ok(())
 }
 
+/// Refuses a shard that would hold no mesh group (it could never merge).
+fn check_shard(exp: &Experiment, plan: &Plan, shard: Option<(usize, usize)>) -> Result<()> {
+    if let Some((k, n)) = shard
+        && !(0..plan.slugs.len()).any(|i| i % n == k - 1)
+    {
+        anyhow::bail!(
+            "--shard {k}/{n}: {} has {} mesh groups, so shard {k} would hold none; use at most {} shards",
+            exp.file.display(),
+            plan.slugs.len(),
+            plan.slugs.len()
+        );
+    }
+    Ok(())
+}
+
 /// Measures `exp` into `opts.out`. The caller holds the folder's lock (`results::lock`) for the
 /// run and its report, so a second run, `--resume` or `report` of the same folder meanwhile is
 /// refused.
@@ -100,16 +116,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let descs = scene_descs(exp)?;
     let plan = Plan::new(exp);
     let todo = plan.todo(&rows, opts.shard);
-    if let Some((k, n)) = opts.shard
-        && !(0..plan.slugs.len()).any(|i| i % n == k - 1)
-    {
-        anyhow::bail!(
-            "--shard {k}/{n}: {} has {} mesh groups, so shard {k} would hold none; use at most {} shards",
-            exp.file.display(),
-            plan.slugs.len(),
-            plan.slugs.len()
-        );
-    }
+    check_shard(exp, &plan, opts.shard)?;
     preflight(exp, &todo, &descs)?;
     if opts.overwrite && !opts.resume {
         folder::clear_for_overwrite(out)?;
@@ -173,9 +180,14 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     rows.sort_by_key(|r| plan.order(r));
     write_csv(&summary_path, &rows)?;
     manifest.precision_target = exp.precision.map(|p| p.target);
-    manifest.noise_floor = noise_floor(&raw);
-    if manifest.noise_floor.is_some_and(|n| !n.stable) {
-        progress.warn("machine unstable: the A/A control's interval excludes 1 (see the manifest's noise_floor)");
+    manifest.noise_floor = None;
+    manifest.aa_control = aa_control(&raw, alpha_one(rows.len()));
+    if let Some(c) = manifest.aa_control.filter(|c| c.busy_rounds > 0) {
+        progress.warn(&format!(
+            "the machine was busy: {} of {} rounds ran beside another process's load (left out of the estimates \
+             where enough rounds remain)",
+            c.busy_rounds, c.rounds
+        ));
     }
     manifest.finished = provenance::now_rfc3339();
     manifest.write(out)?;

@@ -2,9 +2,10 @@
 //! reference, measurement warnings, the paper's figures, and the cell's PNGs (render, difference
 //! heatmap when it differs, per-pixel test heatmap) written into the run folder.
 
-use super::measure::{Group, Measured, half_width_of};
+use super::measure::{Group, Measured};
+use crate::analysis::cells::{alpha_one, apply, cell_stats};
 use crate::analysis::image_diff::{self, ImageDiff};
-use crate::analysis::timing::{mad, median, ratio_ci};
+use crate::analysis::timing::{mad, median};
 use crate::config::paper::PaperFigures;
 use crate::mesh::properties::MeshProperties;
 use crate::results::SummaryRow;
@@ -43,12 +44,17 @@ fn write_images(
     Ok((image, diff_image, tests_image))
 }
 
-/// What a cell's samples say about how much to trust them.
-pub fn timing_warnings(s: &[f64]) -> Vec<String> {
+/// What a cell's samples say about how much to trust them (`busy`: rounds run while another
+/// process loaded the machine).
+pub fn timing_warnings(s: &[f64], busy: usize) -> Vec<String> {
     let med = median(s);
     let mut warnings = Vec::new();
-    if med < crate::results::limits::MIN_RELIABLE_SAMPLE_S {
-        warnings.push("samples under 10 ms: timer and scheduling noise dominate; raise width/height".to_string());
+    if busy > 0 {
+        warnings.push(format!(
+            "{busy} of {} rounds ran while other processes used over {} of a core: the machine was busy",
+            s.len(),
+            crate::results::limits::BUSY_CORES
+        ));
     }
     if s.len() >= 3 && s[0] > 1.5 * median(&s[1..]) {
         warnings.push("first sample much slower than the rest: caches or clock ramp-up? add warm-up runs".into());
@@ -83,11 +89,9 @@ pub fn summarise(
         let label = &plan.labels[k];
         let name = format!("{slug}__{label}");
         let (image, diff_image, tests_image) = write_images(out, &name, reference, f, &d, max_tests)?;
-        let s = &m.samples[k];
-        let med = median(s);
-        let (ci_lo, ci_hi) = ratio_ci(&m.samples[rk], s);
-        let ratio = med / median(&m.samples[rk]);
-        let warnings = timing_warnings(s);
+        let stats = cell_stats(&m.raw, slug, label, &plan.labels[rk])
+            .ok_or_else(|| anyhow::anyhow!("internal error: {slug} {label}: no samples"))?;
+        let warnings = timing_warnings(&m.samples[k], stats.busy_rounds);
         for w in &warnings {
             g.progress.warn(&format!("{slug} {label}: {w}"));
         }
@@ -115,16 +119,7 @@ pub fn summarise(
             width: exp.width,
             height: exp.height,
             threads: g.renderer.threads(),
-            repetitions: s.len() as u32,
-            precision_reached: (rk != k).then(|| half_width_of((ci_lo, ci_hi), ratio)),
             warmup: exp.warmup,
-            time_median_s: med,
-            time_min_s: s.iter().copied().fold(f64::INFINITY, f64::min),
-            time_max_s: s.iter().copied().fold(0.0, f64::max),
-            time_mad_s: mad(s),
-            ratio_vs_ref: ratio,
-            ratio_ci_low: ci_lo,
-            ratio_ci_high: ci_hi,
             preprocess_s: m.preps[k].1.median_s,
             preprocess_cold_s: Some(m.preps[k].1.cold_s),
             tests_ratio_vs_ref: c.triangle_tests as f64 / ref_counters.triangle_tests.max(1) as f64,
@@ -146,6 +141,7 @@ pub fn summarise(
             ..SummaryRow::default()
         };
         row.set_counters(&c);
+        apply(&mut row, &stats, alpha_one(plan.cells.len() * g.exp.groups().len()));
         rows.push(row);
     }
     Ok(rows)

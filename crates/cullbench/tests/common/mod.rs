@@ -104,3 +104,13 @@ pub fn sealed_record(json: serde_json::Value) -> String {
     r.seal = cullbench::history::store::seal(&r);
     serde_json::to_string(&r).unwrap()
 }
+
+/// Held by a test that judges times for its whole body: the tests of one test binary run in
+/// parallel, and a run beside another test's renders reads its rounds as busy (another
+/// process's load, `run::yardstick::LoadMeter`) and rightly calls them inconclusive. Test
+/// binaries themselves run one after another.
+#[allow(dead_code)]
+pub fn timing_lock() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}

@@ -1,0 +1,240 @@
+//! The gate on simulated runs with known changes: per-round noise of 0.7 % (what the issue
+//! measured on an idle 2-core machine: a 5 % change is then many SDs) or 2 % (this machine on a
+//! noisy day), a run level of 0.5 %, a machine speed every render of a round shares.
+
+use super::*;
+use tracer::rng::SplitMix64;
+
+fn normal(rng: &mut SplitMix64) -> f64 {
+    let u = |r: &mut SplitMix64| ((r.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+    let (a, b) = (u(rng), u(rng));
+    (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+}
+
+/// The cells of a simulated table: per mesh none, distance, bvh (scalar) and none-simd,
+/// distance-simd, with their base times (seconds).
+const CELLS: [(&str, &str, &str, f64); 5] = [
+    ("none", "none", "scalar", 1.3),
+    ("distance", "none", "scalar", 0.5),
+    ("bvh", "none", "scalar", 0.004),
+    ("none-simd", "none-simd", "simd", 0.25),
+    ("distance-simd", "none-simd", "simd", 0.1),
+];
+
+fn summary(mesh: &str, mode: &str, reference: &str, kernel: &str) -> SummaryRow {
+    SummaryRow {
+        experiment: "t".into(),
+        mesh: mesh.into(),
+        mode: mode.into(),
+        mode_kind: mode.trim_end_matches("-simd").into(),
+        reference: reference.into(),
+        kernel: kernel.into(),
+        width: 8,
+        height: 6,
+        triangles: 10,
+        time_median_s: 1.0,
+        ratio_vs_ref: 1.0,
+        ratio_ci_low: 1.0,
+        ratio_ci_high: 1.0,
+        image: format!("images/{mesh}__{mode}.png"),
+        ..SummaryRow::default()
+    }
+}
+
+/// One simulated run: 5 meshes, `rounds` rounds, per-round noise `sigma`, a run level of 0.5 %;
+/// `scale(mesh, mode)` multiplies a cell's times (a change); `load` the rounds' load.
+fn run_with(
+    seed: u64,
+    sigma: f64,
+    rounds: u32,
+    scale: &dyn Fn(&str, &str) -> f64,
+    load: &dyn Fn(u32) -> f64,
+) -> (Vec<Cell>, RawIndex) {
+    let mut rng = SplitMix64::new(seed);
+    let dir = PathBuf::from(format!("run-{seed}"));
+    let (mut cells, mut raw) = (Vec::new(), Vec::new());
+    for m in 0..5 {
+        let mesh = format!("m{m}");
+        let levels: Vec<f64> = CELLS.iter().map(|_| 0.005 * normal(&mut rng)).collect();
+        for rep in 0..rounds {
+            let machine = 0.03 * normal(&mut rng);
+            let mut push = |mode: &str, t: f64| {
+                raw.push(RawRow {
+                    experiment: "t".into(),
+                    mesh: mesh.clone(),
+                    mode: mode.into(),
+                    angle_deg: None,
+                    width: 8,
+                    height: 6,
+                    threads: 2,
+                    repetition: rep,
+                    position: 0,
+                    time_s: t,
+                    iterations: 1,
+                    load_cores: Some(load(rep)),
+                })
+            };
+            // The machine's speed this round moves every render and the yardstick alike.
+            push(crate::results::labels::YARDSTICK, 0.05 * (machine + 0.005 * normal(&mut rng)).exp());
+            for (k, (mode, _, _, t)) in CELLS.iter().enumerate() {
+                let noise = machine + levels[k] + sigma * normal(&mut rng);
+                push(mode, t * scale(&mesh, mode) * noise.exp());
+            }
+        }
+        for (mode, reference, kernel, _) in CELLS {
+            cells.push((summary(&mesh, mode, reference, kernel), dir.clone()));
+        }
+    }
+    (cells, RawIndex::from([(dir, raw)]))
+}
+
+/// A run on a quiet machine (0.7 % per round).
+fn run(seed: u64, rounds: u32, scale: &dyn Fn(&str, &str) -> f64, load: &dyn Fn(u32) -> f64) -> (Vec<Cell>, RawIndex) {
+    run_with(seed, 0.007, rounds, scale, load)
+}
+
+fn compare(a: &(Vec<Cell>, RawIndex), b: &(Vec<Cell>, RawIndex)) -> Vec<CompareRow> {
+    compare_cells(&a.0, &b.0, Ok((&a.1, &b.1)), &Options::default(), |_, _| Some(0))
+}
+
+fn idle(_: u32) -> f64 {
+    0.02
+}
+
+fn same(_: &str, _: &str) -> f64 {
+    1.0
+}
+
+#[test]
+fn a_a_comparisons_call_nothing_slower_or_faster() {
+    for seed in 0..100u64 {
+        let sigma = if seed % 2 == 0 { 0.007 } else { 0.02 };
+        let rows =
+            compare(&run_with(2 * seed, sigma, 5, &same, &idle), &run_with(2 * seed + 1, sigma, 5, &same, &idle));
+        let called: Vec<String> = rows
+            .iter()
+            .filter(|r| r.verdict == "slower" || r.verdict == "faster")
+            .map(|r| format!("{} {} {:?} {:?}", r.mesh, r.mode, r.ratio, r.time))
+            .collect();
+        assert!(called.is_empty(), "seed {seed}: {called:?}");
+        assert!(rows.iter().all(|r| r.judged()), "seed {seed}: every cell judged");
+    }
+}
+
+#[test]
+fn one_cell_five_percent_slower_is_caught() {
+    // In copies of runs, one cell at a time made 5 % slower (25 cells, 4 runs): caught in at
+    // least 90 % of the tries, and nothing else called slower (a changed reference's dependents
+    // read faster: their reference slowed).
+    let (mut caught, mut tried) = (0, 0);
+    for seed in [7, 8, 9, 10] {
+        let a = run(seed, 5, &same, &idle);
+        for (mesh, mode) in a.0.iter().map(|(r, _)| (r.mesh.clone(), r.mode.clone())) {
+            let mut b = a.clone();
+            for r in b.1.values_mut().flatten().filter(|r| r.mesh == mesh && r.mode == mode) {
+                r.time_s *= 1.05;
+            }
+            let rows = compare(&a, &b);
+            let me = rows.iter().find(|r| r.mesh == mesh && r.mode == mode).unwrap();
+            caught += usize::from(me.verdict == "slower");
+            tried += 1;
+            let others = rows.iter().filter(|r| r.verdict == "slower" && r.mode != mode).count();
+            assert_eq!(others, 0, "{mesh}/{mode}");
+        }
+    }
+    assert!(caught * 10 >= tried * 9, "caught {caught} of {tried}");
+}
+
+#[test]
+fn a_reference_a_shared_and_a_short_render_slowdown_are_caught() {
+    let a = run(11, 5, &same, &idle);
+    let slow = |f: &dyn Fn(&str, &str) -> bool| {
+        let mut b = run(12, 5, &same, &idle);
+        for r in b.1.values_mut().flatten().filter(|r| f(&r.mesh, &r.mode)) {
+            r.time_s *= 1.10;
+        }
+        compare(&a, &b)
+    };
+    // The reference, `none`, 10 % slower: its time says so.
+    let rows = slow(&|m, mode| m == "m0" && mode == "none");
+    assert_eq!(rows.iter().find(|r| r.mesh == "m0" && r.mode == "none").unwrap().verdict, "slower");
+    // Every render 10 % slower (code every cell shares): every cell slower, by its time.
+    let rows = slow(&|_, mode| mode != crate::results::labels::YARDSTICK);
+    assert!(rows.iter().all(|r| r.verdict == "slower"), "{:?}", rows.iter().map(|r| r.describe()).collect::<Vec<_>>());
+    // A 4 ms render (the BVH) 10 % slower: judged like any other.
+    let rows = slow(&|m, mode| m == "m2" && mode == "bvh");
+    assert_eq!(rows.iter().find(|r| r.mesh == "m2" && r.mode == "bvh").unwrap().verdict, "slower");
+}
+
+#[test]
+fn a_busy_machine_is_inconclusive_and_unjudged_cells_say_why() {
+    let a = run(21, 5, &same, &idle);
+    // A hog over 2 of 5 rounds that made every render of them 40 % slower: those rounds are
+    // left out (the load says which), and no verdict flips (3 rounds are wider: some cells go
+    // from same to inconclusive, none to slower or faster).
+    let busy2 = |rep: u32| if rep < 2 { 1.0 } else { 0.02 };
+    let slow_busy = |b: &mut (Vec<Cell>, RawIndex), rounds: u32| {
+        for r in b.1.values_mut().flatten().filter(|r| r.repetition < rounds) {
+            r.time_s *= 1.4;
+        }
+    };
+    let mut b = run(22, 5, &same, &busy2);
+    slow_busy(&mut b, 2);
+    let rows = compare(&a, &b);
+    let flipped: Vec<String> =
+        rows.iter().filter(|r| r.verdict == "slower" || r.verdict == "faster").map(|r| r.describe()).collect();
+    assert!(flipped.is_empty(), "{flipped:?}");
+    assert!(rows.iter().all(|r| r.judged() && !r.describe().contains("busy")));
+    // Over 3 of 5: too many to leave out; every cell inconclusive, saying why.
+    let busy3 = |rep: u32| if rep < 3 { 1.0 } else { 0.02 };
+    let mut b = run(22, 5, &same, &busy3);
+    slow_busy(&mut b, 3);
+    let rows = compare(&a, &b);
+    assert!(rows.iter().all(|r| r.verdict == "inconclusive"), "{:?}", rows[0].describe());
+    assert!(rows[0].describe().contains("machine busy"), "{}", rows[0].describe());
+    // Without raw samples, or with --no-timing: not judged, with the reason.
+    let rows = compare_cells(&a.0, &a.0, Err("--no-timing".into()), &Options::default(), |_, _| Some(0));
+    assert!(rows.iter().all(|r| !r.judged() && r.describe() == "not judged (--no-timing)"));
+    // A reference without a yardstick in the runs (made before it): not judged, said why.
+    let mut old = a.clone();
+    for v in old.1.values_mut() {
+        v.retain(|r| r.mode != crate::results::labels::YARDSTICK);
+    }
+    let rows = compare(&old, &old);
+    let none = rows.iter().find(|r| r.mode == "none").unwrap();
+    assert!(!none.judged() && none.not_judged.contains("yardstick"), "{none:?}");
+    assert!(rows.iter().find(|r| r.mode == "distance").unwrap().judged());
+}
+
+#[test]
+#[ignore]
+fn rates() {
+    for fdr in [0.05, 0.02, 0.01] {
+        for sigma in [0.007, 0.015, 0.02] {
+            let opts = Options { fdr, ..Default::default() };
+            let (mut false_compares, mut caught, mut tried) = (0, 0, 0);
+            for seed in 0..200u64 {
+                let a = run_with(1000 + 2 * seed, sigma, 5, &same, &idle);
+                let b = run_with(1001 + 2 * seed, sigma, 5, &same, &idle);
+                let rows = compare_cells(&a.0, &b.0, Ok((&a.1, &b.1)), &opts, |_, _| Some(0));
+                false_compares += usize::from(rows.iter().any(|r| r.verdict == "slower" || r.verdict == "faster"));
+                if seed < 20 {
+                    for (mesh, mode) in a.0.iter().map(|(r, _)| (r.mesh.clone(), r.mode.clone())) {
+                        let mut c = a.clone();
+                        for r in c.1.values_mut().flatten().filter(|r| r.mesh == mesh && r.mode == mode) {
+                            r.time_s *= 1.05;
+                        }
+                        let rows = compare_cells(&a.0, &c.0, Ok((&a.1, &c.1)), &opts, |_, _| Some(0));
+                        tried += 1;
+                        caught +=
+                            usize::from(rows.iter().any(|r| r.mesh == mesh && r.mode == mode && r.verdict == "slower"));
+                    }
+                }
+            }
+            eprintln!(
+                "fdr {fdr} sigma {sigma}: A/A compares with a false call {false_compares}/200; \
+                 one cell x1.05 caught {caught}/{tried}"
+            );
+        }
+    }
+}
