@@ -30,11 +30,14 @@ fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
     }
     // The manifest names the file; its description is used only when the file is still the one
     // that ran (same sha256), so a manifest cannot make report read some other file.
-    let description = Experiment::load(Path::new(&m.experiment_file), m.quick)
-        .ok()
-        .filter(|e| e.file_sha256 == m.experiment_sha256)
-        .map(|e| e.description)
-        .unwrap_or_default();
+    let description = match &m.description {
+        Some(d) => d.clone(),
+        None => Experiment::load(Path::new(&m.experiment_file), m.quick)
+            .ok()
+            .filter(|e| e.file_sha256 == m.experiment_sha256)
+            .map(|e| e.description)
+            .unwrap_or_default(),
+    };
     Ok((m, rows, description))
 }
 

@@ -31,6 +31,10 @@ pub struct Manifest {
     pub experiment: String,
     pub experiment_file: String,
     pub experiment_sha256: String,
+    /// The experiment's description, as it ran (runs made before it have none: `report` then
+    /// reads it from `experiment_file` if that file is still the one that ran).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
     pub command_line: String,
     pub started: String,
     pub finished: String,

@@ -12,8 +12,10 @@ pub fn start_manifest(exp: &Experiment, opts: &RunOptions, threads: usize) -> Ma
     let mut manifest = provenance::machine();
     manifest.threads = threads;
     manifest.experiment = exp.name.clone();
-    manifest.experiment_file = exp.file.display().to_string();
+    // No path of this machine in a manifest (issue 32): relative to the working folder.
+    manifest.experiment_file = super::provenance::portable_path(&exp.file);
     manifest.experiment_sha256 = exp.file_sha256.clone();
+    manifest.description = Some(exp.description.clone());
     manifest.width = exp.width;
     manifest.height = exp.height;
     manifest.repetitions = exp.repetitions;

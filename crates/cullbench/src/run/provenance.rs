@@ -44,10 +44,42 @@ pub fn machine() -> Manifest {
         cpu_model,
         simd: tracer::simd::simd_isa(),
         cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
-        // args_os: a path that is not UTF-8 must not panic (std::env::args does).
-        command_line: std::env::args_os().map(|a| a.to_string_lossy().into_owned()).collect::<Vec<_>>().join(" "),
+        command_line: command_line(std::env::args_os()),
         started: now_rfc3339(),
         ..Manifest::default()
+    }
+}
+
+/// The command as a reader reruns it, with no path of this machine in it: the binary named
+/// `cullbench` (its build commit is the manifest's `commit`), an argument that is an absolute
+/// path inside the working folder made relative to it, and an absolute path elsewhere shown
+/// by its file name only (`<...>/name`). `args_os`: a path that is not UTF-8 must not panic
+/// (`std::env::args` does).
+pub fn command_line(args: impl IntoIterator<Item = std::ffi::OsString>) -> String {
+    let one = |a: &std::ffi::OsString| portable_path(std::path::Path::new(a));
+    let mut it = args.into_iter();
+    let mut out = vec![it.next().map(|_| "cullbench".to_string()).unwrap_or_default()];
+    // `--out=/abs/path`: the value after `=` too.
+    out.extend(it.map(|a| match a.to_string_lossy().split_once('=') {
+        Some((k, v)) if k.starts_with("--") && v.starts_with('/') => format!("{k}={}", one(&v.into())),
+        _ => one(&a),
+    }));
+    out.join(" ")
+}
+
+/// A path as a manifest records it: relative paths as given, an absolute path inside the
+/// working folder relative to it, any other absolute path by its file name only (`<...>/name`).
+pub fn portable_path(p: &std::path::Path) -> String {
+    if !p.is_absolute() {
+        return p.to_string_lossy().into_owned();
+    }
+    if let Some(rel) = std::env::current_dir().ok().as_deref().and_then(|c| p.strip_prefix(c).ok()) {
+        let r = rel.to_string_lossy();
+        return if r.is_empty() { ".".into() } else { r.into_owned() };
+    }
+    match p.file_name() {
+        Some(n) => format!("<...>/{}", n.to_string_lossy()),
+        None => "<...>".into(),
     }
 }
 
@@ -89,5 +121,26 @@ fn fingerprint(cpu_model: &str, target_features: &[String]) -> Fingerprint {
             target_features.join(","),
             if cargo_features.is_empty() { "none".to_string() } else { cargo_features.join(",") }
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::command_line;
+
+    #[test]
+    fn the_command_names_no_path_of_this_machine() {
+        let cwd = std::env::current_dir().unwrap();
+        let args = [
+            "/tmp/runs/cullbench-abc".into(),
+            "run".into(),
+            cwd.join("experiments/table2.toml").into_os_string(),
+            "--out".into(),
+            "/home/someone/secret/out".into(),
+            format!("--baseline={}", cwd.join("results/b").display()).into(),
+            "relative/x".into(),
+        ];
+        let c = command_line(args);
+        assert_eq!(c, "cullbench run experiments/table2.toml --out <...>/out --baseline=results/b relative/x");
     }
 }
