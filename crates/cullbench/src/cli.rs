@@ -43,6 +43,9 @@ pub enum Command {
     /// Regression tracking over commits: run an experiment at each commit, a dashboard, bisect.
     #[command(subcommand)]
     History(HistoryCommand),
+    /// Two builds (commits, refs or binaries) in alternating fresh-process rounds on experiments:
+    /// the paired change of every cell's time or instruction count, with verdicts.
+    Ab(AbArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -167,9 +170,54 @@ pub struct CompareArgs {
 }
 
 #[derive(clap::Args, Debug)]
+pub struct AbArgs {
+    /// The baseline build: a commit or ref of this checkout (built through --store), or a binary.
+    #[arg(long)]
+    pub base: String,
+    /// The build compared with it, as --base.
+    #[arg(long)]
+    pub head: String,
+    /// Experiment files, run by both builds.
+    #[arg(required = true)]
+    pub experiments: Vec<PathBuf>,
+    /// time (each cell's render time, paired by round) or instructions (each cell's render
+    /// counted by Valgrind's callgrind: the work done, not the time; valgrind must be installed).
+    #[arg(long, default_value = "time")]
+    pub metric: String,
+    /// The history store that builds and keeps the commits' binaries (needed for a commit).
+    #[arg(long)]
+    pub store: Option<PathBuf>,
+    #[arg(long, default_value = "md")]
+    pub format: String,
+    /// Where the rounds' run folders and ab.md, ab.csv, ab.json go.
+    #[arg(long, default_value = "results/latest/ab")]
+    pub out: PathBuf,
+    /// The equivalence margin: a change within it is "same" (default 0.02 for time, 0.001 for
+    /// instructions).
+    #[arg(long)]
+    pub margin: Option<f64>,
+    /// Rounds are added until every cell's 95 % interval is within plus or minus this (0.01: 1 %).
+    #[arg(long, default_value_t = 0.01)]
+    pub precision: f64,
+    /// The fewest rounds (default 6 for time, 2 for instructions).
+    #[arg(long)]
+    pub min_rounds: Option<usize>,
+    #[arg(long, default_value_t = 30)]
+    pub max_rounds: usize,
+    /// The time the rounds may take, seconds (rounds stop when it is spent, past --min-rounds).
+    #[arg(long, default_value_t = 900.0)]
+    pub budget_s: f64,
+}
+
+#[derive(clap::Args, Debug)]
 pub struct ReportArgs {
     /// A run folder (summary.csv + manifest.toml), or a reproduce folder (one such folder per experiment).
     pub dir: PathBuf,
+    /// Remake the renders, difference and test heatmaps the folder lacks (a committed copy keeps
+    /// none): every cell rendered again, its counters checked against summary.csv. Run from the
+    /// folder the run ran in (the manifest names the experiment file relative to it).
+    #[arg(long)]
+    pub renders: bool,
 }
 
 #[derive(clap::Args, Debug)]

@@ -21,7 +21,7 @@ pub fn run(cmd: HistoryCommand) -> Result<ExitCode> {
 }
 
 /// The repository of the current checkout.
-fn repo() -> Result<PathBuf> {
+pub fn repo() -> Result<PathBuf> {
     let top = history::git(Path::new("."), &["rev-parse", "--show-toplevel"])
         .context("history needs to run inside the git checkout whose commits it builds")?;
     Ok(PathBuf::from(top))

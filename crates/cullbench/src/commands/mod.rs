@@ -2,6 +2,7 @@
 //! of the layers below (`config`, `mesh`, `run`, `analysis`, `report`, `results`) and an exit code
 //! (0 ok, 1 ran and found a difference, 2 error).
 
+pub mod ab;
 pub mod compare;
 pub mod history;
 pub mod merge;
@@ -35,7 +36,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
             run::reproduce(run::Folder { out: a.out, resume: a.resume, overwrite: a.overwrite }, a.quick)
         }
         Command::Merge(a) => merge::run(&a.dirs, &a.out),
-        Command::Report(a) => report::run(&a.dir),
+        Command::Report(a) => report::run(&a.dir, a.renders),
         Command::Compare(a) => {
             let options = crate::analysis::compare::Options {
                 min_effect: a.min_effect,
@@ -47,5 +48,6 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
         Command::Version(a) => version::run(a.json),
         Command::History(h) => history::run(h),
+        Command::Ab(a) => ab::run(&a),
     }
 }

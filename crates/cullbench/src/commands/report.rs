@@ -1,5 +1,6 @@
 //! `cullbench report`: rewrites the outputs of a run folder (or of a reproduce folder, whose
-//! experiments are its sub-folders) from the CSVs and manifests, without running anything.
+//! experiments are its sub-folders) from the CSVs and manifests, without timing anything; with
+//! `--renders`, the images a committed copy lacks are drawn again first (`run::renders`).
 
 use super::run::REPRODUCE_TITLE;
 use crate::config::experiment::Experiment;
@@ -41,9 +42,18 @@ fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
     Ok((m, rows, description))
 }
 
+/// `--renders`: the images `dir` lacks, drawn again (`run::renders`).
+fn remake(dir: &Path, m: &Manifest, rows: &[SummaryRow]) -> Result<()> {
+    let n = crate::run::renders::remake(dir, m, rows)?;
+    if n > 0 {
+        eprintln!("cullbench: {}: drew {n} cells", crate::results::escape::terminal(&dir.display().to_string()));
+    }
+    Ok(())
+}
+
 /// Rewrites the report of `dir`, holding its lock (and each run folder's of a reproduce folder:
 /// their summaries are rewritten too).
-pub fn run(dir: &Path) -> Result<ExitCode> {
+pub fn run(dir: &Path, renders: bool) -> Result<ExitCode> {
     if !dir.is_dir() {
         bail!("{}: not a folder", dir.display());
     }
@@ -51,6 +61,9 @@ pub fn run(dir: &Path) -> Result<ExitCode> {
     if dir.join(crate::results::manifest::FILE).is_file() {
         let _lock = lock_exclusive(dir)?;
         let (m, rows, description) = load(dir)?;
+        if renders {
+            remake(dir, &m, &rows)?;
+        }
         report::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
         eprintln!(
             "cullbench: rewrote {}",
@@ -65,6 +78,9 @@ pub fn run(dir: &Path) -> Result<ExitCode> {
     for s in subs {
         _readers.push(lock_exclusive(&s)?);
         let (m, rows, description) = load(&s)?;
+        if renders {
+            remake(&s, &m, &rows)?;
+        }
         let prefix = format!("{}/", s.file_name().and_then(|x| x.to_str()).unwrap_or(""));
         data.push((m, rows, description, prefix));
     }

@@ -4,6 +4,7 @@
 //! section ([`cost_model`]), plots ([`plots`]) and the one-page REPORT.md (here). Also the
 //! Markdown of `compare` ([`compare`]). Reports never measure.
 
+pub mod ab;
 pub mod claims;
 pub mod compare;
 pub mod cost_model;
@@ -17,7 +18,7 @@ pub mod zoom;
 
 use crate::results::escape::{md, md_code};
 use crate::results::{Manifest, SummaryRow, write_atomic};
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -72,7 +73,7 @@ fn measurement_md(m: &Manifest) -> String {
 /// `md_code` on its way into the table.
 pub fn manifest_md(m: &Manifest) -> String {
     let table = format!(
-        "| | |\n|---|---|\n| commit (the binary's build) | {}{}{} |\n| cullbench | {} ({} build, target \
+        "| what | value |\n|---|---|\n| commit (the binary's build) | {}{}{} |\n| cullbench | {} ({} build, target \
          features {}; SIMD kernel {}) |\n| rustc | {} \
          |\n| CPU | {} ({} cores, {} threads used) |\n| experiment | {} (sha256 {}) |\n| command | {} |\n| \
          started / finished | {} / {} |\n",
@@ -135,11 +136,12 @@ impl Captions {
         .join("; ");
         Captions { run, commits, command, setup, n: 0, scales: false }
     }
-    /// The Markdown of one figure: the PNG (linking to its SVG) and its caption.
+    /// The Markdown of one figure: the PNG and its caption (the SVG beside it in `plots/` is
+    /// not linked: a committed copy keeps the PNG only, `cullbench report` writes both).
     fn figure(&mut self, stem: &str, what: &str) -> String {
         self.n += 1;
         format!(
-            "[![{what}](plots/{stem}.png)](plots/{stem}.svg)\n\n*Figure {}. {what} Run {} ({}), commit {}, {}.*\n",
+            "![{what}](plots/{stem}.png)\n\n*Figure {}. {what} Run {} ({}), commit {}, {}.*\n",
             self.n, self.run, self.setup, self.commits, self.command
         )
     }
@@ -189,20 +191,27 @@ fn group_section(dir: &Path, plots_dir: &Path, g: &Group, caps: &mut Captions, r
         }
     }
     let zoomed = zoom::enlarge_diffs(dir, plots_dir, g)?;
+    let lacking = g.rows.iter().any(|r| !tables::kept(dir, g, &r.image));
     let _ = writeln!(
         report,
         "### Renders ({})\n\nEach mode's image; a corrupted cell also shows where its image differs from the \
          reference's, enlarged with nearest-neighbour sampling so that a single lost pixel shows (black = \
-         identical; the factor and the crop are in the image's alt text, shown on hover in REPORT.html).\n\n{}\n",
+         identical; the factor and the crop are in the image's alt text, shown on hover in REPORT.html).{}\n\n{}\n",
         md(g.name),
-        tables::image_grid(g, &zoomed)
+        if lacking {
+            " This copy of the folder keeps no renders (`(not kept)`): `cullbench report --renders` draws them \
+             again, the same pixels, after checking each cell's counters."
+        } else {
+            ""
+        },
+        tables::image_grid(dir, g, &zoomed)
     );
     let _ = writeln!(
         report,
         "### Where each mode saves work ({})\n\nFull triangle tests per pixel, on one scale per mesh (the \
          reference's busiest pixel is white); the number is the share of the reference's tests that remain.\n\n{}\n",
         md(g.name),
-        tables::tests_grid(g)
+        tables::tests_grid(dir, g)
     );
     if g.rows.iter().any(|r| !r.tests_image.is_empty())
         && !caps.scales
@@ -240,10 +249,23 @@ fn claims_and_warnings(all: &[SummaryRow], cond: &claims::Conditions, report: &m
 /// survives a rewrite.
 pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Manifest]) -> Result<()> {
     let plots_dir = dir.join("plots");
+    // The enlarged differences of a copy without its images (a committed one) cannot be made
+    // again from it: they are kept across the rewrite.
+    let zoom = plots_dir.join("zoom");
+    let lacks_diffs =
+        groups.iter().any(|g| g.rows.iter().any(|r| !r.diff_image.is_empty() && !tables::kept(dir, g, &r.diff_image)));
+    let kept_zoom = dir.join(format!(".zoom.kept{}", std::process::id()));
+    let keep_zoom = lacks_diffs && zoom.is_dir() && !zoom.is_symlink();
+    if keep_zoom {
+        std::fs::rename(&zoom, &kept_zoom).with_context(|| format!("cannot keep {}", zoom.display()))?;
+    }
     if plots_dir.is_dir() {
         crate::results::atomic::remove_dir(&plots_dir)?;
     }
     crate::results::atomic::create_dir(&plots_dir)?;
+    if keep_zoom {
+        std::fs::rename(&kept_zoom, &zoom).with_context(|| format!("cannot restore {}", zoom.display()))?;
+    }
     let all: Vec<SummaryRow> = groups.iter().flat_map(|g| g.rows.iter().cloned()).collect();
     let mut caps = Captions::new(dir, manifests);
     let mut report = format!("# {}\n\n", md(title));
@@ -252,7 +274,10 @@ pub fn write_outputs(dir: &Path, title: &str, groups: &[Group], manifests: &[Man
         "Reproduction of the paper's brute-force ray tracing experiments by cullbench. Files in this folder: \
          `summary.csv` (one row per cell) and `raw.csv` (every timing sample) per experiment, the tables below as \
          Markdown and CSV, [claims.md](claims.md), figures in `plots/` (SVG and PNG at 300 dpi, 3.5 or 7 in wide), \
-         renders in `images/` (each experiment's own folder in a reproduction), and this page as REPORT.html.\n"
+         renders in `images/` (each experiment's own folder in a reproduction), and this page as REPORT.html. \
+         A committed copy keeps the CSVs, manifests, Markdown, PNG figures and enlarged differences only: \
+         `cullbench report FOLDER` writes REPORT.html and the SVG figures again, `cullbench report --renders \
+         FOLDER` (from the repository root) the renders and heatmaps.\n"
     );
     for (i, m) in manifests.iter().enumerate() {
         if i == 0 {

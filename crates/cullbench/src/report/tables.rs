@@ -165,14 +165,22 @@ fn grid(g: &Group, cell: impl Fn(&SummaryRow) -> Option<String>) -> String {
 
 /// Image grid: each cell the render and, when corrupted, its enlarged difference image
 /// (`zoomed`, from [`super::zoom`]; the plain difference image when there is none).
-pub fn image_grid(g: &Group, zoomed: &std::collections::HashMap<String, super::zoom::Zoomed>) -> String {
+pub fn image_grid(
+    dir: &std::path::Path,
+    g: &Group,
+    zoomed: &std::collections::HashMap<String, super::zoom::Zoomed>,
+) -> String {
     grid(g, |r| {
-        let mut c = format!("![{} {}]({})", md(&r.mesh), md(&r.mode), md_url(&format!("{}{}", g.prefix, r.image)));
+        let mut c = if kept(dir, g, &r.image) {
+            format!("![{} {}]({})", md(&r.mesh), md(&r.mode), md_url(&format!("{}{}", g.prefix, r.image)))
+        } else {
+            NOT_KEPT.to_string()
+        };
         match zoomed.get(&r.image) {
             Some(z) => {
                 let _ = write!(c, " ![difference, {}]({})", md(&z.what), md_url(&z.path));
             }
-            None if !r.diff_image.is_empty() => {
+            None if kept(dir, g, &r.diff_image) => {
                 let _ = write!(c, " ![difference]({})", md_url(&format!("{}{}", g.prefix, r.diff_image)));
             }
             None => {}
@@ -182,16 +190,25 @@ pub fn image_grid(g: &Group, zoomed: &std::collections::HashMap<String, super::z
 }
 
 /// Per-pixel test heatmaps, with the share of the reference's tests that remain.
-pub fn tests_grid(g: &Group) -> String {
+pub fn tests_grid(dir: &std::path::Path, g: &Group) -> String {
     grid(g, |r| {
         (!r.tests_image.is_empty()).then(|| {
-            format!(
-                "![tests]({}) {:.1} %",
-                md_url(&format!("{}{}", g.prefix, r.tests_image)),
-                100.0 * r.tests_ratio_vs_ref
-            )
+            let pct = 100.0 * r.tests_ratio_vs_ref;
+            if kept(dir, g, &r.tests_image) {
+                format!("![tests]({}) {pct:.1} %", md_url(&format!("{}{}", g.prefix, r.tests_image)))
+            } else {
+                format!("{NOT_KEPT} {pct:.1} %")
+            }
         })
     })
+}
+
+/// What a grid shows for an image the folder does not keep (a committed copy).
+pub const NOT_KEPT: &str = "(not kept)";
+
+/// Whether image `rel` of group `g` is in the folder (a committed copy keeps no images).
+pub fn kept(dir: &std::path::Path, g: &Group, rel: &str) -> bool {
+    !rel.is_empty() && dir.join(format!("{}{rel}", g.prefix)).is_file()
 }
 
 /// Where the BVH overtakes each brute-force mode: the smallest mesh at which it is faster.

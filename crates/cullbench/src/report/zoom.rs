@@ -48,6 +48,10 @@ pub fn enlarge_diffs(dir: &Path, plots_dir: &Path, g: &Group) -> Result<HashMap<
     for r in g.rows.iter().filter(|r| !r.diff_image.is_empty()) {
         let src = dir.join(format!("{}{}", g.prefix, r.diff_image));
         let Ok(img) = crate::results::input::read_image(dir, &format!("{}{}", g.prefix, r.diff_image)) else {
+            // A copy without its images (a committed one) keeps the crop the run's report made.
+            if let Some(z) = kept_crop(plots_dir, g, &r.diff_image) {
+                out.insert(r.image.clone(), z);
+            }
             continue;
         };
         let Some((x, y, w, h)) = crop_box(&img) else { continue };
@@ -65,6 +69,17 @@ pub fn enlarge_diffs(dir: &Path, plots_dir: &Path, g: &Group) -> Result<HashMap<
         out.insert(r.image.clone(), Zoomed { path: format!("plots/zoom/{name}"), what });
     }
     Ok(out)
+}
+
+/// The crop of `diff_image` a previous report wrote into `plots/zoom/`, if it is there.
+fn kept_crop(plots_dir: &Path, g: &Group, diff_image: &str) -> Option<Zoomed> {
+    let stem = std::path::Path::new(diff_image).file_stem()?.to_str()?;
+    let head = format!("{}__{stem}_x", g.name);
+    let entries = std::fs::read_dir(plots_dir.join("zoom")).ok()?;
+    entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).find_map(|name| {
+        let k: u32 = name.strip_prefix(&head)?.strip_suffix(".png")?.parse().ok()?;
+        Some(Zoomed { path: format!("plots/zoom/{name}"), what: format!("x{k}") })
+    })
 }
 
 #[cfg(test)]

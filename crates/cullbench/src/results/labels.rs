@@ -116,3 +116,7 @@ mod tests {
         assert_eq!(parse_kernel("gpu"), None);
     }
 }
+
+/// How a callgrind dump of one cell's render is named (`run::instructions`, read by
+/// `analysis::ab::parse_callgrind`): this prefix, then `<mesh> <mode>`.
+pub const INSTRUCTIONS_DUMP_PREFIX: &str = "cullbench-cell ";

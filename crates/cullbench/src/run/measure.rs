@@ -189,6 +189,14 @@ pub fn measure(g: &Group) -> Result<Measured> {
     let mut frame = counted[0].clone();
     let mut yard = Yardstick::new(g.renderer.threads());
     let (iters, yard_iters) = warm_up(g, &preps, &mut frame, &mut yard);
+    if super::instructions::wanted() {
+        // Under callgrind (`ab --metric instructions`): one more render of each cell, counted.
+        for (k, (prep, _)) in preps.iter().enumerate() {
+            super::instructions::count(&format!("{slug} {}", plan.labels[k]), || {
+                g.renderer.render_into(g.scene, g.mesh, prep, &mut frame);
+            });
+        }
+    }
     let m = plan.cells.len();
     let slots: Vec<Slot> = (0..m).map(Slot::Cell).chain([Slot::Control, Slot::Yardstick]).collect();
     let control_name = control_label(&plan.labels[0]);

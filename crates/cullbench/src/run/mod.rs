@@ -14,10 +14,12 @@ pub mod child;
 pub mod cost_model;
 pub mod engine;
 pub mod folder;
+pub mod instructions;
 pub mod measure;
 pub mod plan;
 pub mod progress;
 pub mod provenance;
+pub mod renders;
 pub mod summarise;
 pub mod yardstick;
 

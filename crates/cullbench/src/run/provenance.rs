@@ -67,15 +67,27 @@ pub fn command_line(args: impl IntoIterator<Item = std::ffi::OsString>) -> Strin
     out.join(" ")
 }
 
-/// A path as a manifest records it: relative paths as given, an absolute path inside the
-/// working folder relative to it, any other absolute path by its file name only (`<...>/name`).
+/// A path as a manifest records it: relative paths as given, an absolute path that shares more
+/// than the root with the working folder relative to it (`../../experiments/x.toml`), any other
+/// absolute path by its file name only (`<...>/name`): no path of this machine is recorded.
 pub fn portable_path(p: &std::path::Path) -> String {
+    use std::path::Component;
     if !p.is_absolute() {
         return p.to_string_lossy().into_owned();
     }
-    if let Some(rel) = std::env::current_dir().ok().as_deref().and_then(|c| p.strip_prefix(c).ok()) {
-        let r = rel.to_string_lossy();
-        return if r.is_empty() { ".".into() } else { r.into_owned() };
+    if let Ok(cwd) = std::env::current_dir() {
+        let (a, b): (Vec<Component>, Vec<Component>) = (p.components().collect(), cwd.components().collect());
+        let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+        // More than the root in common (`/` and one folder at least).
+        if common >= 2 && !a[common..].iter().any(|c| matches!(c, Component::ParentDir)) {
+            let mut rel = std::path::PathBuf::new();
+            for _ in common..b.len() {
+                rel.push("..");
+            }
+            rel.extend(&a[common..]);
+            let r = rel.to_string_lossy();
+            return if r.is_empty() { ".".into() } else { r.into_owned() };
+        }
     }
     match p.file_name() {
         Some(n) => format!("<...>/{}", n.to_string_lossy()),

@@ -16,7 +16,7 @@ use tracer::{CullMode, Frame};
 
 /// The cell's PNGs (paths relative to the run folder): render, diff heatmap (empty when
 /// identical), test heatmap (empty without per-pixel counts).
-fn write_images(
+pub(super) fn write_images(
     out: &Path,
     name: &str,
     reference: &Frame,
