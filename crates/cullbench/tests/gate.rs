@@ -1,9 +1,10 @@
 //! The test suite's timing gate: two fresh runs of one binary on cells built to be stable
 //! (experiments/gate.toml) are compared with times judged. The A/A pair must call no cell
 //! slower or faster and judge every cell; a copy with one cell, the reference, or every cell
-//! made 50 % slower (its raw samples scaled, the yardstick left: the machine did not change)
-//! must be called slower and exit 1. (A judged gate that nothing can pass, or that passes
-//! everything, is as broken as none: both directions are asserted here.)
+//! made slower by twice the change the A/A comparison says it could detect (its raw samples
+//! scaled, the yardstick left: the machine did not change) must be called slower and exit 1.
+//! (A judged gate that nothing can pass, or that passes everything, is as broken as none: both
+//! directions are asserted here.)
 
 mod common;
 use common::*;
@@ -75,18 +76,27 @@ fn two_runs_of_one_binary_are_judged_and_quiet_and_a_slowdown_is_caught() {
         assert!(["same", "inconclusive"].contains(&verdict.as_str()), "A/A {mode}: {verdict}\n{text}");
     }
     assert_eq!(code, Some(0), "{text}");
-    // 50 % slower: one cell, the reference (with its control), every cell (shared code). On
-    // the 2-core machine this suite runs on, a comparison of two such runs detects 10-27 %
-    // (power 0.8, measured over repeated runs); 50 % keeps this test about the gate's plumbing
-    // (every kind of cell judged, exit 1) and not about a noisy day. How finely the gate sees
-    // is measured by the simulations in analysis/compare/tests.rs and stated in the docs.
+    // Slower by twice what the A/A comparison says it could detect (at least 50 %): one
+    // cell, the reference (with its control), every cell (shared code). The printed detectable
+    // effect must be real: a change that large is caught. On the 2-core machine this suite runs
+    // on it ranged from 10 % on a quiet hour to 65 % on a noisy one, so a fixed factor either
+    // tests nothing on a quiet day or fails on a noisy one.
+    let detectable = v["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|c| [&c["ratio"]["detectable_pct"], &c["time"]["detectable_pct"]])
+        .filter_map(|x| x.as_f64())
+        .fold(0.0f64, f64::max);
+    let factor = 1.0 + (2.0 * detectable / 100.0).clamp(0.5, 20.0);
+    eprintln!("gate: A/A could detect {detectable:.1} %: slowdowns of x{factor:.2}");
     let cases: [Case; 3] = [
         ("one", &|m| m == "distance", &["distance"]),
         ("reference", &|m| m.starts_with("none"), &["none"]),
         ("shared", &|_| true, &["none", "distance", "bvh"]),
     ];
     for (name, pick, expect) in cases {
-        let slow = slowed(&d, &b, name, pick, 1.5);
+        let slow = slowed(&d, &b, name, pick, factor);
         let (code, v, text) = compare_json(&a, &slow);
         let vs = verdicts(&v);
         for mode in expect {
@@ -102,7 +112,7 @@ fn two_runs_of_one_binary_are_judged_and_quiet_and_a_slowdown_is_caught() {
                 eprintln!("gate: {name}: a run met a busy machine; its power is not tested: {text}");
                 continue;
             }
-            assert_eq!(got, Some("slower"), "{name}: {mode} x1.5 not caught\n{text}");
+            assert_eq!(got, Some("slower"), "{name}: {mode} x{factor:.2} not caught\n{text}");
             assert_eq!(code, Some(1), "{text}");
         }
     }

@@ -97,9 +97,12 @@ impl Change {
     }
 }
 
+/// `paired`'s result: mean, interval low and high, p-value, SD.
+type Paired = (f64, f64, f64, f64, f64);
+
 /// The mean, interval and p-value of paired differences `d` (logs). With no spread (instruction
 /// counts that agree exactly) the interval is the point and `p` is 0 for a change, 1 for none.
-pub fn paired(d: &[f64]) -> Option<(f64, f64, f64, f64, f64)> {
+pub fn paired(d: &[f64]) -> Option<Paired> {
     let n = d.len();
     if n == 0 || d.iter().any(|x| !x.is_finite()) {
         return None;
@@ -122,7 +125,7 @@ pub fn paired(d: &[f64]) -> Option<(f64, f64, f64, f64, f64)> {
 /// The verdicts of every cell: `d[i]` the paired differences of cell `i` (None: not measured
 /// on both sides), at false discovery rate `fdr` and equivalence margin `margin` (relative).
 pub fn judge_all(d: &[Option<Vec<f64>>], fdr: f64, margin: f64) -> Vec<Option<Change>> {
-    let stats: Vec<Option<(usize, (f64, f64, f64, f64, f64))>> =
+    let stats: Vec<Option<(usize, Paired)>> =
         d.iter().map(|x| x.as_ref().and_then(|v| Some((v.len(), paired(v)?)))).collect();
     let ps: Vec<f64> = stats.iter().flatten().map(|(_, s)| s.3).collect();
     let mut q = benjamini_hochberg(&ps).into_iter();

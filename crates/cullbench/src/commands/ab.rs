@@ -182,7 +182,7 @@ pub fn run(a: &AbArgs) -> Result<ExitCode> {
         bail!("--format {:?}: md, csv or json", crate::results::escape::excerpt(&a.format, 20));
     }
     let margin = a.margin.unwrap_or(if metric == Metric::Time { 0.02 } else { 0.001 });
-    if !(0.0..1.0).contains(&margin) || !(a.precision > 0.0 && a.precision < 1.0) {
+    if !((0.0..1.0).contains(&margin) && a.precision > 0.0 && a.precision < 1.0) {
         bail!("--margin and --precision: in (0, 1) (0.01: 1 %)");
     }
     let min_rounds = a.min_rounds.unwrap_or(if metric == Metric::Time { 6 } else { 2 }).max(2);

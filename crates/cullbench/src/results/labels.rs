@@ -96,6 +96,10 @@ pub fn fmt_angle(a: f32) -> String {
     if a.fract() == 0.0 { format!("{a:.0}") } else { format!("{a}") }
 }
 
+/// How a callgrind dump of one cell's render is named (`run::instructions`, read by
+/// `analysis::ab::parse_callgrind`): this prefix, then `<mesh> <mode>`.
+pub const INSTRUCTIONS_DUMP_PREFIX: &str = "cullbench-cell ";
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -116,7 +120,3 @@ mod tests {
         assert_eq!(parse_kernel("gpu"), None);
     }
 }
-
-/// How a callgrind dump of one cell's render is named (`run::instructions`, read by
-/// `analysis::ab::parse_callgrind`): this prefix, then `<mesh> <mode>`.
-pub const INSTRUCTIONS_DUMP_PREFIX: &str = "cullbench-cell ";
