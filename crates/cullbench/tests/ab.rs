@@ -29,15 +29,6 @@ fn ab(args: &[&str], out: &Path) -> (Option<i32>, serde_json::Value, String) {
     (o.status.code(), v, format!("{text}\n{err}"))
 }
 
-fn verdicts(v: &serde_json::Value) -> Vec<(String, String)> {
-    v["cells"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| (c["mode"].as_str().unwrap().to_string(), c["verdict"].as_str().unwrap().to_string()))
-        .collect()
-}
-
 #[test]
 fn a_build_against_itself_is_quiet_and_a_slower_build_is_caught() {
     let _serial = timing_lock();

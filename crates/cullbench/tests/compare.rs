@@ -24,20 +24,7 @@ fn compare(a: &Path, b: &Path, extra: &[&str]) -> (Option<i32>, String) {
 
 /// Multiplies one cell's raw samples by `factor` (a constant-factor slowdown of that cell).
 fn scale_raw(dir: &Path, mode: &str, factor: f64) {
-    let p = dir.join("raw.csv");
-    let mut r = csv::Reader::from_path(&p).unwrap();
-    let h = r.headers().unwrap().clone();
-    let (mc, tc) = (h.iter().position(|c| c == "mode").unwrap(), h.iter().position(|c| c == "time_s").unwrap());
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&h).unwrap();
-    for rec in r.records() {
-        let mut v: Vec<String> = rec.unwrap().iter().map(str::to_string).collect();
-        if v[mc] == mode {
-            v[tc] = (v[tc].parse::<f64>().unwrap() * factor).to_string();
-        }
-        w.write_record(&v).unwrap();
-    }
-    std::fs::write(&p, w.into_inner().unwrap()).unwrap();
+    common::scale_raw(dir, &|m| m == mode, factor);
 }
 
 #[test]
@@ -87,21 +74,6 @@ fn raw_samples_decide_timing_verdicts_and_classes() {
     assert_eq!(code, Some(1));
 }
 
-/// A copy of run `a` with `factor` on the raw samples of the modes `pick` chooses (not the
-/// yardstick: the machine did not change).
-fn slowed(d: &Path, a: &Path, name: &str, pick: &dyn Fn(&str) -> bool, factor: f64) -> std::path::PathBuf {
-    let out = d.join(name);
-    assert!(bin().arg("merge").arg(a).arg("--out").arg(&out).status().unwrap().success());
-    let text = std::fs::read_to_string(out.join("raw.csv")).unwrap();
-    let modes: std::collections::BTreeSet<String> =
-        read_rows(&out.join("raw.csv")).iter().map(|r| r["mode"].clone()).collect();
-    let _ = text;
-    for m in modes.iter().filter(|m| m.as_str() != "yardstick" && pick(m)) {
-        scale_raw(&out, m, factor);
-    }
-    out
-}
-
 #[test]
 fn a_reference_a_shared_and_a_short_render_slowdown_exit_1() {
     let _serial = timing_lock();
@@ -130,15 +102,15 @@ fn a_reference_a_shared_and_a_short_render_slowdown_exit_1() {
     // x2: a 64x48 render on this shared machine moves up to 15 % from round to round, so a
     // 5-round comparison detects about 30 %; the test asserts that these cells are judged at
     // all (tests/gate.rs and the simulations in analysis/compare/tests.rs measure how finely).
-    let b = slowed(&d, &a, "ref", &|m| m == "none" || m == "none-control", 2.0);
+    let b = slowed_copy(&d, &a, "ref", &|m| m == "none" || m == "none-control", 2.0);
     let (code, v, out) = verdict(&b, "none");
     assert_eq!((code, v.as_str()), (Some(1), "slower"), "a reference's slowdown: {out}");
-    let b = slowed(&d, &a, "shared", &|_| true, 2.0);
+    let b = slowed_copy(&d, &a, "shared", &|_| true, 2.0);
     for mode in ["none", "distance", "bvh"] {
         let (code, v, out) = verdict(&b, mode);
         assert_eq!((code, v.as_str()), (Some(1), "slower"), "a shared slowdown, {mode}: {out}");
     }
-    let b = slowed(&d, &a, "short", &|m| m == "bvh", 2.0);
+    let b = slowed_copy(&d, &a, "short", &|m| m == "bvh", 2.0);
     let (code, v, out) = verdict(&b, "bvh");
     assert_eq!((code, v.as_str()), (Some(1), "slower"), "a short render's slowdown: {out}");
 }

@@ -10,7 +10,7 @@ mod common;
 use common::*;
 
 use std::io::BufRead as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -27,38 +27,8 @@ fn compare_json(a: &Path, b: &Path) -> (Option<i32>, serde_json::Value, String) 
     (o.status.code(), v, text)
 }
 
-/// A copy of `a` with the raw samples of the modes `pick` chooses multiplied by `factor`.
-fn slowed(d: &Path, a: &Path, name: &str, pick: &dyn Fn(&str) -> bool, factor: f64) -> PathBuf {
-    let out = d.join(name);
-    assert!(bin().arg("merge").arg(a).arg("--out").arg(&out).status().unwrap().success());
-    let p = out.join("raw.csv");
-    let mut r = csv::Reader::from_path(&p).unwrap();
-    let h = r.headers().unwrap().clone();
-    let (mc, tc) = (h.iter().position(|c| c == "mode").unwrap(), h.iter().position(|c| c == "time_s").unwrap());
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&h).unwrap();
-    for rec in r.records() {
-        let mut v: Vec<String> = rec.unwrap().iter().map(str::to_string).collect();
-        if v[mc] != "yardstick" && pick(&v[mc]) {
-            v[tc] = (v[tc].parse::<f64>().unwrap() * factor).to_string();
-        }
-        w.write_record(&v).unwrap();
-    }
-    std::fs::write(&p, w.into_inner().unwrap()).unwrap();
-    out
-}
-
 /// A copy's name, the modes slowed, the modes that must then read slower.
 type Case<'a> = (&'a str, &'a dyn Fn(&str) -> bool, &'a [&'a str]);
-
-fn verdicts(v: &serde_json::Value) -> Vec<(String, String)> {
-    v["cells"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| (c["mode"].as_str().unwrap().to_string(), c["verdict"].as_str().unwrap().to_string()))
-        .collect()
-}
 
 #[test]
 fn two_runs_of_one_binary_are_judged_and_quiet_and_a_slowdown_is_caught() {
@@ -96,7 +66,7 @@ fn two_runs_of_one_binary_are_judged_and_quiet_and_a_slowdown_is_caught() {
         ("shared", &|_| true, &["none", "distance", "bvh"]),
     ];
     for (name, pick, expect) in cases {
-        let slow = slowed(&d, &b, name, pick, factor);
+        let slow = slowed_copy(&d, &b, name, pick, factor);
         let (code, v, text) = compare_json(&a, &slow);
         let vs = verdicts(&v);
         for mode in expect {

@@ -114,3 +114,44 @@ pub fn timing_lock() -> std::sync::MutexGuard<'static, ()> {
     static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
     LOCK.lock().unwrap_or_else(|e| e.into_inner())
 }
+
+/// Multiplies the raw samples (`raw.csv`) of the modes `pick` chooses by `factor`: a
+/// constant-factor slowdown of those cells. The yardstick is never scaled (the machine did not
+/// change).
+#[allow(dead_code)]
+pub fn scale_raw(dir: &Path, pick: &dyn Fn(&str) -> bool, factor: f64) {
+    let p = dir.join("raw.csv");
+    let mut r = csv::Reader::from_path(&p).unwrap();
+    let h = r.headers().unwrap().clone();
+    let (mc, tc) = (h.iter().position(|c| c == "mode").unwrap(), h.iter().position(|c| c == "time_s").unwrap());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&h).unwrap();
+    for rec in r.records() {
+        let mut v: Vec<String> = rec.unwrap().iter().map(str::to_string).collect();
+        if v[mc] != "yardstick" && pick(&v[mc]) {
+            v[tc] = (v[tc].parse::<f64>().unwrap() * factor).to_string();
+        }
+        w.write_record(&v).unwrap();
+    }
+    std::fs::write(&p, w.into_inner().unwrap()).unwrap();
+}
+
+/// A copy of run folder `a` as `d/name` (`cullbench merge`) with [`scale_raw`] applied.
+#[allow(dead_code)]
+pub fn slowed_copy(d: &Path, a: &Path, name: &str, pick: &dyn Fn(&str) -> bool, factor: f64) -> PathBuf {
+    let out = d.join(name);
+    assert!(bin().arg("merge").arg(a).arg("--out").arg(&out).status().unwrap().success());
+    scale_raw(&out, pick, factor);
+    out
+}
+
+/// `(mode, verdict)` of every cell of a `compare` or `ab` JSON report.
+#[allow(dead_code)]
+pub fn verdicts(v: &serde_json::Value) -> Vec<(String, String)> {
+    v["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| (c["mode"].as_str().unwrap().to_string(), c["verdict"].as_str().unwrap().to_string()))
+        .collect()
+}
