@@ -138,7 +138,7 @@ fuzz_target!(|data: &[u8]| {
 
     let r = cullbench::analysis::compare::compare_dirs(&dir, &dir, &Default::default());
     assert_no_escape("compare", &r);
-    let r = cullbench::commands::report::run(&dir);
+    let r = cullbench::commands::report::run(&dir, false);
     assert_no_escape("report", &r);
     if r.is_ok() {
         let md = fs::read_to_string(dir.join("REPORT.md")).expect("REPORT.md written");
