@@ -27,6 +27,12 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
 fn run_and_report(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let _lock = crate::results::lock::lock_exclusive(&opts.out)?;
     let o = run::run(exp, opts)?;
+    // A run counted under Valgrind (`ab --metric instructions`) is read for its summary.csv and
+    // its counts only; its times are Valgrind's, and its tables, plots and report (a fifth of its
+    // instructions) would show them as the machine's. `cullbench report` writes them if wanted.
+    if crate::run::instructions::wanted() {
+        return Ok(o);
+    }
     report::write_experiment_outputs(&opts.out, exp.name.as_str(), &exp.description, &o.rows, &o.manifest)?;
     Ok(o)
 }

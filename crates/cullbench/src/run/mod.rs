@@ -170,7 +170,11 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         };
         let measured = measure::measure(&g)?;
         let mut group_rows = summarise::summarise(&g, &measured, &props, spec, paper.as_ref(), out)?;
-        cost_model::add_costs(&g, &mut group_rows);
+        // Under Valgrind's instruction count (`ab --metric instructions`) times are not the
+        // machine's: the cost model's timed calibration would be a slow number of nothing.
+        if !instructions::wanted() {
+            cost_model::add_costs(&g, &mut group_rows);
+        }
         rows.extend(group_rows);
         raw.extend(measured.raw);
         write_csv(&raw_path, &raw)?;
