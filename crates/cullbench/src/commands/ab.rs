@@ -118,7 +118,7 @@ fn run_one(side: &Side, exp: &Path, out: &Path, metric: Metric) -> Result<Sample
             c
         }
     };
-    c.arg("run").arg(exp).arg("--out").arg(out);
+    c.env(crate::run::SAMPLE_ONLY_ENV, "1").arg("run").arg(exp).arg("--out").arg(out);
     let o = crate::run::child::output(&mut c)
         .with_context(|| format!("{}: cannot start", if metric == Metric::Time { "the build" } else { "valgrind" }))?;
     if !(matches!(o.status.code(), Some(0 | 1)) && out.join("summary.csv").is_file()) {

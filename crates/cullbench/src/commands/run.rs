@@ -27,10 +27,9 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
 fn run_and_report(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let _lock = crate::results::lock::lock_exclusive(&opts.out)?;
     let o = run::run(exp, opts)?;
-    // A run counted under Valgrind (`ab --metric instructions`) is read for its summary.csv and
-    // its counts only; its times are Valgrind's, and its tables, plots and report (a fifth of its
-    // instructions) would show them as the machine's. `cullbench report` writes them if wanted.
-    if crate::run::instructions::wanted() {
+    // A sample of `ab` is read for its summary.csv (and counts) only: no tables, plots or report
+    // (under Valgrind a fifth of its instructions, and its times are Valgrind's, not the machine's).
+    if crate::run::sample_only() {
         return Ok(o);
     }
     report::write_experiment_outputs(&opts.out, exp.name.as_str(), &exp.description, &o.rows, &o.manifest)?;

@@ -15,6 +15,18 @@ pub mod cost_model;
 pub mod engine;
 pub mod folder;
 pub mod instructions;
+
+/// Set (to anything) by `cullbench ab` in each sample's environment: the run measures and writes
+/// its raw.csv and summary.csv, but not the cost model's calibration (a second of timed renders
+/// per mesh) nor the tables, plots and report, which `ab` never reads (`cullbench report` writes
+/// them later if wanted). An environment variable, not an option, so that `ab` can run builds
+/// older than it: they ignore it.
+pub const SAMPLE_ONLY_ENV: &str = "CULLBENCH_AB_SAMPLE";
+
+/// Whether this run is a sample of `ab` ([`SAMPLE_ONLY_ENV`], or counted under Valgrind).
+pub fn sample_only() -> bool {
+    std::env::var_os(SAMPLE_ONLY_ENV).is_some() || instructions::wanted()
+}
 pub mod measure;
 pub mod plan;
 pub mod progress;
@@ -170,9 +182,9 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         };
         let measured = measure::measure(&g)?;
         let mut group_rows = summarise::summarise(&g, &measured, &props, spec, paper.as_ref(), out)?;
-        // Under Valgrind's instruction count (`ab --metric instructions`) times are not the
-        // machine's: the cost model's timed calibration would be a slow number of nothing.
-        if !instructions::wanted() {
+        // A sample of `ab` reads the summary's times or counts only (and under Valgrind the
+        // times are not the machine's): the cost model's timed calibration is left out.
+        if !sample_only() {
             cost_model::add_costs(&g, &mut group_rows);
         }
         rows.extend(group_rows);
