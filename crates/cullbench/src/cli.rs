@@ -92,6 +92,11 @@ pub struct HistoryRunArgs {
     /// lends its dependencies.
     #[arg(long)]
     pub target_dir: Option<PathBuf>,
+    /// A binary already built of one of the commits (release profile, default features, from a
+    /// clean tree), used for the commit it names (`cullbench version --json`) instead of
+    /// building that commit; repeatable. One that names none of the commits is refused.
+    #[arg(long = "binary", value_name = "BIN")]
+    pub binaries: Vec<PathBuf>,
     #[command(flatten)]
     pub engine: EngineArgs,
 }

@@ -39,7 +39,7 @@ fn a_build_against_itself_is_quiet_and_a_slower_build_is_caught() {
     let e = exp.to_str().unwrap();
     // A/A, with a margin of 10 %: no cell slower or faster (the few percent a shared machine
     // moves between processes is not 10 %), and every cell judged.
-    let common = ["--min-rounds", "4", "--max-rounds", "6", "--budget-s", "60"];
+    let common = ["--min-rounds", "4", "--max-rounds", "5", "--budget-s", "60"];
     let args: Vec<&str> = ["--base", me, "--head", me, e, "--margin", "0.1"].iter().chain(&common).copied().collect();
     let (code, v, text) = ab(&args, &d.join("aa"));
     assert_eq!(code, Some(0), "{text}");
@@ -57,7 +57,9 @@ fn a_build_against_itself_is_quiet_and_a_slower_build_is_caught() {
     use std::os::unix::fs::PermissionsExt as _;
     std::fs::set_permissions(&slow, std::fs::Permissions::from_mode(0o755)).unwrap();
     let s = slow.to_str().unwrap();
-    let args: Vec<&str> = ["--base", me, "--head", s, e].iter().chain(&common).copied().collect();
+    // Twice as slow needs few rounds: 3 (a t interval on 2 degrees of freedom).
+    let few = ["--min-rounds", "3", "--max-rounds", "3", "--budget-s", "60"];
+    let args: Vec<&str> = ["--base", me, "--head", s, e].iter().chain(&few).copied().collect();
     let (code, v, text) = ab(&args, &d.join("slow"));
     let none = verdicts(&v).into_iter().find(|(m, _)| m == "none").unwrap();
     assert_eq!(none.1, "slower", "{text}");

@@ -129,6 +129,11 @@ fn compare_reports_each_kind_of_change() {
     let (code, out) = compare(&a, &b, &["--min-effect", "9"]);
     assert_eq!(code, Some(0), "{out}");
     assert!(out.contains("judged 4 of 4 cells") && out.contains("0 with a difference in the work"), "{out}");
+    // Copies of the second run (as `merge` writes them), changed one way each below.
+    let (b3, b4) = (d.join("b3"), d.join("b4"));
+    for c in [&b3, &b4] {
+        assert!(bin().arg("merge").arg(&b).arg("--out").arg(c).status().unwrap().success());
+    }
 
     // A changed counter is reported with both values.
     // (`object_tests`: a total of full tests must match its parts by ray kind, or the row is corrupt.)
@@ -140,8 +145,6 @@ fn compare_reports_each_kind_of_change() {
     assert!(out.contains(",algorithmic,"), "{out}");
 
     // A changed image.
-    let b3 = d.join("b3");
-    assert!(smoke(&b3, None).status.success());
     let img = b3.join("images/dolphin__none.png");
     let mut i = image::open(&img).unwrap().to_rgb8();
     i.put_pixel(3, 3, image::Rgb([255, 0, 255]));
@@ -152,8 +155,6 @@ fn compare_reports_each_kind_of_change() {
     assert!(out.lines().next().unwrap().starts_with("experiment,mesh,mode,verdict,differences"), "{out}");
 
     // A cell missing from the new run is listed, never skipped.
-    let b4 = d.join("b4");
-    assert!(smoke(&b4, None).status.success());
     let text = std::fs::read_to_string(b4.join("summary.csv")).unwrap();
     let kept: Vec<&str> = text.lines().filter(|l| !l.contains(",angle-45,")).collect();
     std::fs::write(b4.join("summary.csv"), kept.join("\n") + "\n").unwrap();

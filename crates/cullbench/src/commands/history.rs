@@ -57,9 +57,22 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
     // Engine tasks run this binary; copy it first, because a build into --target-dir can replace
     // the very file this process was started from.
     let me = task_program(&store)?;
+    // Binaries given with --binary, each matched to the commit it names.
+    let mut adopted: Vec<(String, PathBuf)> = Vec::new();
+    for b in &a.binaries {
+        let info = build::build_info(b)
+            .with_context(|| format!("--binary {}: it does not say which commit it is (`version --json`)", b.display()))?;
+        let Some(c) = commits.iter().find(|c| info.is_clean_build_of(&c.id)) else {
+            bail!("--binary {}: it says it is {}, not a clean build of any of --commits", b.display(), info.describe());
+        };
+        adopted.push((c.id.clone(), b.clone()));
+    }
     let (mut built, mut failed) = (0, 0);
     for (i, c) in commits.iter().enumerate() {
-        let r = build::ensure_built(&store, &repo, c)?;
+        let r = match adopted.iter().find(|(id, _)| *id == c.id) {
+            Some((_, b)) => build::adopt(&store, c, b)?,
+            None => build::ensure_built(&store, &repo, c)?,
+        };
         let what = match r.status {
             BuildStatus::Built => {
                 built += 1;

@@ -68,6 +68,46 @@ pub fn ensure_built(store: &Store, repo: &Path, commit: &Commit) -> Result<Build
     Ok(record)
 }
 
+/// The commit's binary in the store from `binary`, a build made elsewhere (`history run
+/// --binary`, e.g. the one the test suite just built), when the store holds no intact build of
+/// it: proven as a fresh build is (`version --json` names this commit, clean, for both crates),
+/// so an adopted binary carries [`Proof::Embedded`] and its record says where it came from.
+/// A binary that does not prove to be this commit's is refused (an error, not a failed build:
+/// the commit itself may build).
+pub fn adopt(store: &Store, commit: &Commit, binary: &Path) -> Result<BuildRecord> {
+    if let Some(r) = store.build_record(&commit.id)?
+        && super::store::is_sealed(&r)
+        && r.status == BuildStatus::Built
+        && sha256_file(&store.binary(&commit.id)?).is_ok_and(|h| h == r.binary_sha256)
+    {
+        return Ok(r);
+    }
+    let info = build_info(binary);
+    match &info {
+        Some(b) if b.is_clean_build_of(&commit.id) => {}
+        Some(b) => anyhow::bail!("--binary {}: it says it is {}, not a clean build of {}", binary.display(), b.describe(), commit.id),
+        None => anyhow::bail!("--binary {}: it does not say which commit it is (`version --json`)", binary.display()),
+    }
+    let dest = store.binary(&commit.id)?;
+    crate::results::atomic::create_dir(&store.commit_dir(&commit.id)?)?;
+    let tmp = dest.with_extension("tmp");
+    std::fs::copy(binary, &tmp).with_context(|| format!("{}: cannot copy the binary", tmp.display()))?;
+    std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
+    let mut record = BuildRecord {
+        commit: commit.clone(),
+        status: BuildStatus::Built,
+        proof: Some(Proof::Embedded),
+        build_info: info,
+        binary_sha256: sha256_file(&dest)?,
+        seconds: 0.0,
+        message: "adopted: a binary given with --binary, a clean build of this commit by its own account".into(),
+        seal: String::new(),
+    };
+    store.save_build(&record)?;
+    record.seal = store.build_record(&commit.id)?.map(|r| r.seal).unwrap_or_default();
+    Ok(record)
+}
+
 fn failed(commit: &Commit, message: String) -> BuildRecord {
     BuildRecord {
         commit: commit.clone(),
