@@ -155,7 +155,7 @@ fn history_errors_name_what_is_wrong() {
     expect_exit_2(&["run", e, "--engine", "parallel"], &["--shards"]);
     // A binary given for a commit must prove to be that commit's build: this one is HEAD's (or a
     // working tree's), never HEAD~1's; a file that is no cullbench cannot say.
-    let me = bin_path();
+    let me = common::bin_path();
     let me = me.to_str().unwrap();
     expect_exit_2(
         &["history", "run", e, "--commits", "HEAD~1", "--store", st, "--binary", me],
