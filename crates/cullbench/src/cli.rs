@@ -212,6 +212,10 @@ pub struct AbArgs {
     /// The time the rounds may take, seconds (rounds stop when it is spent, past --min-rounds).
     #[arg(long, default_value_t = 900.0)]
     pub budget_s: f64,
+    /// Each experiment at the image size of its `[quick]` section (or 64x48): for a count under
+    /// Valgrind, which runs a render about 50 times slower than the machine.
+    #[arg(long)]
+    pub quick: bool,
 }
 
 #[derive(clap::Args, Debug)]

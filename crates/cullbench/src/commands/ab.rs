@@ -49,8 +49,10 @@ fn resolve(rev: &str, store: Option<&Path>) -> Result<Side> {
 
 /// The experiment as one round runs it, written into `dir` under the same file name: one
 /// repetition, no added rounds; paths made absolute (they were relative to the file's folder);
-/// for instructions one thread (a deterministic split of the work), no warm-up and no batching.
-fn round_experiment(src: &Path, dir: &Path, metric: Metric) -> Result<PathBuf> {
+/// for instructions one thread (a deterministic split of the work), no warm-up and no batching;
+/// with `quick`, the image size of the file's `[quick]` section (or `--quick`'s 64x48), the rest
+/// as above.
+fn round_experiment(src: &Path, dir: &Path, metric: Metric, quick: bool) -> Result<PathBuf> {
     let text = std::fs::read_to_string(src).with_context(|| format!("{}: cannot read", src.display()))?;
     let mut t: toml::Table = toml::from_str(&text).with_context(|| format!("{}: not TOML", src.display()))?;
     let base = std::path::absolute(src.parent().unwrap_or(Path::new(".")))?;
@@ -74,6 +76,19 @@ fn round_experiment(src: &Path, dir: &Path, metric: Metric) -> Result<PathBuf> {
         for c in cs.iter_mut() {
             if let Some(v) = c.get_mut("scene") {
                 abs(v);
+            }
+        }
+    }
+    let q = t.remove("quick");
+    if quick {
+        let q = match q {
+            Some(toml::Value::Table(q)) => q,
+            _ => toml::Table::new(),
+        };
+        let d = crate::config::experiment::QUICK_DEFAULT;
+        for (k, default) in [("width", d.width), ("height", d.height)] {
+            if let Some(v) = q.get(k).cloned().or(default.map(|x| toml::Value::Integer(x.into()))) {
+                t.insert(k.into(), v);
             }
         }
     }
@@ -197,7 +212,7 @@ pub fn run(a: &AbArgs) -> Result<ExitCode> {
     let _lock = crate::results::lock::lock_exclusive(&a.out)?;
     let work = a.out.join("experiments");
     crate::results::atomic::create_dir(&work)?;
-    let copies = exps.iter().map(|e| round_experiment(&e.path, &work, metric)).collect::<Result<Vec<_>>>()?;
+    let copies = exps.iter().map(|e| round_experiment(&e.path, &work, metric, a.quick)).collect::<Result<Vec<_>>>()?;
     let t0 = std::time::Instant::now();
     let mut pairs = Pairs::new();
     let mut first: BTreeMap<String, (Sample, Sample)> = BTreeMap::new();

@@ -60,8 +60,9 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
     // Binaries given with --binary, each matched to the commit it names.
     let mut adopted: Vec<(String, PathBuf)> = Vec::new();
     for b in &a.binaries {
-        let info = build::build_info(b)
-            .with_context(|| format!("--binary {}: it does not say which commit it is (`version --json`)", b.display()))?;
+        let info = build::build_info(b).with_context(|| {
+            format!("--binary {}: it does not say which commit it is (`version --json`)", b.display())
+        })?;
         let Some(c) = commits.iter().find(|c| info.is_clean_build_of(&c.id)) else {
             bail!("--binary {}: it says it is {}, not a clean build of any of --commits", b.display(), info.describe());
         };

@@ -85,7 +85,12 @@ pub fn adopt(store: &Store, commit: &Commit, binary: &Path) -> Result<BuildRecor
     let info = build_info(binary);
     match &info {
         Some(b) if b.is_clean_build_of(&commit.id) => {}
-        Some(b) => anyhow::bail!("--binary {}: it says it is {}, not a clean build of {}", binary.display(), b.describe(), commit.id),
+        Some(b) => anyhow::bail!(
+            "--binary {}: it says it is {}, not a clean build of {}",
+            binary.display(),
+            b.describe(),
+            commit.id
+        ),
         None => anyhow::bail!("--binary {}: it does not say which commit it is (`version --json`)", binary.display()),
     }
     let dest = store.binary(&commit.id)?;
