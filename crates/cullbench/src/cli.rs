@@ -134,7 +134,9 @@ pub struct HistoryBisectArgs {
     /// The cell: MESH/MODE, as in summary.csv (`mesh-11002/distance-simd`).
     #[arg(long)]
     pub cell: String,
-    /// ratio (the cell's time over its reference's, in the same run) or time.
+    /// ratio (the cell's time over its reference's, in the same run), time, or instructions (the
+    /// cell's render counted under Valgrind's callgrind, one thread: deterministic, one run a
+    /// commit; valgrind must be installed).
     #[arg(long, default_value = "ratio")]
     pub metric: String,
     /// The store folder (builds and runs are kept and reused).

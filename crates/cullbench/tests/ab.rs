@@ -57,8 +57,9 @@ fn a_build_against_itself_is_quiet_and_a_slower_build_is_caught() {
     use std::os::unix::fs::PermissionsExt as _;
     std::fs::set_permissions(&slow, std::fs::Permissions::from_mode(0o755)).unwrap();
     let s = slow.to_str().unwrap();
-    // Twice as slow needs few rounds: 3 (a t interval on 2 degrees of freedom).
-    let few = ["--min-rounds", "3", "--max-rounds", "3", "--budget-s", "60"];
+    // Twice as slow: 4 rounds at least, more while the interval is wide (3 were too few: a round
+    // of this machine moved by 50 %, and t on 2 degrees of freedom is 4.3).
+    let few = ["--min-rounds", "4", "--max-rounds", "8", "--budget-s", "90"];
     let args: Vec<&str> = ["--base", me, "--head", s, e].iter().chain(&few).copied().collect();
     let (code, v, text) = ab(&args, &d.join("slow"));
     let none = verdicts(&v).into_iter().find(|(m, _)| m == "none").unwrap();

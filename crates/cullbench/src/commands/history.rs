@@ -192,11 +192,12 @@ fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
 }
 
 fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
-    use crate::history::bisect::{Bisect, Metric};
+    use crate::history::bisect::{Bisect, Metric, store_measure};
     let metric = match a.metric.as_str() {
         "ratio" => Metric::Ratio,
         "time" => Metric::Time,
-        other => bail!("--metric {other:?}: ratio or time"),
+        "instructions" => Metric::Instructions,
+        other => bail!("--metric {other:?}: ratio, time or instructions"),
     };
     if !(a.confidence > 0.5 && a.confidence < 1.0) {
         bail!("--confidence {}: must be in (0.5, 1)", a.confidence);
@@ -214,10 +215,9 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
     let store = open_store(&a.store)?;
     let _lock = crate::results::lock::lock_exclusive(&store.root)?;
     eprintln!("bisecting {}/{} ({}) over {} commits", terminal(mesh), terminal(mode), a.metric, commits.len());
+    let measure = store_measure(&store, &repo, &experiment, mesh, mode, metric);
     let b = Bisect {
-        store: &store,
-        repo: &repo,
-        experiment: &experiment,
+        measure: &measure,
         mesh: mesh.into(),
         mode: mode.into(),
         metric,
@@ -237,9 +237,13 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
             s.p_bad
         );
     }
+    // Below the asked confidence the search has a most likely answer, not a culprit: said so,
+    // and exit 1.
+    let sure = ans.confidence >= a.confidence;
     println!(
-        "\nfirst commit where {}/{} changed ({}, x{:.3} from good to bad): {} {}\n(last good {}; confidence {:.3}, the \
-         product of {} steps' probabilities{})",
+        "\n{} {}/{} changed ({}, x{:.3} from good to bad): {} {}\n(last good {}; confidence {:.3}, the \
+         product of {} steps' probabilities{}{})",
+        if sure { "first commit where" } else { "INCONCLUSIVE: the most likely first commit where" },
         mesh,
         mode,
         a.metric,
@@ -253,7 +257,8 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
             String::new()
         } else {
             format!("; skipped {}", ans.skipped.iter().map(|c| c.short().to_string()).collect::<Vec<_>>().join(", "))
-        }
+        },
+        if sure { String::new() } else { format!(", under the asked {}", a.confidence) }
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(if sure { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }

@@ -30,7 +30,23 @@ use std::path::{Path, PathBuf};
 pub enum Metric {
     Ratio,
     Time,
+    /// The cell's render counted by callgrind (`history::sample`): deterministic, so one run a
+    /// commit decides it.
+    Instructions,
 }
+
+impl Metric {
+    /// The between-run noise floor (log units): 1 % for the clock, 0.01 % for a count (a build
+    /// against itself counts within 0.001-0.005 %, docs/regression-tracking.md).
+    pub fn min_tau(self) -> f64 {
+        if self == Metric::Instructions { 1e-4 } else { MIN_TAU }
+    }
+}
+
+/// Where a commit's runs come from: its run number `round` (from 1), or `None` when the commit
+/// cannot be measured (it does not build, or its run lacks the cell). The store's
+/// ([`store_measure`]) in use; a scripted one in the tests of the search.
+pub type Measure<'a> = dyn Fn(&Commit, usize) -> Result<Option<RunValue>> + 'a;
 
 /// One run's value: the mean log and its standard error.
 #[derive(Clone, Copy, Debug)]
@@ -39,7 +55,7 @@ pub struct RunValue {
     pub se: f64,
 }
 
-/// The between-run noise floor (log units).
+/// The between-run noise floor of times and ratios (log units).
 const MIN_TAU: f64 = 0.01;
 
 /// The value of `mesh/mode` in one run folder (`None` when the run lacks the cell).
@@ -63,6 +79,7 @@ pub fn run_value(dir: &Path, mesh: &str, mode: &str, metric: Metric) -> Result<O
     let cell = times(mode);
     let logs: Vec<f64> = match metric {
         Metric::Time => cell.values().map(|t| t.ln()).collect(),
+        Metric::Instructions => bail!("{}: a run folder holds times; counts come from a counted run", dir.display()),
         Metric::Ratio => {
             if reference.is_empty() || reference == mode {
                 bail!("{}: {mesh}/{mode} is its own reference; bisect its time (--metric time)", dir.display());
@@ -81,7 +98,7 @@ pub fn run_value(dir: &Path, mesh: &str, mode: &str, metric: Metric) -> Result<O
 }
 
 /// The between-run variance, from every commit with two or more runs.
-fn tau2(all: &BTreeMap<usize, Vec<RunValue>>) -> f64 {
+fn tau2(all: &BTreeMap<usize, Vec<RunValue>>, min_tau: f64) -> f64 {
     let (mut num, mut df) = (0.0, 0.0);
     for runs in all.values().filter(|r| r.len() >= 2) {
         let m = runs.iter().map(|r| r.mean).sum::<f64>() / runs.len() as f64;
@@ -90,7 +107,7 @@ fn tau2(all: &BTreeMap<usize, Vec<RunValue>>) -> f64 {
         num += (ss - within * (runs.len() - 1) as f64).max(0.0);
         df += (runs.len() - 1) as f64;
     }
-    if df == 0.0 { MIN_TAU * MIN_TAU } else { (num / df).max(MIN_TAU * MIN_TAU) }
+    if df == 0.0 { min_tau * min_tau } else { (num / df).max(min_tau * min_tau) }
 }
 
 /// A commit's mean over its runs and that mean's variance.
@@ -109,15 +126,67 @@ fn p_bad(good: (f64, f64), x: (f64, f64), bad: (f64, f64)) -> f64 {
 }
 
 pub struct Bisect<'a> {
-    pub store: &'a Store,
-    pub repo: &'a Path,
-    pub experiment: &'a ExperimentFile,
+    /// The cell, for messages.
     pub mesh: String,
     pub mode: String,
     pub metric: Metric,
     pub confidence: f64,
     pub max_rounds: usize,
+    pub measure: &'a Measure<'a>,
     pub log: &'a dyn Fn(&str),
+}
+
+/// The store's measurement of `mesh/mode` in `experiment`: a commit is built (or its stored build
+/// used), its first run is the store's `history run` folder (run if missing), later ones go to
+/// `<commit>/bisect/`; with [`Metric::Instructions`] each is a counted run of the build (one
+/// thread, under callgrind) in `<commit>/bisect-instructions/`.
+pub fn store_measure<'a>(
+    store: &'a Store,
+    repo: &'a Path,
+    experiment: &'a ExperimentFile,
+    mesh: &'a str,
+    mode: &'a str,
+    metric: Metric,
+) -> impl Fn(&Commit, usize) -> Result<Option<RunValue>> + 'a {
+    move |c: &Commit, round: usize| {
+        let built = ensure_built(store, repo, c)?;
+        if built.status != BuildStatus::Built {
+            return Ok(None);
+        }
+        if metric == Metric::Instructions {
+            let (binary, _) = store.trusted_binary(&c.id)?;
+            let dir = store.commit_dir(&c.id)?.join("bisect-instructions");
+            crate::results::atomic::create_dir(&dir)?;
+            let copy = super::sample::round_experiment(
+                &experiment.path,
+                &dir,
+                crate::analysis::ab::Metric::Instructions,
+                false,
+            )?;
+            let side = crate::analysis::ab::Side { rev: c.short().to_string(), commit: Some(c.id.clone()), binary };
+            let out = dir.join(format!("round-{round}"));
+            let s = super::sample::run_one(&side, &copy, &out, crate::analysis::ab::Metric::Instructions)?;
+            return Ok(s
+                .values
+                .get(&(mesh.to_string(), mode.to_string()))
+                .map(|&ir| RunValue { mean: ir.ln(), se: 0.0 }));
+        }
+        let dir = if round == 1 {
+            let plan = Plan { commits: vec![c.id.clone()], experiments: vec![experiment.clone()], quick: false };
+            execute::run_commit(store, &plan, &c.id)?;
+            let ok = store.run_record(&c.id, &experiment.name)?.is_some_and(|r| r.status == RunStatus::Ok);
+            if !ok {
+                return Ok(None);
+            }
+            store.run_dir(&c.id, &experiment.name)?
+        } else {
+            let Some(dir): Option<PathBuf> = execute::extra_round(store, &c.id, experiment, round)? else {
+                return Ok(None);
+            };
+            dir
+        };
+        run_value(&dir, mesh, mode, metric)
+    }
 }
 
 /// One measured commit, for the report.
@@ -141,32 +210,14 @@ pub struct Answer {
 }
 
 impl Bisect<'_> {
-    /// The runs of commit `c`: at least `want` (measuring more if needed); empty when it cannot run.
+    /// The runs of commit `c`: at least `want` (measuring more if needed); false when it cannot run.
     fn measure(&self, c: &Commit, want: usize, have: &mut Vec<RunValue>) -> Result<bool> {
-        let built = ensure_built(self.store, self.repo, c)?;
-        if built.status != BuildStatus::Built {
-            return Ok(false);
-        }
-        if have.is_empty() {
-            let plan = Plan { commits: vec![c.id.clone()], experiments: vec![self.experiment.clone()], quick: false };
-            execute::run_commit(self.store, &plan, &c.id)?;
-            let ok = self.store.run_record(&c.id, &self.experiment.name)?.is_some_and(|r| r.status == RunStatus::Ok);
-            if !ok {
-                return Ok(false);
-            }
-            let dir = self.store.run_dir(&c.id, &self.experiment.name)?;
-            match run_value(&dir, &self.mesh, &self.mode, self.metric)? {
-                Some(v) => have.push(v),
-                None => return Ok(false),
-            }
-        }
         while have.len() < want {
             let round = have.len() + 1;
-            (self.log)(&format!("  measuring {} again (round {round})", c.short()));
-            let Some(dir): Option<PathBuf> = execute::extra_round(self.store, &c.id, self.experiment, round)? else {
-                return Ok(false);
-            };
-            match run_value(&dir, &self.mesh, &self.mode, self.metric)? {
+            if round > 1 {
+                (self.log)(&format!("  measuring {} again (round {round})", c.short()));
+            }
+            match (self.measure)(c, round)? {
                 Some(v) => have.push(v),
                 None => return Ok(false),
             }
@@ -193,7 +244,7 @@ impl Bisect<'_> {
         }
         // The endpoints must differ: re-measure both until they do, or give up.
         loop {
-            let t2 = tau2(&runs);
+            let t2 = tau2(&runs, self.metric.min_tau());
             let (g, b) = (level(&runs[&0], t2), level(&runs[&(n - 1)], t2));
             let z = (b.0 - g.0).abs() / (g.1 + b.1).sqrt();
             (self.log)(&format!(
@@ -243,7 +294,7 @@ impl Bisect<'_> {
             }
             let Some(c) = chosen else { break };
             let p = loop {
-                let t2 = tau2(&runs);
+                let t2 = tau2(&runs, self.metric.min_tau());
                 let (g, x, b) = (level(&runs[&0], t2), level(&runs[&c], t2), level(&runs[&(n - 1)], t2));
                 let p = p_bad(g, x, b);
                 if p.max(1.0 - p) >= self.confidence || runs[&c].len() > self.max_rounds {
@@ -255,7 +306,7 @@ impl Bisect<'_> {
                     self.measure(&commits[i], want, runs.get_mut(&i).expect("measured"))?;
                 }
             };
-            let t2 = tau2(&runs);
+            let t2 = tau2(&runs, self.metric.min_tau());
             let (m, g) = (level(&runs[&c], t2).0, level(&runs[&0], t2).0);
             let subject: String = commits[c].subject.chars().take(50).collect();
             (self.log)(&format!("{} {subject}: x{:.3} of good, P(bad) = {p:.3}", commits[c].short(), (m - g).exp()));
@@ -263,7 +314,7 @@ impl Bisect<'_> {
             confidence *= p.max(1.0 - p);
             if p >= 0.5 { hi = c } else { lo = c }
         }
-        let t2 = tau2(&runs);
+        let t2 = tau2(&runs, self.metric.min_tau());
         let factor = (level(&runs[&(n - 1)], t2).0 - level(&runs[&0], t2).0).exp();
         Ok(Answer {
             first_bad: commits[hi].clone(),
@@ -301,9 +352,89 @@ mod tests {
     fn between_run_noise_comes_from_repeated_commits_and_is_floored() {
         let mut runs = BTreeMap::new();
         runs.insert(0, vec![rv(0.0)]);
-        assert_eq!(tau2(&runs), MIN_TAU * MIN_TAU, "one run a commit: only the floor");
+        assert_eq!(tau2(&runs, MIN_TAU), MIN_TAU * MIN_TAU, "one run a commit: only the floor");
         runs.insert(1, vec![rv(0.0), rv(0.2), rv(-0.2)]);
-        let t = tau2(&runs).sqrt();
+        let t = tau2(&runs, MIN_TAU).sqrt();
         assert!((t - 0.2).abs() < 0.01, "{t}");
+    }
+
+    fn commits(n: usize) -> Vec<Commit> {
+        (0..n)
+            .map(|i| Commit { id: format!("{i:040x}"), subject: format!("commit {i}"), date: String::new() })
+            .collect()
+    }
+
+    /// A scripted measurement: commit `i`'s level `level(i)` plus noise of `sd` (a fixed
+    /// pseudo-random sequence per commit and round); `None` for the commits in `broken`.
+    fn scripted<'a>(
+        level: &'a dyn Fn(usize) -> f64,
+        sd: f64,
+        broken: &'a [usize],
+        calls: &'a std::cell::RefCell<Vec<(usize, usize)>>,
+    ) -> impl Fn(&Commit, usize) -> Result<Option<RunValue>> + 'a {
+        move |c: &Commit, round: usize| {
+            let i = usize::from_str_radix(&c.id, 16).unwrap();
+            calls.borrow_mut().push((i, round));
+            if broken.contains(&i) {
+                return Ok(None);
+            }
+            // A uniform in (-1, 1) from (i, round), scaled to the SD asked.
+            let h = ((i as u64 * 2654435761 + round as u64 * 40503) % 1000) as f64 / 500.0 - 1.0;
+            Ok(Some(RunValue { mean: level(i) + h * sd * 3f64.sqrt(), se: sd / 3.0 }))
+        }
+    }
+
+    fn bisect<'a>(metric: Metric, measure: &'a Measure<'a>) -> Bisect<'a> {
+        Bisect { mesh: "m".into(), mode: "x".into(), metric, confidence: 0.95, max_rounds: 3, measure, log: &|_| {} }
+    }
+
+    #[test]
+    fn the_search_finds_a_step_past_broken_commits_and_noise() {
+        // 14 commits, a 5 % slowdown from commit 9 on, 1 % noise a run, commits 4 and 7 broken.
+        let step = |i: usize| if i >= 9 { 0.05f64.ln_1p() } else { 0.0 };
+        let calls = std::cell::RefCell::new(Vec::new());
+        let m = scripted(&step, 0.01, &[4, 7], &calls);
+        let cs = commits(14);
+        let ans = bisect(Metric::Time, &m).run(&cs).unwrap();
+        assert_eq!(ans.first_bad.id, cs[9].id, "{:?}", ans.steps.iter().map(|s| &s.commit.subject).collect::<Vec<_>>());
+        assert_eq!(ans.last_good.id, cs[8].id);
+        assert!(ans.confidence >= 0.95, "{}", ans.confidence);
+        assert!((ans.factor - 1.05).abs() < 0.02, "{}", ans.factor);
+        // Far fewer runs than a linear scan of 14 commits twice.
+        assert!(calls.borrow().len() < 20, "{:?}", calls.borrow());
+        // A skipped commit is one the search needed: named in the answer only if it was tried.
+        assert!(ans.skipped.iter().all(|c| c.id == cs[4].id || c.id == cs[7].id));
+    }
+
+    #[test]
+    fn a_count_decides_each_commit_in_one_run() {
+        // Instruction counts: a 1 % step at commit 5 of 11, no noise: one run a commit.
+        let step = |i: usize| 1e9f64.ln() + if i >= 5 { 0.01f64.ln_1p() } else { 0.0 };
+        let calls = std::cell::RefCell::new(Vec::new());
+        let m = scripted(&step, 0.0, &[], &calls);
+        let cs = commits(11);
+        let ans = bisect(Metric::Instructions, &m).run(&cs).unwrap();
+        assert_eq!(ans.first_bad.id, cs[5].id);
+        assert!(ans.confidence > 0.999, "{}", ans.confidence);
+        assert!(calls.borrow().iter().all(|&(_, round)| round == 1), "{:?}", calls.borrow());
+    }
+
+    #[test]
+    fn noise_as_large_as_the_step_gives_no_culprit_and_no_step_is_an_error() {
+        // A 3 % step under 6 % noise a run: the answer's confidence stays under the asked 0.95
+        // (the command then prints INCONCLUSIVE and exits 1).
+        let step = |i: usize| if i >= 6 { 0.03f64.ln_1p() } else { 0.0 };
+        let calls = std::cell::RefCell::new(Vec::new());
+        let m = scripted(&step, 0.06, &[], &calls);
+        match bisect(Metric::Time, &m).run(&commits(12)) {
+            Ok(ans) => assert!(ans.confidence < 0.95, "{}", ans.confidence),
+            Err(e) => assert!(e.to_string().contains("does not differ measurably"), "{e}"),
+        }
+        // No step at all: the endpoints never differ, an error naming the cell.
+        let flat = |_: usize| 0.0;
+        let calls = std::cell::RefCell::new(Vec::new());
+        let m = scripted(&flat, 0.0, &[], &calls);
+        let e = bisect(Metric::Instructions, &m).run(&commits(5)).err().expect("no step");
+        assert!(e.to_string().contains("m/x does not differ measurably"), "{e}");
     }
 }

@@ -13,6 +13,7 @@ pub mod bisect;
 pub mod build;
 pub mod dashboard;
 pub mod execute;
+pub mod sample;
 pub mod series;
 pub mod store;
 
