@@ -161,10 +161,16 @@ pub struct VersionArgs {
 pub struct CompareArgs {
     pub baseline: PathBuf,
     pub new: PathBuf,
-    /// The smallest relative change of a cell's time that counts as slower or faster (0.03:
-    /// 3 %); the change must also be significant (docs/comparing-runs.md).
-    #[arg(long, alias = "time-tolerance", default_value_t = 0.03)]
-    pub min_effect: f64,
+    /// The smallest relative change of a cell's time that counts as slower or faster (default
+    /// 0.03: 3 %; with --metric instructions 0.001); the change must also be significant
+    /// (docs/comparing-runs.md).
+    #[arg(long, alias = "time-tolerance")]
+    pub min_effect: Option<f64>,
+    /// time (the raw samples, as above) or instructions (the runs' `instructions` columns, from
+    /// `run --metric instructions`: a count is deterministic, so a change beyond the minimum
+    /// effect, default 0.1 %, is slower or faster, and within it the same).
+    #[arg(long, default_value = "time")]
+    pub metric: String,
     /// Judge counters and images only; every cell's time then reads "not judged".
     #[arg(long)]
     pub no_timing: bool,
@@ -262,6 +268,11 @@ pub struct RunArgs {
     /// With --baseline: judge counters and images only (as `compare --no-timing`).
     #[arg(long, requires = "baseline")]
     pub no_timing: bool,
+    /// time, or instructions: after the timed run, each cell's render is counted once by
+    /// Valgrind's callgrind (one thread; valgrind must be installed) into summary.csv's
+    /// `instructions` column, and --baseline compares those counts.
+    #[arg(long, default_value = "time", conflicts_with_all = ["shard"])]
+    pub metric: String,
 }
 
 #[derive(clap::Args, Debug)]

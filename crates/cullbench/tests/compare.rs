@@ -202,3 +202,70 @@ fn committed_smoke_baseline_still_holds() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `run --metric instructions` records each cell's count; `compare --metric instructions` judges
+/// the counts: equal counts the same, an injected 1 % more (or 0.5 %) slower with exit 1, 0.05 %
+/// (within the 0.1 % minimum effect) the same, a run without counts not judged.
+#[test]
+fn instruction_counts_are_recorded_and_a_one_percent_change_is_reported() {
+    let have = std::process::Command::new("valgrind").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !have {
+        assert!(std::env::var_os("CULLBENCH_REQUIRE_VALGRIND").is_none(), "valgrind is required and missing");
+        eprintln!("valgrind is not installed: skipped (CI installs it and sets CULLBENCH_REQUIRE_VALGRIND)");
+        return;
+    }
+    let _serial = timing_lock();
+    let d = tmpdir("counts");
+    let exp = d.join("tiny.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "meshes = [{:?}]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}]\nwidth = 24\nheight = 18\n\
+             repetitions = 3\nwarmup = 1\n",
+            repo().join("meshes/dolphin.obj").display().to_string()
+        ),
+    )
+    .unwrap();
+    let a = d.join("a");
+    let o = bin().arg("run").arg(&exp).arg("--out").arg(&a).args(["--metric", "instructions"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = read_rows(&a.join("summary.csv"));
+    for r in &rows {
+        let n: u64 = r["instructions"].parse().unwrap_or_else(|_| panic!("no count: {r:?}"));
+        assert!(n > 100_000, "{r:?}");
+    }
+    assert!(!a.join("instructions").exists(), "the counted run's folder is removed");
+    let count =
+        |mode: &str| -> u64 { rows.iter().find(|r| r["mode"] == mode).unwrap()["instructions"].parse().unwrap() };
+    let copy = |name: &str, scale: f64| {
+        let c = d.join(name);
+        assert!(bin().arg("merge").arg(&a).arg("--out").arg(&c).status().unwrap().success());
+        let scaled = (count("distance") as f64 * scale).round() as u64;
+        edit_summary(&c, "distance", "instructions", &scaled.to_string());
+        c
+    };
+    let same = copy("same", 1.0);
+    let (code, out) = compare(&a, &same, &["--metric", "instructions", "--require-judged"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("judged 2 of 2 cells: 0 slower, 0 faster"), "{out}");
+    for (name, scale, verdict, exit) in [
+        ("one", 1.01, "slower", 1),
+        ("half", 1.005, "slower", 1),
+        ("tiny", 1.0005, "same", 0),
+        ("less", 0.99, "faster", 0),
+    ] {
+        let c = copy(name, scale);
+        let (code, out) = compare(&a, &c, &["--metric", "instructions", "--format", "json"]);
+        assert_eq!(code, Some(exit), "{name}: {out}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let got: Vec<(String, String)> = verdicts(&v);
+        assert!(got.contains(&("distance".into(), verdict.into())), "{name}: {got:?}\n{out}");
+        assert!(got.contains(&("none".into(), "same".into())), "{name}: {got:?}");
+    }
+    // A run without counts: its cells are not judged, and --require-judged says so.
+    let plain = d.join("plain");
+    assert!(bin().arg("run").arg(&exp).arg("--out").arg(&plain).status().unwrap().success());
+    let (code, out) = compare(&a, &plain, &["--metric", "instructions", "--require-judged"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("no instruction count in both runs"), "{out}");
+}

@@ -52,11 +52,62 @@ pub struct Options {
     pub timing: bool,
     /// The false discovery rate (default [`ALPHA`]).
     pub fdr: f64,
+    /// Judge the cells' instruction counts (summary.csv's `instructions`) instead of their times.
+    pub instructions: bool,
 }
 
 impl Default for Options {
     fn default() -> Options {
-        Options { min_effect: DEFAULT_MIN_EFFECT, timing: true, fdr: ALPHA }
+        Options { min_effect: DEFAULT_MIN_EFFECT, timing: true, fdr: ALPHA, instructions: false }
+    }
+}
+
+/// The minimum effect for instruction counts: 0.1 % (a build against itself counts within
+/// 0.001-0.005 %; rustc-perf's threshold is of this order).
+pub const DEFAULT_MIN_EFFECT_INSTRUCTIONS: f64 = 0.001;
+
+/// `--metric`: whether it asks for instruction counts (`instructions`) or times (`time`).
+pub fn parse_metric(s: &str) -> Result<bool> {
+    match s {
+        "time" => Ok(false),
+        "instructions" => Ok(true),
+        other => anyhow::bail!("--metric {other:?}: time or instructions"),
+    }
+}
+
+impl Options {
+    /// The options of a comparison of `instructions` or times, with a minimum effect if given.
+    pub fn for_metric(instructions: bool, min_effect: Option<f64>, timing: bool) -> Options {
+        let default = if instructions { DEFAULT_MIN_EFFECT_INSTRUCTIONS } else { DEFAULT_MIN_EFFECT };
+        Options { min_effect: min_effect.unwrap_or(default), timing, instructions, ..Default::default() }
+    }
+}
+
+/// The judgment of two instruction counts: deterministic, so the change itself with no
+/// interval; slower or faster beyond `min_effect`, else the same.
+fn judge_counts(a: u64, b: u64, min_effect: f64) -> Timing {
+    let change = b as f64 / a.max(1) as f64 - 1.0;
+    let verdict = if change > min_effect {
+        Verdict::Slower
+    } else if change < -min_effect {
+        Verdict::Faster
+    } else {
+        Verdict::Same
+    };
+    let p = if verdict == Verdict::Same { 1.0 } else { 0.0 };
+    Timing {
+        change_pct: 100.0 * change,
+        low_pct: 100.0 * change,
+        high_pct: 100.0 * change,
+        p,
+        p_adjusted: p,
+        detectable_pct: 100.0 * min_effect,
+        verdict,
+        caveat: String::new(),
+        rounds_baseline: 1,
+        rounds_new: 1,
+        busy_rounds_baseline: 0,
+        busy_rounds_new: 0,
     }
 }
 
@@ -104,6 +155,8 @@ pub struct CompareRow {
     pub ratio: Option<Timing>,
     /// The time against the yardstick (`None` when a run has no yardstick or not judged).
     pub time: Option<Timing>,
+    /// The instruction count (`--metric instructions`; `None` otherwise or without counts).
+    pub instructions: Option<Timing>,
 }
 
 impl CompareRow {
@@ -122,6 +175,7 @@ impl CompareRow {
             ratio_new: None,
             ratio: None,
             time: None,
+            instructions: None,
         }
     }
 
@@ -406,6 +460,18 @@ pub fn compare_cells(
         };
         let ((ra, da), (rb, db)) = (ca, cb);
         let mut row = work_row(ra, rb, image_diff((da, &ra.image), (db, &rb.image)));
+        if opts.instructions && opts.timing {
+            match (ra.instructions, rb.instructions) {
+                _ if !row.not_judged.is_empty() => {}
+                (Some(x), Some(y)) => row.instructions = Some(judge_counts(x, y, opts.min_effect)),
+                _ => {
+                    row.not_judged =
+                        "no instruction count in both runs (`run --metric instructions` counts them)".into()
+                }
+            }
+            rows.push(row);
+            continue;
+        }
         let stats = match (&raw, row.not_judged.is_empty()) {
             (Err(why), _) => Err(why.clone()),
             (Ok(_), false) => Err(row.not_judged.clone()),
@@ -460,7 +526,7 @@ pub fn compare_cells(
         }
     }
     for row in &mut rows {
-        let ts: Vec<&Timing> = row.ratio.iter().chain(row.time.iter()).collect();
+        let ts: Vec<&Timing> = row.ratio.iter().chain(row.time.iter()).chain(row.instructions.iter()).collect();
         if ts.is_empty() {
             if row.not_judged.is_empty() {
                 row.not_judged = if opts.timing { "no timing quantity both runs have" } else { "--no-timing" }.into();
@@ -579,6 +645,9 @@ pub fn compare_dirs_report(base: &Path, new: &Path, opts: &Options) -> Result<Co
     let id = |f: &Option<Fingerprint>| f.as_ref().map(Fingerprint::id).unwrap_or_default();
     let timing_not_judged = if !opts.timing {
         Some("--no-timing".to_string())
+    } else if opts.instructions {
+        // Counts are the binary's, not the machine's: comparable across machines.
+        None
     } else if id(&fa).is_empty() || id(&fb).is_empty() {
         Some("a run has no machine fingerprint (made before fingerprints existed)".to_string())
     } else if fa != fb {

@@ -25,12 +25,19 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Run(a) if a.shards.is_some() || a.engine.engine != "local" => {
             let engine = crate::run::engine::Engine::parse(&a.engine.engine, a.engine.jobs)?;
             let Some(n) = a.shards else { anyhow::bail!("--engine {} needs --shards N", engine.name()) };
+            if crate::analysis::compare::parse_metric(&a.metric)? {
+                anyhow::bail!(
+                    "--metric instructions counts one whole run: run it without --shards (or count the merged run's experiment with `ab`)"
+                );
+            }
             run::run_sharded(&a.file, a.out, a.quick, n, engine)
         }
         Command::Run(a) => {
-            let options = crate::analysis::compare::Options { timing: !a.no_timing, ..Default::default() };
+            let count = crate::analysis::compare::parse_metric(&a.metric)?;
+            let options = crate::analysis::compare::Options::for_metric(count, None, !a.no_timing);
             let folder = run::Folder { out: a.out, resume: a.resume, overwrite: a.overwrite };
-            run::run(&a.file, folder, a.quick, a.shard.as_deref(), a.baseline.as_deref().map(|b| (b, options)))
+            let baseline = a.baseline.as_deref().map(|b| (b, options));
+            run::run(&a.file, folder, a.quick, a.shard.as_deref(), baseline, count)
         }
         Command::Reproduce(a) => {
             run::reproduce(run::Folder { out: a.out, resume: a.resume, overwrite: a.overwrite }, a.quick)
@@ -38,11 +45,8 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Merge(a) => merge::run(&a.dirs, &a.out),
         Command::Report(a) => report::run(&a.dir, a.renders),
         Command::Compare(a) => {
-            let options = crate::analysis::compare::Options {
-                min_effect: a.min_effect,
-                timing: !a.no_timing,
-                ..Default::default()
-            };
+            let count = crate::analysis::compare::parse_metric(&a.metric)?;
+            let options = crate::analysis::compare::Options::for_metric(count, a.min_effect, !a.no_timing);
             let ask = compare::Ask { options, format: &a.format, require_judged: a.require_judged };
             compare::run(&a.baseline, &a.new, &ask)
         }

@@ -36,6 +36,48 @@ fn run_and_report(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     Ok(o)
 }
 
+/// `run --metric instructions`, after the timed run: the experiment once more in a fresh process
+/// of this binary under Valgrind's callgrind (one thread, every cell's render counted, as `ab
+/// --metric instructions` samples it), each count written into summary.csv's `instructions`.
+/// The counted run's counters must be the timed run's (they do not depend on the threads); its
+/// folder is removed afterwards.
+fn count_instructions(file: &Path, out: &Path, quick: bool) -> Result<()> {
+    use crate::analysis::ab::{Metric, Side};
+    let work = out.join("instructions");
+    if work.exists() {
+        crate::results::atomic::remove_dir(&work)?;
+    }
+    crate::results::atomic::create_dir(&work)?;
+    let copy = crate::history::sample::round_experiment(file, &work, Metric::Instructions, quick)?;
+    let me = std::env::current_exe().context("cannot find this binary")?;
+    let side = Side { rev: "this build".into(), commit: None, binary: me };
+    eprintln!("cullbench: counting each cell's instructions under callgrind (one thread)");
+    let s = crate::history::sample::run_one(&side, &copy, &work.join("run"), Metric::Instructions)?;
+    let mut rows = crate::results::folders::read_finished(out)?;
+    for r in &mut rows {
+        let key = (r.mesh.clone(), r.mode.clone());
+        let Some(counted) =
+            s.rows.iter().find(|c| c.experiment == r.experiment && (c.mesh.clone(), c.mode.clone()) == key)
+        else {
+            bail!("{}: cell {}/{} is missing from the counted run", out.display(), r.mesh, r.mode);
+        };
+        let changed = crate::analysis::compare::changed_counters(r, counted);
+        if !changed.is_empty() {
+            bail!(
+                "{}: cell {}/{}: the counted run's counters differ: {}",
+                out.display(),
+                r.mesh,
+                r.mode,
+                changed.join("; ")
+            );
+        }
+        r.instructions = s.values.get(&key).map(|&ir| ir as u64);
+    }
+    write_csv(&out.join("summary.csv"), &rows)?;
+    crate::results::atomic::remove_dir(&work)?;
+    Ok(())
+}
+
 fn report_outcome(name: &str, out: &Path, o: &RunOutcome) -> ExitCode {
     eprintln!("cullbench: {name}: {} cells in {}", o.rows.len(), terminal(&out.display().to_string()));
     if o.conservative_failures.is_empty() {
@@ -64,6 +106,7 @@ pub fn run(
     quick: bool,
     shard: Option<&str>,
     baseline: Option<(&Path, crate::analysis::compare::Options)>,
+    count: bool,
 ) -> Result<ExitCode> {
     let exp = Experiment::load(file, quick)?;
     let shard = shard.map(parse_shard).transpose()?;
@@ -73,6 +116,9 @@ pub fn run(
     let out = folder.out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
     let opts = RunOptions { out: out.clone(), resume: folder.resume, overwrite: folder.overwrite, quick, shard };
     let o = run_and_report(&exp, &opts)?;
+    if count {
+        count_instructions(file, &out, quick)?;
+    }
     let code = report_outcome(&exp.name, &out, &o);
     match baseline {
         None => Ok(code),

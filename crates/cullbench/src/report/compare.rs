@@ -16,12 +16,12 @@ fn timing_cell(t: &Option<Timing>) -> String {
 
 /// The largest detectable change of a row's quantities, percent.
 fn detectable(c: &CompareRow) -> String {
-    let d = c.ratio.iter().chain(c.time.iter()).map(|t| t.detectable_pct).fold(f64::NAN, f64::max);
+    let d = c.ratio.iter().chain(&c.time).chain(&c.instructions).map(|t| t.detectable_pct).fold(f64::NAN, f64::max);
     if d.is_finite() { format!("{d:.1} %") } else { "-".into() }
 }
 
 fn rounds(c: &CompareRow) -> String {
-    c.ratio.as_ref().or(c.time.as_ref()).map_or_else(
+    c.ratio.as_ref().or(c.time.as_ref()).or(c.instructions.as_ref()).map_or_else(
         || "-".into(),
         |t| {
             let busy = t.busy_rounds_baseline + t.busy_rounds_new;
@@ -39,6 +39,12 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path) -> String {
     let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
     let min = 100.0 * r.options.min_effect;
     let timing = match &r.timing_not_judged {
+        None if r.options.instructions => format!(
+            "each cell's render's instruction count (summary.csv's `instructions`, counted by callgrind in `run \
+             --metric instructions`: the work, not the time) is judged: a count is deterministic, so a change \
+             beyond the minimum effect of {:.2} % is slower or faster, and within it the same",
+            100.0 * r.options.min_effect
+        ),
         None => format!(
             "each cell's time is judged twice from the raw samples: its ratio to its reference (the median of the \
              per-round ratios) and its time against the run's yardstick (so a reference, an accelerator and code \
@@ -54,14 +60,15 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path) -> String {
     let mut s = format!(
         "# cullbench compare\n\nbaseline {} against new {}. Counters must be equal; images are diffed pixel by \
          pixel; {timing}. Machine fingerprints: baseline {}, new {}.\n\n{}| experiment | mesh | mode | verdict | \
-         ratio baseline | ratio new | ratio change (95 % CI) | time change against the yardstick (95 % CI) | could \
-         detect | rounds | pixels differing | counters changed |\n\
+         ratio baseline | ratio new | ratio change (95 % CI) | {} | could detect | rounds | pixels differing | \
+         counters changed |\n\
          |---|---|---|---|---:|---:|---|---|---:|---:|---:|---|\n",
         md_code(&base.display().to_string()),
         md_code(&new.display().to_string()),
         if r.fingerprints.0.is_empty() { "-".into() } else { md_code(&r.fingerprints.0) },
         if r.fingerprints.1.is_empty() { "-".into() } else { md_code(&r.fingerprints.1) },
         r.notes.iter().map(|n| format!("**Note:** {}.\n\n", md(n))).collect::<String>(),
+        if r.options.instructions { "instructions change" } else { "time change against the yardstick (95 % CI)" },
     );
     for c in &r.rows {
         let _ = writeln!(
@@ -74,7 +81,7 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path) -> String {
             f(c.ratio_baseline),
             f(c.ratio_new),
             timing_cell(&c.ratio),
-            timing_cell(&c.time),
+            timing_cell(if r.options.instructions { &c.instructions } else { &c.time }),
             detectable(c),
             rounds(c),
             c.image_pixels_differing.map(|p| p.to_string()).unwrap_or_else(|| "-".into()),
@@ -103,6 +110,8 @@ struct CsvRow<'a> {
     time_change_pct: Option<f64>,
     time_verdict: Option<&'static str>,
     time_p_adjusted: Option<f64>,
+    instructions_change_pct: Option<f64>,
+    instructions_verdict: Option<&'static str>,
     detectable_pct: Option<f64>,
     image_pixels_differing: Option<u64>,
     counters_changed: &'a str,
@@ -112,7 +121,7 @@ struct CsvRow<'a> {
 pub fn csv(r: &CompareReport) -> anyhow::Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for c in &r.rows {
-        let d = c.ratio.iter().chain(c.time.iter()).map(|t| t.detectable_pct).reduce(f64::max);
+        let d = c.ratio.iter().chain(&c.time).chain(&c.instructions).map(|t| t.detectable_pct).reduce(f64::max);
         w.serialize(CsvRow {
             experiment: &c.experiment,
             mesh: &c.mesh,
@@ -129,6 +138,8 @@ pub fn csv(r: &CompareReport) -> anyhow::Result<Vec<u8>> {
             time_change_pct: c.time.as_ref().map(|t| t.change_pct),
             time_verdict: c.time.as_ref().map(|t| t.verdict.word()),
             time_p_adjusted: c.time.as_ref().map(|t| t.p_adjusted),
+            instructions_change_pct: c.instructions.as_ref().map(|t| t.change_pct),
+            instructions_verdict: c.instructions.as_ref().map(|t| t.verdict.word()),
             detectable_pct: d,
             image_pixels_differing: c.image_pixels_differing,
             counters_changed: &c.counters_changed,

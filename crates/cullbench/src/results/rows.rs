@@ -120,6 +120,11 @@ pub struct SummaryRow {
     /// `(pred x cull_tests + full_after_pass x triangle_tests) / (full x triangle_tests of none)`.
     #[serde(default)]
     pub cost_pred_ns: Option<f64>,
+    /// The instructions of the cell's render counted by Valgrind's callgrind on one thread
+    /// (`run --metric instructions`, `run::instructions`): the work, not the time. Empty
+    /// otherwise.
+    #[serde(default)]
+    pub instructions: Option<u64>,
     #[serde(default)]
     pub cost_full_ns: Option<f64>,
     #[serde(default)]
