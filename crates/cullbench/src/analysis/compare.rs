@@ -83,6 +83,16 @@ impl Options {
     }
 }
 
+/// A pair's row judged by its instruction counts (`--metric instructions`), unless it is
+/// already not judged (the cells are not comparable).
+fn judge_row_counts(row: &mut CompareRow, ra: &SummaryRow, rb: &SummaryRow, min_effect: f64) {
+    match (ra.instructions, rb.instructions) {
+        _ if !row.not_judged.is_empty() => {}
+        (Some(x), Some(y)) => row.instructions = Some(judge_counts(x, y, min_effect)),
+        _ => row.not_judged = "no instruction count in both runs (`run --metric instructions` counts them)".into(),
+    }
+}
+
 /// The judgment of two instruction counts: deterministic, so the change itself with no
 /// interval; slower or faster beyond `min_effect`, else the same.
 fn judge_counts(a: u64, b: u64, min_effect: f64) -> Timing {
@@ -434,6 +444,31 @@ fn work_row(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>) -> CompareRow {
     row
 }
 
+/// The timing tests of pair `pair` (its ratio, and its time against the yardstick), from its
+/// cells' statistics; a reference cell without yardsticks is marked not judged in `row`.
+fn timing_tests(pair: usize, ra: &SummaryRow, s: &Stats, row: &mut CompareRow) -> Vec<Test> {
+    // Busy rounds left out of an estimate are no caveat; busy rounds that could not be (too
+    // many) make the cell's timing inconclusive.
+    let unexcluded = |c: &CellStats| if c.busy_left_out { 0 } else { c.busy_rounds };
+    let busy = (unexcluded(&s.a), unexcluded(&s.b));
+    let mut tests = Vec::new();
+    if let (Some(x), Some(y)) = (s.a.ratio, s.b.ratio) {
+        tests.push(Test { pair, time: false, a: x, b: y, family: family(ra), extra_var: 0.0, busy });
+    }
+    match (s.a.vs_yardstick, s.b.vs_yardstick) {
+        (Some(x), Some(y)) => {
+            let extra_var = s.yard_shift.map_or(0.0, |d| (d / 2.0).powi(2));
+            tests.push(Test { pair, time: true, a: x, b: y, family: family(ra), extra_var, busy });
+        }
+        _ if ra.is_reference() => {
+            row.not_judged =
+                "a reference cell's time needs a yardstick in both runs (runs made before it have none)".into();
+        }
+        _ => {}
+    }
+    tests
+}
+
 /// Compares two lists of cells; `raw` holds both sides' raw samples when times are to be
 /// judged (`None`: `why_not` says why not); `image_diff` counts the pixels two images (each a
 /// run folder and a path inside it) differ in. Returns the rows in the baseline's order, then
@@ -461,14 +496,7 @@ pub fn compare_cells(
         let ((ra, da), (rb, db)) = (ca, cb);
         let mut row = work_row(ra, rb, image_diff((da, &ra.image), (db, &rb.image)));
         if opts.instructions && opts.timing {
-            match (ra.instructions, rb.instructions) {
-                _ if !row.not_judged.is_empty() => {}
-                (Some(x), Some(y)) => row.instructions = Some(judge_counts(x, y, opts.min_effect)),
-                _ => {
-                    row.not_judged =
-                        "no instruction count in both runs (`run --metric instructions` counts them)".into()
-                }
-            }
+            judge_row_counts(&mut row, ra, rb, opts.min_effect);
             rows.push(row);
             continue;
         }
@@ -479,43 +507,7 @@ pub fn compare_cells(
         };
         match stats {
             Err(why) => row.not_judged = why,
-            Ok(s) => {
-                // Busy rounds left out of an estimate are no caveat; busy rounds that could not be
-                // (too many) make the cell's timing inconclusive.
-                let unexcluded = |c: &CellStats| if c.busy_left_out { 0 } else { c.busy_rounds };
-                let busy = (unexcluded(&s.a), unexcluded(&s.b));
-                if let (Some(x), Some(y)) = (s.a.ratio, s.b.ratio) {
-                    tests.push(Test {
-                        pair: rows.len(),
-                        time: false,
-                        a: x,
-                        b: y,
-                        family: family(ra),
-                        extra_var: 0.0,
-                        busy,
-                    });
-                }
-                match (s.a.vs_yardstick, s.b.vs_yardstick) {
-                    (Some(x), Some(y)) => {
-                        let extra_var = s.yard_shift.map_or(0.0, |d| (d / 2.0).powi(2));
-                        tests.push(Test {
-                            pair: rows.len(),
-                            time: true,
-                            a: x,
-                            b: y,
-                            family: family(ra),
-                            extra_var,
-                            busy,
-                        });
-                    }
-                    _ if ra.is_reference() => {
-                        row.not_judged = "a reference cell's time needs a yardstick in both runs (runs made before it \
-                                          have none)"
-                            .into();
-                    }
-                    _ => {}
-                }
-            }
+            Ok(s) => tests.extend(timing_tests(rows.len(), ra, &s, &mut row)),
         }
         rows.push(row);
     }

@@ -27,7 +27,8 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
             let Some(n) = a.shards else { anyhow::bail!("--engine {} needs --shards N", engine.name()) };
             if crate::analysis::compare::parse_metric(&a.metric)? {
                 anyhow::bail!(
-                    "--metric instructions counts one whole run: run it without --shards (or count the merged run's experiment with `ab`)"
+                    "--metric instructions counts one whole run: run it without --shards (or count the merged \
+                     run's experiment with `ab`)"
                 );
             }
             run::run_sharded(&a.file, a.out, a.quick, n, engine)
