@@ -70,10 +70,7 @@ fn a_build_against_itself_is_quiet_and_a_slower_build_is_caught() {
 
 #[test]
 fn instruction_counts_of_a_build_against_itself_agree() {
-    let have = std::process::Command::new("valgrind").arg("--version").output().is_ok_and(|o| o.status.success());
-    if !have {
-        assert!(std::env::var_os("CULLBENCH_REQUIRE_VALGRIND").is_none(), "valgrind is required and missing");
-        eprintln!("valgrind is not installed: skipped (CI installs it and sets CULLBENCH_REQUIRE_VALGRIND)");
+    if !have_valgrind() {
         return;
     }
     let _serial = timing_lock();

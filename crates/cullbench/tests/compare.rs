@@ -208,10 +208,7 @@ fn committed_smoke_baseline_still_holds() {
 /// (within the 0.1 % minimum effect) the same, a run without counts not judged.
 #[test]
 fn instruction_counts_are_recorded_and_a_one_percent_change_is_reported() {
-    let have = std::process::Command::new("valgrind").arg("--version").output().is_ok_and(|o| o.status.success());
-    if !have {
-        assert!(std::env::var_os("CULLBENCH_REQUIRE_VALGRIND").is_none(), "valgrind is required and missing");
-        eprintln!("valgrind is not installed: skipped (CI installs it and sets CULLBENCH_REQUIRE_VALGRIND)");
+    if !have_valgrind() {
         return;
     }
     let _serial = timing_lock();

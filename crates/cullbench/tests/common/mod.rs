@@ -155,3 +155,15 @@ pub fn verdicts(v: &serde_json::Value) -> Vec<(String, String)> {
         .map(|c| (c["mode"].as_str().unwrap().to_string(), c["verdict"].as_str().unwrap().to_string()))
         .collect()
 }
+
+/// Whether Valgrind can run here; without it a test that needs it is skipped (returns false),
+/// unless CULLBENCH_REQUIRE_VALGRIND is set (CI), which makes its absence a failure.
+#[allow(dead_code)]
+pub fn have_valgrind() -> bool {
+    let have = std::process::Command::new("valgrind").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !have {
+        assert!(std::env::var_os("CULLBENCH_REQUIRE_VALGRIND").is_none(), "valgrind is required and missing");
+        eprintln!("valgrind is not installed: skipped (CI installs it and sets CULLBENCH_REQUIRE_VALGRIND)");
+    }
+    have
+}
