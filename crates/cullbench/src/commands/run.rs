@@ -57,7 +57,7 @@ fn count_instructions(file: &Path, out: &Path, quick: bool) -> Result<()> {
     for r in &mut rows {
         let key = (r.mesh.clone(), r.mode.clone());
         let Some(counted) =
-            s.rows.iter().find(|c| c.experiment == r.experiment && (c.mesh.clone(), c.mode.clone()) == key)
+            s.rows.iter().find(|c| c.experiment == r.experiment && c.mesh == r.mesh && c.mode == r.mode)
         else {
             bail!("{}: cell {}/{} is missing from the counted run", out.display(), r.mesh, r.mode);
         };

@@ -52,20 +52,49 @@ pub fn build_info(binary: &Path) -> Option<BuildInfo> {
 /// `store::is_sealed`) and says built with the binary unchanged (or says the commit does not
 /// build), else a new build. A commit that does not build is recorded as such.
 pub fn ensure_built(store: &Store, repo: &Path, commit: &Commit) -> Result<BuildRecord> {
-    if let Some(r) = store.build_record(&commit.id)?
-        && super::store::is_sealed(&r)
-    {
-        let intact = r.status == BuildStatus::BuildFailed
-            || sha256_file(&store.binary(&commit.id)?).is_ok_and(|h| h == r.binary_sha256);
-        if intact {
-            return Ok(r);
-        }
+    if let Some(r) = stored(store, commit)? {
+        return Ok(r);
     }
     let start = Instant::now();
     let mut record = build(store, repo, commit)?;
     record.seconds = start.elapsed().as_secs_f64();
     store.save_build(&record)?;
     Ok(record)
+}
+
+/// The commit's record when it is this machine's (sealed) and still true: it says the commit does
+/// not build, or the stored binary has the recorded hash.
+fn stored(store: &Store, commit: &Commit) -> Result<Option<BuildRecord>> {
+    let Some(r) = store.build_record(&commit.id)?.filter(super::store::is_sealed) else { return Ok(None) };
+    let intact = r.status == BuildStatus::BuildFailed
+        || sha256_file(&store.binary(&commit.id)?).is_ok_and(|h| h == r.binary_sha256);
+    Ok(intact.then_some(r))
+}
+
+/// Copies `binary` into the store as the commit's, and the record of that build (not yet saved).
+fn install(
+    store: &Store,
+    commit: &Commit,
+    binary: &Path,
+    proof: Proof,
+    info: Option<BuildInfo>,
+    message: String,
+) -> Result<BuildRecord> {
+    let dest = store.binary(&commit.id)?;
+    crate::results::atomic::create_dir(&store.commit_dir(&commit.id)?)?;
+    let tmp = dest.with_extension("tmp");
+    std::fs::copy(binary, &tmp).with_context(|| format!("{}: cannot copy the binary", tmp.display()))?;
+    std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
+    Ok(BuildRecord {
+        commit: commit.clone(),
+        status: BuildStatus::Built,
+        proof: Some(proof),
+        build_info: info,
+        binary_sha256: sha256_file(&dest)?,
+        seconds: 0.0,
+        message,
+        seal: String::new(),
+    })
 }
 
 /// The commit's binary in the store from `binary`, a build made elsewhere (`history run
@@ -75,11 +104,7 @@ pub fn ensure_built(store: &Store, repo: &Path, commit: &Commit) -> Result<Build
 /// A binary that does not prove to be this commit's is refused (an error, not a failed build:
 /// the commit itself may build).
 pub fn adopt(store: &Store, commit: &Commit, binary: &Path) -> Result<BuildRecord> {
-    if let Some(r) = store.build_record(&commit.id)?
-        && super::store::is_sealed(&r)
-        && r.status == BuildStatus::Built
-        && sha256_file(&store.binary(&commit.id)?).is_ok_and(|h| h == r.binary_sha256)
-    {
+    if let Some(r) = stored(store, commit)?.filter(|r| r.status == BuildStatus::Built) {
         return Ok(r);
     }
     let info = build_info(binary);
@@ -93,23 +118,9 @@ pub fn adopt(store: &Store, commit: &Commit, binary: &Path) -> Result<BuildRecor
         ),
         None => anyhow::bail!("--binary {}: it does not say which commit it is (`version --json`)", binary.display()),
     }
-    let dest = store.binary(&commit.id)?;
-    crate::results::atomic::create_dir(&store.commit_dir(&commit.id)?)?;
-    let tmp = dest.with_extension("tmp");
-    std::fs::copy(binary, &tmp).with_context(|| format!("{}: cannot copy the binary", tmp.display()))?;
-    std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
-    let mut record = BuildRecord {
-        commit: commit.clone(),
-        status: BuildStatus::Built,
-        proof: Some(Proof::Embedded),
-        build_info: info,
-        binary_sha256: sha256_file(&dest)?,
-        seconds: 0.0,
-        message: "adopted: a binary given with --binary, a clean build of this commit by its own account".into(),
-        seal: String::new(),
-    };
+    let message = "adopted: a binary given with --binary, a clean build of this commit by its own account";
+    let record = install(store, commit, binary, Proof::Embedded, info, message.into())?;
     store.save_build(&record)?;
-    record.seal = store.build_record(&commit.id)?.map(|r| r.seal).unwrap_or_default();
     Ok(record)
 }
 
@@ -171,19 +182,5 @@ fn build_in(store: &Store, wt: &Path, target: &Path, commit: &Commit) -> Result<
         }
         None => Proof::CleanRebuild,
     };
-    let dest = store.binary(&commit.id)?;
-    crate::results::atomic::create_dir(&store.commit_dir(&commit.id)?)?;
-    let tmp = dest.with_extension("tmp");
-    std::fs::copy(&built, &tmp).with_context(|| format!("{}: cannot copy the binary", tmp.display()))?;
-    std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
-    Ok(BuildRecord {
-        commit: commit.clone(),
-        status: BuildStatus::Built,
-        proof: Some(proof),
-        build_info: info,
-        binary_sha256: sha256_file(&dest)?,
-        seconds: 0.0,
-        message: String::new(),
-        seal: String::new(),
-    })
+    install(store, commit, &built, proof, info, String::new())
 }
