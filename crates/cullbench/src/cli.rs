@@ -57,6 +57,9 @@ pub enum HistoryCommand {
     Report(HistoryReportArgs),
     /// Find the first commit where one cell's ratio (or time) changed, re-measuring where unsure.
     Bisect(HistoryBisectArgs),
+    /// Run an `ab` (paired, time) of the two measured commits around every change point the
+    /// fit finds in the store and is not yet checked; `report` lists only the confirmed ones.
+    Confirm(HistoryConfirmArgs),
     /// One task of a `history run` on an engine (used by the generated task script).
     #[command(hide = true)]
     Task(HistoryTaskArgs),
@@ -87,6 +90,12 @@ pub struct HistoryRunArgs {
     /// Run the experiments with --quick.
     #[arg(long)]
     pub quick: bool,
+    /// Rounds: each round runs every experiment once with every measured commit's binary, the
+    /// commits in a shuffled order of their own per round (so a drift of the machine does not
+    /// line up with the history); a commit's value is the mean over its rounds. Rounds already
+    /// stored are kept, so a later run with more rounds adds to them.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(1..=100))]
+    pub rounds: u16,
     /// The cargo target folder the builds share (default STORE/.build/target). Each build
     /// removes the two local crates' artefacts first, so another checkout's target folder only
     /// lends its dependencies.
@@ -99,6 +108,29 @@ pub struct HistoryRunArgs {
     pub binaries: Vec<PathBuf>,
     #[command(flatten)]
     pub engine: EngineArgs,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct HistoryConfirmArgs {
+    /// The experiment files whose change points are confirmed (the ones `history run` ran).
+    #[arg(required = true)]
+    pub experiments: Vec<PathBuf>,
+    /// The store folder.
+    #[arg(long)]
+    pub store: PathBuf,
+    /// The equivalence margin of each ab (0.02: 2 %).
+    #[arg(long, default_value_t = 0.02)]
+    pub margin: f64,
+    /// Each ab adds rounds until every cell's 95 % interval is within plus or minus this.
+    #[arg(long, default_value_t = 0.01)]
+    pub precision: f64,
+    #[arg(long, default_value_t = 6)]
+    pub min_rounds: usize,
+    #[arg(long, default_value_t = 30)]
+    pub max_rounds: usize,
+    /// The time each ab's rounds may take, seconds (past --min-rounds).
+    #[arg(long, default_value_t = 300.0)]
+    pub budget_s: f64,
 }
 
 #[derive(clap::Args, Debug)]

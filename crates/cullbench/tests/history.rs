@@ -194,11 +194,13 @@ fn history_tasks_store_skip_resume_and_record_failures() {
             })
             .collect();
         let p = d.join("plan.json");
-        std::fs::write(&p, serde_json::json!({ "commits": [id], "experiments": files, "quick": true }).to_string())
-            .unwrap();
+        let units = serde_json::json!([{ "round": 0, "commit": id }, { "round": 1, "commit": id }]);
+        let plan =
+            serde_json::json!({ "commits": [id], "experiments": files, "quick": true, "rounds": 2, "units": units });
+        std::fs::write(&p, plan.to_string()).unwrap();
         p
     };
-    let task = |plan: &Path| {
+    let task_at = |plan: &Path, index: &str| {
         let o = bin()
             .args([
                 "history",
@@ -208,12 +210,13 @@ fn history_tasks_store_skip_resume_and_record_failures() {
                 "--plan",
                 plan.to_str().unwrap(),
                 "--index",
-                "0",
+                index,
             ])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     };
+    let task = |plan: &Path| task_at(plan, "0");
     // A first task with no build record is an error that names the commit.
     let smoke = repo().join("experiments/smoke.toml");
     let p = plan(&[&smoke]);
@@ -253,6 +256,14 @@ fn history_tasks_store_skip_resume_and_record_failures() {
     std::fs::write(cdir.join("smoke.json"), r.to_string()).unwrap();
     task(&p);
     assert_eq!(record()["status"], "ok");
+    // The plan's second unit is the commit's second round, in its own folder.
+    let before = std::fs::metadata(&summary).unwrap().modified().unwrap();
+    task_at(&p, "1");
+    let second: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(cdir.join("rounds/1/smoke.json")).unwrap()).unwrap();
+    assert_eq!((second["status"].as_str(), second["round"].as_u64()), (Some("ok"), Some(1)));
+    assert!(cdir.join("rounds/1/smoke/summary.csv").is_file());
+    assert_eq!(std::fs::metadata(&summary).unwrap().modified().unwrap(), before, "round 0 untouched");
     // An experiment this binary cannot run (an unknown key) is recorded, not fatal.
     let bad = d.join("future.toml");
     std::fs::write(&bad, std::fs::read_to_string(&smoke).unwrap() + "\nkey_from_the_future = 1\n").unwrap();
@@ -261,4 +272,86 @@ fn history_tasks_store_skip_resume_and_record_failures() {
         serde_json::from_str(&std::fs::read_to_string(cdir.join("future.json")).unwrap()).unwrap();
     assert_eq!(f["status"], "run-failed");
     assert!(f["message"].as_str().unwrap().contains("key_from_the_future"), "{f}");
+}
+
+/// A store of six commits whose series hold two steps the fit finds: every cell's time doubles at
+/// the fourth commit, whose "binary" renders every experiment at twice its width and height (four
+/// times the work: a slowdown no load of the machine hides, as one core against two can),
+/// and the distance cell's ratio rises 1.5x at the third, whose binary is the same as the
+/// second's (a step of the data, not of the code). Before `history confirm` neither is listed;
+/// after it, the time steps are, with the ab's sizes, and the ratio step is not.
+#[test]
+fn change_points_are_listed_only_when_an_ab_confirms_them() {
+    let _t = common::timing_lock();
+    let d = tmpdir("confirm");
+    let root = d.join("store");
+    let machine = cullbench::commands::history::open_store(&root).unwrap().machine_dir();
+    let smoke = repo().join("experiments/smoke.toml");
+    let run = d.join("run");
+    let o = bin().args(["run", smoke.to_str().unwrap(), "--out", run.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let me = common::bin_path();
+    let slow = d.join("four-times.sh");
+    let script = format!(
+        "#!/bin/sh\nif [ \"$1\" = run ]; then\n  big=\"${{2%.toml}}-big.toml\"\n  sed -e 's/^width = .*/width = 128/' \
+         -e 's/^height = .*/height = 96/' \"$2\" > \"$big\"\n  shift 2\n  exec '{0}' run \"$big\" \"$@\"\nfi\nexec '{0}' \"$@\"\n",
+        me.display()
+    );
+    std::fs::write(&slow, script).unwrap();
+    std::process::Command::new("chmod").arg("+x").arg(&slow).status().unwrap();
+    let rows = common::read_rows(&run.join("summary.csv"));
+    let ids: Vec<String> = "abcdef".chars().map(|c| c.to_string().repeat(40)).collect();
+    for (k, id) in ids.iter().enumerate() {
+        let cdir = machine.join(id);
+        std::fs::create_dir_all(&cdir).unwrap();
+        std::fs::copy(if k < 3 { &me } else { &slow }, cdir.join("cullbench")).unwrap();
+        let rec = serde_json::json!({
+            "commit": { "id": id, "subject": format!("subject of {}", &id[..7]), "date": format!("2026-12-1{k}T00:00:00Z") },
+            "status": "built", "proof": "embedded", "build_info": null,
+            "binary_sha256": sha256(&cdir.join("cullbench")), "seconds": 1.0, "message": "",
+        });
+        std::fs::write(cdir.join("build.json"), common::sealed_record(rec)).unwrap();
+        let out = cdir.join("smoke");
+        assert!(Command::new("cp").arg("-r").arg(&run).arg(&out).status().unwrap().success());
+        run_record(&cdir, id);
+        for r in &rows {
+            let num = |c: &str| r[c].parse::<f64>().unwrap();
+            if k >= 3 {
+                common::edit_summary(&out, &r["mode"], "time_median_s", &format!("{}", 2.0 * num("time_median_s")));
+            }
+            if k >= 2 && r["mode"] == "distance" {
+                common::edit_summary(&out, "distance", "ratio_vs_ref", &format!("{}", 1.5 * num("ratio_vs_ref")));
+            }
+        }
+    }
+    let st = root.to_str().unwrap();
+    let report = || {
+        let site = d.join("site");
+        let o = bin().args(["history", "report", "--store", st, "--out", site.to_str().unwrap()]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let html = std::fs::read_to_string(site.join("index.html")).unwrap();
+        (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned(), html)
+    };
+    let (out, err, html) = report();
+    assert_eq!(out, "", "nothing is a change point before its ab");
+    assert!(err.contains("not yet checked"), "{err}");
+    assert!(html.contains("Change points, confirmed (0)"), "the dashboard says none is confirmed");
+    let o = bin()
+        .args(["history", "confirm", smoke.to_str().unwrap(), "--store", st])
+        .args(["--min-rounds", "3", "--max-rounds", "6", "--precision", "0.05", "--budget-s", "20"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (out, err, html) = report();
+    // Every cell's time step at the fourth commit is listed, slower, sized by its ab; the ratio
+    // step, between two identical binaries, is not.
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), rows.len(), "confirmed time steps:\n{out}\n{err}");
+    for l in &lines {
+        assert!(l.contains(" time ") && l.contains("slower (ab x") && l.contains(&ids[3][..7]), "{l}");
+    }
+    let not = rows.len() + 1 - lines.len();
+    assert!(err.contains(&format!("{not} steps of the fit that their ab did not confirm, 0 not yet checked")), "{err}");
+    assert!(html.contains(&format!("Change points, confirmed ({})", lines.len())), "the dashboard lists them");
+    assert!(html.contains(&format!("Steps of the fit not confirmed ({not})")));
 }

@@ -11,6 +11,7 @@
 use crate::analysis::ab::{AbCell, AbReport, Change, Metric, Side, judge_all};
 use crate::analysis::compare::{changed_counters, png_pixels_differing};
 use crate::cli::AbArgs;
+use crate::history::execute::ExperimentFile;
 use crate::history::sample::{Sample, round_experiment, run_one};
 use crate::results::escape::terminal;
 use anyhow::{Context, Result, bail};
@@ -48,9 +49,9 @@ fn resolve(rev: &str, store: Option<&Path>) -> Result<Side> {
 }
 
 /// Per cell (experiment, mesh, mode): each round's (base, head) values.
-type Pairs = BTreeMap<(String, String, String), Vec<(f64, f64)>>;
+pub type Pairs = BTreeMap<(String, String, String), Vec<(f64, f64)>>;
 
-fn changes(pairs: &Pairs, margin: f64) -> Vec<Option<Change>> {
+pub fn changes(pairs: &Pairs, margin: f64) -> Vec<Option<Change>> {
     let d: Vec<Option<Vec<f64>>> = pairs
         .values()
         .map(|v| {
@@ -65,6 +66,105 @@ fn median(v: impl Iterator<Item = f64>) -> Option<f64> {
     let mut v: Vec<f64> = v.collect();
     v.sort_by(f64::total_cmp);
     (!v.is_empty()).then(|| crate::analysis::timing::median(&v))
+}
+
+/// How `measure` runs: the metric, the verdicts' margin, when to stop adding rounds.
+pub struct Options {
+    pub metric: Metric,
+    pub margin: f64,
+    pub precision: f64,
+    pub min_rounds: usize,
+    pub max_rounds: usize,
+    pub budget_s: f64,
+    pub quick: bool,
+}
+
+/// An `ab` measured: the report, and each cell's per-round (base, head) values (rounds in the
+/// same order for every cell of an experiment).
+pub struct Measured {
+    pub report: AbReport,
+    pub pairs: Pairs,
+}
+
+/// Measures `base` against `head` on `exps` in alternating rounds, written into `out` (its
+/// `experiments/` and `rounds/`); `out` must be checked and locked by the caller.
+pub fn measure(
+    base: Side,
+    head: Side,
+    exps: &[ExperimentFile],
+    out: &Path,
+    o: &Options,
+    log: &dyn Fn(&str),
+) -> Result<Measured> {
+    let work = out.join("experiments");
+    crate::results::atomic::create_dir(&work)?;
+    let copies =
+        exps.iter().map(|e| round_experiment(&e.path, &work, o.metric, o.quick)).collect::<Result<Vec<_>>>()?;
+    let t0 = std::time::Instant::now();
+    let mut pairs = Pairs::new();
+    let mut first: BTreeMap<String, (Sample, Sample)> = BTreeMap::new();
+    let mut rounds = 0;
+    while rounds < o.max_rounds {
+        let order = if rounds % 2 == 0 { [&base, &head] } else { [&head, &base] };
+        for (e, copy) in exps.iter().zip(&copies) {
+            let mut got: Vec<Sample> = Vec::new();
+            for side in order {
+                let tag = if std::ptr::eq(side, &base) { "A" } else { "B" };
+                let dir = out.join("rounds").join(format!("{rounds:03}-{tag}")).join(&e.name);
+                got.push(run_one(side, copy, &dir, o.metric)?);
+            }
+            if rounds % 2 == 1 {
+                got.reverse();
+            }
+            let (sa, sb) = (got.remove(0), got.remove(0));
+            for (k, va) in &sa.values {
+                if let Some(vb) = sb.values.get(k) {
+                    pairs.entry((e.name.clone(), k.0.clone(), k.1.clone())).or_default().push((*va, *vb));
+                }
+            }
+            first.entry(e.name.clone()).or_insert((sa, sb));
+        }
+        rounds += 1;
+        let ch = changes(&pairs, o.margin);
+        let widest = ch.iter().flatten().map(|c| c.half_width()).fold(0.0f64, f64::max);
+        log(&format!(
+            "round {rounds} ({}): widest interval +-{:.2} %, {:.0} s",
+            if rounds % 2 == 1 { "A B" } else { "B A" },
+            100.0 * widest.exp_m1(),
+            t0.elapsed().as_secs_f64()
+        ));
+        if rounds >= o.min_rounds && (widest <= o.precision.ln_1p() || t0.elapsed().as_secs_f64() > o.budget_s) {
+            break;
+        }
+    }
+    let report =
+        assemble(base, head, o.metric, o.margin, o.precision, rounds, t0.elapsed().as_secs_f64(), &pairs, &first);
+    Ok(Measured { report, pairs })
+}
+
+/// Paired per-round changes of each judged cell's log ratio to `reference(mesh, mode)` (head
+/// minus base), judged as `ab` judges times; `None` for a reference cell or a cell whose
+/// reference is missing. In `pairs`' order.
+pub fn ratio_changes(
+    pairs: &Pairs,
+    reference: &dyn Fn(&str, &str, &str) -> Option<String>,
+    margin: f64,
+) -> Vec<Option<Change>> {
+    let d: Vec<Option<Vec<f64>>> = pairs
+        .iter()
+        .map(|((exp, mesh, mode), v)| {
+            let r = reference(exp, mesh, mode).filter(|r| r != mode)?;
+            let w = pairs.get(&(exp.clone(), mesh.clone(), r))?;
+            let d: Vec<f64> = v
+                .iter()
+                .zip(w)
+                .filter(|((a, b), (c, e))| [*a, *b, *c, *e].iter().all(|x| *x > 0.0))
+                .map(|((a, b), (c, e))| (b / a).ln() - (e / c).ln())
+                .collect();
+            (!d.is_empty()).then_some(d)
+        })
+        .collect();
+    judge_all(&d, FDR, margin)
 }
 
 pub fn run(a: &AbArgs) -> Result<ExitCode> {
@@ -90,47 +190,16 @@ pub fn run(a: &AbArgs) -> Result<ExitCode> {
     let head = resolve(&a.head, a.store.as_deref())?;
     crate::results::atomic::check_output_folders(&a.out)?;
     let _lock = crate::results::lock::lock_exclusive(&a.out)?;
-    let work = a.out.join("experiments");
-    crate::results::atomic::create_dir(&work)?;
-    let copies = exps.iter().map(|e| round_experiment(&e.path, &work, metric, a.quick)).collect::<Result<Vec<_>>>()?;
-    let t0 = std::time::Instant::now();
-    let mut pairs = Pairs::new();
-    let mut first: BTreeMap<String, (Sample, Sample)> = BTreeMap::new();
-    let mut rounds = 0;
-    while rounds < a.max_rounds {
-        let order = if rounds % 2 == 0 { [&base, &head] } else { [&head, &base] };
-        for (e, copy) in exps.iter().zip(&copies) {
-            let mut got: Vec<Sample> = Vec::new();
-            for side in order {
-                let tag = if std::ptr::eq(side, &base) { "A" } else { "B" };
-                let dir = a.out.join("rounds").join(format!("{rounds:03}-{tag}")).join(&e.name);
-                got.push(run_one(side, copy, &dir, metric)?);
-            }
-            if rounds % 2 == 1 {
-                got.reverse();
-            }
-            let (sa, sb) = (got.remove(0), got.remove(0));
-            for (k, va) in &sa.values {
-                if let Some(vb) = sb.values.get(k) {
-                    pairs.entry((e.name.clone(), k.0.clone(), k.1.clone())).or_default().push((*va, *vb));
-                }
-            }
-            first.entry(e.name.clone()).or_insert((sa, sb));
-        }
-        rounds += 1;
-        let ch = changes(&pairs, margin);
-        let widest = ch.iter().flatten().map(|c| c.half_width()).fold(0.0f64, f64::max);
-        eprintln!(
-            "cullbench ab: round {rounds} ({}): widest interval +-{:.2} %, {:.0} s",
-            if rounds % 2 == 1 { "A B" } else { "B A" },
-            100.0 * widest.exp_m1(),
-            t0.elapsed().as_secs_f64()
-        );
-        if rounds >= min_rounds && (widest <= a.precision.ln_1p() || t0.elapsed().as_secs_f64() > a.budget_s) {
-            break;
-        }
-    }
-    let report = assemble(base, head, metric, margin, a.precision, rounds, t0.elapsed().as_secs_f64(), &pairs, &first);
+    let o = Options {
+        metric,
+        margin,
+        precision: a.precision,
+        min_rounds,
+        max_rounds: a.max_rounds,
+        budget_s: a.budget_s,
+        quick: a.quick,
+    };
+    let report = measure(base, head, &exps, &a.out, &o, &|m| eprintln!("cullbench ab: {m}"))?.report;
     let (md, csv, json) =
         (crate::report::ab::markdown(&report), crate::report::ab::csv(&report)?, crate::report::ab::json(&report));
     crate::results::write_atomic(&a.out.join("ab.md"), md.as_bytes())?;

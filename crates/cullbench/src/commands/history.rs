@@ -1,6 +1,9 @@
 //! `cullbench history run | report | bisect | task` (see `history`).
 
-use crate::cli::{EngineArgs, HistoryBisectArgs, HistoryCommand, HistoryReportArgs, HistoryRunArgs, HistoryTaskArgs};
+use crate::cli::{
+    EngineArgs, HistoryBisectArgs, HistoryCommand, HistoryConfirmArgs, HistoryReportArgs, HistoryRunArgs,
+    HistoryTaskArgs,
+};
 use crate::history::execute::{self, ExperimentFile, Plan};
 use crate::history::store::{BuildStatus, Store};
 use crate::history::{self, build};
@@ -17,6 +20,7 @@ pub fn run(cmd: HistoryCommand) -> Result<ExitCode> {
         HistoryCommand::Task(a) => task(&a),
         HistoryCommand::Report(a) => report(&a),
         HistoryCommand::Bisect(a) => bisect(&a),
+        HistoryCommand::Confirm(a) => confirm(&a),
     }
 }
 
@@ -68,20 +72,68 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
         };
         adopted.push((c.id.clone(), b.clone()));
     }
-    let (mut built, mut failed) = (0, 0);
-    for (i, c) in commits.iter().enumerate() {
-        let r = match adopted.iter().find(|(id, _)| *id == c.id) {
-            Some((_, b)) => build::adopt(&store, c, b)?,
-            None => build::ensure_built(&store, &repo, c)?,
-        };
-        let what = match r.status {
-            BuildStatus::Built => {
-                built += 1;
-                format!("built ({:?}, {:.0} s)", r.proof.as_ref().expect("a built record has a proof"), r.seconds)
+    let measured = build_all(&store, &repo, &commits, &adopted)?;
+    let plan = Plan {
+        commits: measured.iter().map(|c| c.id.clone()).collect(),
+        experiments: experiments.clone(),
+        quick: a.quick,
+        rounds: a.rounds.into(),
+    };
+    let unfinished = execute::run_plan(&store, &plan, engine, &me, &|m| eprintln!("{}", terminal(m)))?;
+    let mut ran_failed = 0;
+    for c in &measured {
+        for e in &experiments {
+            for round in 0..usize::from(a.rounds) {
+                if let Some(r) = store.run_record(&c.id, &e.name, round)?
+                    && r.status != history::store::RunStatus::Ok
+                {
+                    ran_failed += 1;
+                    let last = r.message.lines().last().unwrap_or("");
+                    eprintln!("{} {} round {}: {:?}: {}", c.short(), e.name, round + 1, r.status, terminal(last));
+                }
             }
-            BuildStatus::BuildFailed => {
-                failed += 1;
-                format!("does not build: {}", terminal(r.message.lines().last().unwrap_or("")))
+        }
+    }
+    eprintln!(
+        "{} commits ({} measured, the others the same code as their parent); {ran_failed} experiment runs failed; \
+         store {} ({:.0} s)",
+        commits.len(),
+        measured.len(),
+        store.machine_dir().display(),
+        t0.elapsed().as_secs_f64()
+    );
+    if !unfinished.is_empty() {
+        bail!("{} tasks did not finish on {}: {}", unfinished.len(), engine.name(), unfinished.join(", "));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Builds (or finds built, or adopts) every commit whose measured code differs from its first
+/// parent's, and records the others as the same code (`history::code`). Returns the commits
+/// that built.
+fn build_all(
+    store: &Store,
+    repo: &Path,
+    commits: &[history::Commit],
+    adopted: &[(String, PathBuf)],
+) -> Result<Vec<history::Commit>> {
+    let same = history::code::same_code(repo, commits)?;
+    let mut measured = Vec::new();
+    for (i, (c, same)) in commits.iter().zip(&same).enumerate() {
+        let what = if let Some(m) = same {
+            build::same_code(store, c, m)?;
+            format!("same code as {}: reuses its measurement", &m[..7])
+        } else {
+            let r = match adopted.iter().find(|(id, _)| *id == c.id) {
+                Some((_, b)) => build::adopt(store, c, b)?,
+                None => build::ensure_built(store, repo, c)?,
+            };
+            match r.status {
+                BuildStatus::Built => {
+                    measured.push(c.clone());
+                    format!("built ({:?}, {:.0} s)", r.proof.as_ref().expect("a built record has a proof"), r.seconds)
+                }
+                _ => format!("does not build: {}", terminal(r.message.lines().last().unwrap_or(""))),
             }
         };
         eprintln!(
@@ -92,34 +144,7 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
             terminal(&c.subject.chars().take(60).collect::<String>())
         );
     }
-    let plan = Plan {
-        commits: commits.iter().map(|c| c.id.clone()).collect(),
-        experiments: experiments.clone(),
-        quick: a.quick,
-    };
-    let unfinished = execute::run_plan(&store, &plan, engine, &me, &|m| eprintln!("{}", terminal(m)))?;
-    let mut ran_failed = 0;
-    for c in &commits {
-        for e in &experiments {
-            if let Some(r) = store.run_record(&c.id, &e.name)?
-                && r.status != history::store::RunStatus::Ok
-            {
-                ran_failed += 1;
-                let last = r.message.lines().last().unwrap_or("");
-                eprintln!("{} {}: {:?}: {}", c.short(), e.name, r.status, terminal(last));
-            }
-        }
-    }
-    eprintln!(
-        "{} commits: {built} built, {failed} do not build; {ran_failed} experiment runs failed; store {} ({:.0} s)",
-        commits.len(),
-        store.machine_dir().display(),
-        t0.elapsed().as_secs_f64()
-    );
-    if !unfinished.is_empty() {
-        bail!("{} tasks did not finish on {}: {}", unfinished.len(), engine.name(), unfinished.join(", "));
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(measured)
 }
 
 /// A copy of this binary in the store, for engine tasks (`/proc/self/exe` still reads when the
@@ -138,20 +163,20 @@ fn task_program(store: &Store) -> Result<PathBuf> {
 
 fn task(a: &HistoryTaskArgs) -> Result<ExitCode> {
     let text = std::fs::read_to_string(&a.plan).with_context(|| format!("{}: cannot read", a.plan.display()))?;
-    let plan: Plan = serde_json::from_str(&text).with_context(|| format!("{}: malformed plan", a.plan.display()))?;
-    for c in &plan.commits {
+    let tp: execute::TaskPlan =
+        serde_json::from_str(&text).with_context(|| format!("{}: malformed plan", a.plan.display()))?;
+    let plan = &tp.plan;
+    for c in plan.commits.iter().chain(tp.units.iter().map(|u| &u.commit)) {
         crate::history::store::check_commit_id(c, &a.plan)?;
     }
     for e in &plan.experiments {
         crate::results::labels::check_experiment_name(&e.name)
             .map_err(|m| anyhow::anyhow!("{}: experiment name {m}", a.plan.display()))?;
     }
-    let commit = plan
-        .commits
-        .get(a.index)
-        .with_context(|| format!("--index {}: the plan has {}", a.index, plan.commits.len()))?;
+    let unit =
+        tp.units.get(a.index).with_context(|| format!("--index {}: the plan has {}", a.index, tp.units.len()))?;
     let store = open_store(&a.store)?;
-    execute::run_commit(&store, &plan, commit)?;
+    execute::run_commit(&store, plan, &unit.commit, unit.round)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -165,21 +190,27 @@ fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
     let html = crate::history::dashboard::page(&machines, &a.store.display().to_string());
     crate::results::write_atomic(&a.out.join("index.html"), html.as_bytes())?;
     crate::history::series::write_csv(&machines, &a.out.join("history.csv"))?;
+    // Only confirmed steps are change points; the others are counted, by what their ab said.
+    let (mut unchecked, mut unconfirmed) = (0, 0);
     for m in &machines {
         for s in &m.series {
-            for (metric, cps) in [("ratio", &s.ratio_changes), ("time", &s.time_changes)] {
-                for c in cps {
-                    let p = &m.points[c.index];
+            for (metric, steps) in [("ratio", &s.ratio_changes), ("time", &s.time_changes)] {
+                for st in steps {
+                    let history::series::Check::Confirmed { factor, low, high, rounds } = st.check else {
+                        if st.check == history::series::Check::NotChecked {
+                            unchecked += 1;
+                        } else {
+                            unconfirmed += 1;
+                        }
+                        continue;
+                    };
+                    let p = &m.points[st.cp.index];
                     println!(
-                        "{}: {}/{} {metric} {} (x{:.3}, 95 % CI {:.3}-{:.3}, p {:.1e}) at {} {}",
+                        "{}: {}/{} {metric} {} (ab x{factor:.3}, 95 % CI {low:.3}-{high:.3}, {rounds} rounds) at {} {}",
                         terminal(&s.experiment),
                         terminal(&s.mesh),
                         terminal(&s.mode),
-                        crate::history::dashboard::describe_factor(c.factor),
-                        c.factor,
-                        c.low,
-                        c.high,
-                        c.p,
+                        crate::history::dashboard::describe_factor(factor),
                         terminal(p.commit.get(..7).unwrap_or("")),
                         terminal(&p.subject)
                     );
@@ -187,7 +218,111 @@ fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
             }
         }
     }
+    if unchecked + unconfirmed > 0 {
+        eprintln!(
+            "not listed: {unconfirmed} steps of the fit that their ab did not confirm, {unchecked} not yet checked \
+             (`cullbench history confirm EXPERIMENT... --store {}`)",
+            terminal(&a.store.display().to_string())
+        );
+    }
     eprintln!("wrote {} and history.csv", terminal(&a.out.join("index.html").display().to_string()));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The pairs of measured commits (before, after) around the fit's unchecked steps in `m`, per
+/// experiment of `names`.
+fn unchecked_steps(m: &history::series::Machine, names: &[String]) -> Vec<(String, String, String)> {
+    use history::series::Check;
+    let mut todo: Vec<(String, String, String)> = Vec::new();
+    for s in m.series.iter().filter(|s| names.contains(&s.experiment)) {
+        for st in s.ratio_changes.iter().chain(&s.time_changes).filter(|st| st.check == Check::NotChecked) {
+            let key = (s.experiment.clone(), m.points[st.before].commit.clone(), m.points[st.cp.index].commit.clone());
+            if !todo.contains(&key) {
+                todo.push(key);
+            }
+        }
+    }
+    todo
+}
+
+fn confirm(a: &HistoryConfirmArgs) -> Result<ExitCode> {
+    use crate::analysis::ab::{Metric, Side};
+    use history::confirm::{Confirmation, ConfirmedCell, Judged};
+    let exps = a.experiments.iter().map(|p| ExperimentFile::open(p)).collect::<Result<Vec<_>>>()?;
+    let names: Vec<String> = exps.iter().map(|e| e.name.clone()).collect();
+    let repo = repo()?;
+    let store = open_store(&a.store)?;
+    let _lock = crate::results::lock::lock_exclusive(&store.root)?;
+    let machines = history::series::read_store(&store.root, Some(&repo))?;
+    let Some(m) = machines.iter().find(|m| m.id == store.fingerprint.id()) else {
+        bail!("{}: nothing stored for this machine (fingerprint {})", a.store.display(), store.fingerprint.id());
+    };
+    let todo = unchecked_steps(m, &names);
+    eprintln!("history confirm: {} ab runs for the unchecked change points of {}", todo.len(), names.join(", "));
+    let o = super::ab::Options {
+        metric: Metric::Time,
+        margin: a.margin,
+        precision: a.precision,
+        min_rounds: a.min_rounds.max(2),
+        max_rounds: a.max_rounds.max(a.min_rounds.max(2)),
+        budget_s: a.budget_s,
+        quick: false,
+    };
+    for (exp_name, before, after) in todo {
+        let exp = exps.iter().find(|e| e.name == exp_name).expect("only the given experiments are confirmed");
+        let side = |c: &str| -> Result<Side> {
+            let (binary, _) = store.trusted_binary(c)?;
+            Ok(Side { rev: c[..7].to_string(), commit: Some(c.to_string()), binary })
+        };
+        let dir = history::confirm::dir(&store.machine_dir(), &before, &after);
+        let out = store.checked(&dir.join(&exp.name))?;
+        eprintln!("history confirm: {exp_name}: ab {} {}", &before[..7], &after[..7]);
+        let t0 = std::time::Instant::now();
+        let measured = super::ab::measure(side(&before)?, side(&after)?, std::slice::from_ref(exp), &out, &o, &|l| {
+            eprintln!("  {l}")
+        })?;
+        let reference = |_: &str, mesh: &str, mode: &str| -> Option<String> {
+            m.points
+                .iter()
+                .find(|p| p.experiment == exp_name && p.mesh == mesh && p.mode == mode)
+                .map(|p| p.reference.clone())
+        };
+        let ratios = super::ab::ratio_changes(&measured.pairs, &reference, a.margin);
+        let judged = |c: &crate::analysis::ab::Change| Judged {
+            verdict: c.verdict.word().to_string(),
+            factor: c.d.exp(),
+            low: c.low.exp(),
+            high: c.high.exp(),
+            rounds: c.rounds,
+        };
+        let times = super::ab::changes(&measured.pairs, a.margin);
+        let cells = measured
+            .pairs
+            .keys()
+            .zip(times.iter().zip(&ratios))
+            .map(|((_, mesh, mode), (t, r))| ConfirmedCell {
+                mesh: mesh.clone(),
+                mode: mode.clone(),
+                time: t.as_ref().map(judged),
+                ratio: r.as_ref().map(judged),
+            })
+            .collect();
+        let c = Confirmation {
+            experiment: exp_name.clone(),
+            experiment_sha256: exp.sha256.clone(),
+            base: before.clone(),
+            head: after.clone(),
+            rounds: measured.report.rounds,
+            seconds: t0.elapsed().as_secs_f64(),
+            cells,
+        };
+        crate::results::write_atomic(
+            &store.checked(&dir.join(format!("{exp_name}.json")))?,
+            serde_json::to_string_pretty(&c)?.as_bytes(),
+        )?;
+        crate::results::write_atomic(&out.join("ab.md"), crate::report::ab::markdown(&measured.report).as_bytes())?;
+    }
+    eprintln!("history confirm: done; `history report` lists the confirmed change points");
     Ok(ExitCode::SUCCESS)
 }
 
@@ -211,6 +346,23 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
     commits.extend(history::commits(&repo, &format!("{}..{}", good.id, bad.id))?);
     if commits.last().map(|c| &c.id) != Some(&bad.id) {
         bail!("--good {} is not an ancestor of --bad {} on its first-parent line", good.short(), bad.short());
+    }
+    // A commit whose measured code is its parent's cannot be the first bad one: the search runs
+    // over the measured commits only (the good end always measured).
+    let same = history::code::same_code(&repo, &commits)?;
+    let all = commits.len();
+    let commits: Vec<history::Commit> = commits
+        .into_iter()
+        .zip(same)
+        .enumerate()
+        .filter(|(i, (_, s))| *i == 0 || s.is_none())
+        .map(|(_, (c, _))| c)
+        .collect();
+    if commits.len() < all {
+        eprintln!(
+            "{} of the {all} commits have their parent's measured code and are not measured",
+            all - commits.len()
+        );
     }
     let store = open_store(&a.store)?;
     let _lock = crate::results::lock::lock_exclusive(&store.root)?;

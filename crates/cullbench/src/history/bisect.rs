@@ -2,7 +2,7 @@
 //! time) changed, on a noisy machine.
 //!
 //! Each commit's measurements are runs of the experiment with its binary (the first is the
-//! store's `history run` folder, reused when present; more go to `<commit>/bisect/`). A run
+//! store's `history run` rounds, reused when present, and more are more rounds of it). A run
 //! gives one value, the mean over its repetitions of the log ratio (each repetition's cell time
 //! over its reference's, timed back to back) or of the log time, with its standard error.
 //! Commits are compared by their mean value over runs with a variance that includes the
@@ -23,7 +23,7 @@ use super::series::read_table;
 use super::store::{BuildStatus, RunStatus, Store};
 use anyhow::{Result, bail};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// What is compared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -137,8 +137,7 @@ pub struct Bisect<'a> {
 }
 
 /// The store's measurement of `mesh/mode` in `experiment`: a commit is built (or its stored build
-/// used), its first run is the store's `history run` folder (run if missing), later ones go to
-/// `<commit>/bisect/`; with [`Metric::Instructions`] each is a counted run of the build (one
+/// used), its runs are the store's `history run` rounds (run where missing); with [`Metric::Instructions`] each is a counted run of the build (one
 /// thread, under callgrind) in `<commit>/bisect-instructions/`.
 pub fn store_measure<'a>(
     store: &'a Store,
@@ -171,20 +170,15 @@ pub fn store_measure<'a>(
                 .get(&(mesh.to_string(), mode.to_string()))
                 .map(|&ir| RunValue { mean: ir.ln(), se: 0.0 }));
         }
-        let dir = if round == 1 {
-            let plan = Plan { commits: vec![c.id.clone()], experiments: vec![experiment.clone()], quick: false };
-            execute::run_commit(store, &plan, &c.id)?;
-            let ok = store.run_record(&c.id, &experiment.name)?.is_some_and(|r| r.status == RunStatus::Ok);
-            if !ok {
-                return Ok(None);
-            }
-            store.run_dir(&c.id, &experiment.name)?
-        } else {
-            let Some(dir): Option<PathBuf> = execute::extra_round(store, &c.id, experiment, round)? else {
-                return Ok(None);
-            };
-            dir
-        };
+        // Round r of the bisect is round r - 1 of `history run` (the same folders: what one
+        // measures, the other reads).
+        let plan = Plan { commits: vec![c.id.clone()], experiments: vec![experiment.clone()], quick: false, rounds: 1 };
+        execute::run_commit(store, &plan, &c.id, round - 1)?;
+        let ok = store.run_record(&c.id, &experiment.name, round - 1)?.is_some_and(|r| r.status == RunStatus::Ok);
+        if !ok {
+            return Ok(None);
+        }
+        let dir = store.run_dir(&c.id, &experiment.name, round - 1)?;
         run_value(&dir, mesh, mode, metric)
     }
 }

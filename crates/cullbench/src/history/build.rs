@@ -94,6 +94,7 @@ fn install(
         seconds: 0.0,
         message,
         seal: String::new(),
+        same_code_as: None,
     })
 }
 
@@ -124,6 +125,19 @@ pub fn adopt(store: &Store, commit: &Commit, binary: &Path) -> Result<BuildRecor
     Ok(record)
 }
 
+/// The record of a commit that is not built because its measured code is its first parent's
+/// (`history::code`): `measured` is the commit whose build and runs stand for it. Saved.
+pub fn same_code(store: &Store, commit: &Commit, measured: &str) -> Result<BuildRecord> {
+    let message = format!("not built: its measured code is that of {measured}, whose measurement it reuses");
+    let record = BuildRecord {
+        status: BuildStatus::SameCode,
+        same_code_as: Some(measured.to_string()),
+        ..failed(commit, message)
+    };
+    store.save_build(&record)?;
+    Ok(record)
+}
+
 fn failed(commit: &Commit, message: String) -> BuildRecord {
     BuildRecord {
         commit: commit.clone(),
@@ -134,6 +148,7 @@ fn failed(commit: &Commit, message: String) -> BuildRecord {
         seconds: 0.0,
         message,
         seal: String::new(),
+        same_code_as: None,
     }
 }
 

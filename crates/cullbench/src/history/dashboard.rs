@@ -6,8 +6,7 @@
 //! counters (orange) or images (purple) changed; points and markers name their commit on hover;
 //! and the table of every commit with its subject, proof of build and status.
 
-use super::series::{MIN_EFFECT, Machine, Point, Series};
-use crate::analysis::changepoint::ChangePoint;
+use super::series::{Check, MIN_EFFECT, Machine, Point, Series, Step};
 use crate::report::grammar::hex_of_label;
 use crate::report::html::{Cell, Chart, Line, Marker, Page, esc};
 use std::fmt::Write;
@@ -38,53 +37,88 @@ fn cell_name(s: &Series) -> String {
     format!("{}: {}/{}", s.experiment, s.mesh, s.mode)
 }
 
-/// A change point found on a series, for the top table.
+/// A step the fit found on a series, for the top tables.
 struct Found<'a> {
     series: &'a Series,
     metric: &'static str,
-    cp: &'a ChangePoint,
+    step: &'a Step,
+}
+
+fn found(m: &Machine) -> Vec<Found<'_>> {
+    let mut found: Vec<Found> = Vec::new();
+    for s in &m.series {
+        found.extend(s.ratio_changes.iter().map(|step| Found { series: s, metric: "ratio", step }));
+        found.extend(s.time_changes.iter().map(|step| Found { series: s, metric: "time", step }));
+    }
+    found.sort_by(|a, b| {
+        let size = |f: &Found| f.step.cp.factor.ln().abs();
+        a.step.cp.p.total_cmp(&b.step.cp.p).then(size(a).total_cmp(&size(b)).reverse())
+    });
+    found
+}
+
+fn cell_link(s: &Series) -> Cell {
+    Cell::Html(format!("<a href=\"#{}\">{}</a>", anchor(s), esc(&cell_name(s))))
 }
 
 fn changes_table(page: &mut Page, m: &Machine) {
-    let mut found: Vec<Found> = Vec::new();
-    for s in &m.series {
-        found.extend(s.ratio_changes.iter().map(|cp| Found { series: s, metric: "ratio", cp }));
-        found.extend(s.time_changes.iter().map(|cp| Found { series: s, metric: "time", cp }));
-    }
-    found.sort_by(|a, b| {
-        a.cp.p.total_cmp(&b.cp.p).then(a.cp.factor.ln().abs().total_cmp(&b.cp.factor.ln().abs()).reverse())
-    });
-    page.heading(2, &format!("Change points ({})", found.len()), &format!("changes-{}", m.id));
+    let all = found(m);
+    let (confirmed, other): (Vec<&Found>, Vec<&Found>) = all.iter().partition(|f| f.step.is_confirmed());
+    page.heading(2, &format!("Change points, confirmed ({})", confirmed.len()), &format!("changes-{}", m.id));
     page.para(&format!(
-        "Steps of at least {:.0} % in a cell's ratio (to its reference, in the same run) or its median time, found by \
-         a penalised step fit over the commits (analysis/changepoint.rs): the size is the ratio of the segment means \
-         after and before, with its 95 % interval and the p-value of no step. Ratios are measured within each run \
-         (cell and reference timed back to back), so machine drift cancels; times are comparable only within one \
-         fingerprint, and the commits ran one after another, so a step that every cell shows at once may be the \
-         machine's (check it with `cullbench history bisect`, which re-measures interleaved). Two steps on \
-         neighbouring commits are seen as one (segments are at least two commits long).",
+        "A step is listed here only when an ab of the two measured commits around it (history confirm: the two \
+         binaries in alternating rounds, each a fresh process, paired round by round) found the change in the \
+         step's direction, significant at a false discovery rate of 2 % over the cells and beyond its margin; \
+         the size and interval are the ab's (head over base). Candidates come from a penalised step fit over the \
+         commits' values (analysis/changepoint.rs, steps of at least {:.0} %), each value the mean of the \
+         commit's interleaved rounds (each round visits the commits in a shuffled order). A commit whose \
+         measured code is its parent's is not measured and carries no step (history/code.rs).",
         100.0 * MIN_EFFECT
     ));
-    let rows: Vec<Vec<Cell>> = found
+    let rows: Vec<Vec<Cell>> = confirmed
         .iter()
         .map(|f| {
-            let p = &m.points[f.cp.index];
+            let Check::Confirmed { factor, low, high, rounds } = f.step.check else { unreachable!() };
+            let p = &m.points[f.step.cp.index];
             vec![
-                Cell::Html(format!("<a href=\"#{}\">{}</a>", anchor(f.series), esc(&cell_name(f.series)))),
+                cell_link(f.series),
                 Cell::text(f.metric),
-                Cell::Num(describe_factor(f.cp.factor), f.cp.factor),
-                Cell::text(&format!("{:.3} ({:.3}-{:.3})", f.cp.factor, f.cp.low, f.cp.high)),
-                Cell::Num(format!("{:.1e}", f.cp.p), f.cp.p),
+                Cell::Num(describe_factor(factor), factor),
+                Cell::text(&format!("{factor:.3} ({low:.3}-{high:.3})")),
+                Cell::Num(rounds.to_string(), rounds as f64),
                 commit_cell(&p.commit, &p.subject),
-                Cell::text(&format!("{} | {}", f.cp.before_n, f.cp.after_n)),
+                Cell::text(&format!("{:.3}", f.step.cp.factor)),
             ]
         })
         .collect();
     page.table(
-        &["cell", "metric", "change", "factor (95 % CI)", "p", "at commit", "commits before | after"],
+        &["cell", "metric", "change (ab)", "factor (95 % CI)", "ab rounds", "at commit", "fit's factor"],
         &rows,
         true,
     );
+    let rows: Vec<Vec<Cell>> = other
+        .iter()
+        .map(|f| {
+            let p = &m.points[f.step.cp.index];
+            let said = match &f.step.check {
+                Check::NotConfirmed { verdict, factor, low, high, rounds } if factor.is_finite() => {
+                    format!("{verdict}: {factor:.3} ({low:.3}-{high:.3}), {rounds} rounds")
+                }
+                Check::NotConfirmed { verdict, .. } => verdict.clone(),
+                _ => "not checked (history confirm)".into(),
+            };
+            vec![
+                cell_link(f.series),
+                Cell::text(f.metric),
+                Cell::Num(format!("{:.3}", f.step.cp.factor), f.step.cp.factor),
+                Cell::text(&said),
+                commit_cell(&p.commit, &p.subject),
+            ]
+        })
+        .collect();
+    page.heading(3, &format!("Steps of the fit not confirmed ({})", rows.len()), &format!("unconfirmed-{}", m.id));
+    page.para("Not change points: what the ab of the commits around each said (or that none was run).");
+    page.table(&["cell", "metric", "fit's factor", "ab said", "at commit"], &rows, true);
 }
 
 fn events_table(page: &mut Page, m: &Machine) {
@@ -150,19 +184,16 @@ fn charts(m: &Machine, s: &Series) -> String {
             });
         }
     }
-    let change_markers = |cps: &[ChangePoint]| -> Vec<Marker> {
-        cps.iter()
-            .map(|c| {
-                let p = &m.points[c.index];
-                let text = format!(
-                    "{} (x{:.3}, {:.3}-{:.3}, p {:.1e})",
-                    describe_factor(c.factor),
-                    c.factor,
-                    c.low,
-                    c.high,
-                    c.p
-                );
-                Marker { x: p.position, change: true, color: CHANGE.into(), tooltip: tooltip(p, &text) }
+    // Confirmed steps only.
+    let change_markers = |steps: &[Step]| -> Vec<Marker> {
+        steps
+            .iter()
+            .filter_map(|st| {
+                let Check::Confirmed { factor, low, high, rounds } = st.check else { return None };
+                let p = &m.points[st.cp.index];
+                let text =
+                    format!("{} (ab x{factor:.3}, {low:.3}-{high:.3}, {rounds} rounds)", describe_factor(factor));
+                Some(Marker { x: p.position, change: true, color: CHANGE.into(), tooltip: tooltip(p, &text) })
             })
             .chain(events.iter().map(|e| Marker {
                 x: e.x,

@@ -41,25 +41,61 @@ pub struct Plan {
     pub commits: Vec<String>,
     pub experiments: Vec<ExperimentFile>,
     pub quick: bool,
+    /// How many rounds each commit runs every experiment ([`units`]).
+    #[serde(default = "one")]
+    pub rounds: usize,
 }
 
-/// Whether `commit`'s run of `exp` is already stored (ok, or failed for this file and binary).
-pub fn is_stored(store: &Store, commit: &str, exp: &ExperimentFile) -> Result<bool> {
-    let Some(r) = store.run_record(commit, &exp.name)? else { return Ok(false) };
+fn one() -> usize {
+    1
+}
+
+/// One task: a commit's round (every experiment once).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Unit {
+    pub round: usize,
+    pub commit: String,
+}
+
+/// The order the rounds run in: round 0 of every commit, then round 1, and so on, each round
+/// visiting the commits in its own shuffled order (sorted by the sha256 of the round and the
+/// commit id: deterministic, and unrelated to the commits' order), so that a drift of the
+/// machine lands on commits at random instead of lining up with the history.
+pub fn units(commits: &[String], rounds: usize) -> Vec<Unit> {
+    use sha2::Digest;
+    let mut out = Vec::with_capacity(commits.len() * rounds);
+    for round in 0..rounds {
+        let mut r: Vec<(Vec<u8>, &String)> = commits
+            .iter()
+            .map(|c| (sha2::Sha256::digest(format!("cullbench history round {round} {c}")).to_vec(), c))
+            .collect();
+        r.sort();
+        out.extend(r.into_iter().map(|(_, c)| Unit { round, commit: c.clone() }));
+    }
+    out
+}
+
+/// Whether `commit`'s run of `exp` in `round` is already stored (ok, or failed for this file and
+/// binary).
+pub fn is_stored(store: &Store, commit: &str, exp: &ExperimentFile, round: usize) -> Result<bool> {
+    let Some(r) = store.run_record(commit, &exp.name, round)? else { return Ok(false) };
     let Some(b) = store.build_record(commit)? else { return Ok(false) };
     let same = r.experiment_sha256 == exp.sha256 && r.binary_sha256 == b.binary_sha256;
-    Ok(same && r.status != RunStatus::Running && (r.status == RunStatus::RunFailed || has_summary(store, commit, exp)))
+    Ok(same
+        && r.status != RunStatus::Running
+        && (r.status == RunStatus::RunFailed || has_summary(store, commit, exp, round)))
 }
 
-fn has_summary(store: &Store, commit: &str, exp: &ExperimentFile) -> bool {
+fn has_summary(store: &Store, commit: &str, exp: &ExperimentFile, round: usize) -> bool {
     store
-        .run_dir(commit, &exp.name)
+        .run_dir(commit, &exp.name, round)
         .is_ok_and(|d| std::fs::symlink_metadata(d.join("summary.csv")).is_ok_and(|m| m.file_type().is_file()))
 }
 
-/// Runs every experiment of `plan` with one commit's binary (one task). Errors are the store's
-/// (I/O); an experiment the binary cannot run is a `run-failed` record.
-pub fn run_commit(store: &Store, plan: &Plan, commit: &str) -> Result<()> {
+/// Runs every experiment of `plan` with one commit's binary, in one round (one task). Errors
+/// are the store's (I/O); an experiment the binary cannot run is a `run-failed` record. Round
+/// k > 0 of an experiment runs only where round 0 ran it.
+pub fn run_commit(store: &Store, plan: &Plan, commit: &str, round: usize) -> Result<()> {
     let build = store.build_record(commit)?.with_context(|| format!("commit {commit}: not built in the store"))?;
     if build.status != BuildStatus::Built {
         return Ok(());
@@ -67,18 +103,29 @@ pub fn run_commit(store: &Store, plan: &Plan, commit: &str) -> Result<()> {
     // Only a binary this machine built runs (`Store::trusted_binary`).
     let (bin, build) = store.trusted_binary(commit)?;
     for exp in &plan.experiments {
-        if is_stored(store, commit, exp)? {
+        if is_stored(store, commit, exp, round)? {
             continue;
         }
-        run_one(store, plan, commit, &bin, &build.binary_sha256, exp)?;
+        if round > 0 && store.run_record(commit, &exp.name, 0)?.is_some_and(|r| r.status == RunStatus::RunFailed) {
+            continue;
+        }
+        run_one(store, plan, commit, round, &bin, &build.binary_sha256, exp)?;
     }
     Ok(())
 }
 
-fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, exp: &ExperimentFile) -> Result<()> {
-    let dir = store.run_dir(commit, &exp.name)?;
+fn run_one(
+    store: &Store,
+    plan: &Plan,
+    commit: &str,
+    round: usize,
+    bin: &Path,
+    bin_sha: &str,
+    exp: &ExperimentFile,
+) -> Result<()> {
+    let dir = store.run_dir(commit, &exp.name, round)?;
     let cwd = store.commit_dir(commit)?;
-    let interrupted = store.run_record(commit, &exp.name)?.is_some_and(|r| {
+    let interrupted = store.run_record(commit, &exp.name, round)?.is_some_and(|r| {
         r.status == RunStatus::Running && r.experiment_sha256 == exp.sha256 && r.binary_sha256 == bin_sha
     });
     let mut rec = RunRecord {
@@ -91,7 +138,9 @@ fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, 
         seconds: 0.0,
         started: now_rfc3339(),
         message: String::new(),
+        round,
     };
+    crate::results::atomic::create_dir(&store.round_dir(commit, round)?)?;
     store.save_run(&rec)?;
     let start = Instant::now();
     let mut out = None;
@@ -119,29 +168,6 @@ fn run_one(store: &Store, plan: &Plan, commit: &str, bin: &Path, bin_sha: &str, 
         rec.message = engine::last_lines(&String::from_utf8_lossy(&o.stderr), 6);
     }
     store.save_run(&rec)
-}
-
-/// One more measurement of `exp` with `commit`'s (built) binary, for `history bisect`: a run
-/// folder `<commit>/bisect/<experiment>-<round>/`, kept (so an interrupted bisect reuses it).
-/// `None` when the binary cannot run it.
-pub fn extra_round(store: &Store, commit: &str, exp: &ExperimentFile, round: usize) -> Result<Option<PathBuf>> {
-    let cwd = store.commit_dir(commit)?;
-    let dir = store.checked(&cwd.join("bisect").join(format!("{}-{round}", exp.name)))?;
-    let done = dir.join(".complete");
-    if done.is_file() {
-        return Ok(Some(dir));
-    }
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).with_context(|| format!("{}: cannot remove", dir.display()))?;
-    }
-    crate::results::atomic::create_dir(dir.parent().unwrap_or(&dir))?;
-    let (bin, _) = store.trusted_binary(commit)?;
-    let o = invoke(&bin, exp, &dir, false, false, &cwd)?;
-    if !(matches!(o.status.code(), Some(0 | 1)) && dir.join("summary.csv").is_file()) {
-        return Ok(None);
-    }
-    crate::results::write_atomic(&done, exp.sha256.as_bytes())?;
-    Ok(Some(dir))
 }
 
 fn invoke(
@@ -172,25 +198,31 @@ pub fn run_plan(
     self_exe: &Path,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<String>> {
-    let todo: Vec<&String> = plan
-        .commits
-        .iter()
-        .filter(|c| plan.experiments.iter().any(|e| !is_stored(store, c, e).unwrap_or(false)))
+    let todo: Vec<Unit> = units(&plan.commits, plan.rounds)
+        .into_iter()
+        .filter(|u| plan.experiments.iter().any(|e| !is_stored(store, &u.commit, e, u.round).unwrap_or(false)))
         .collect();
-    progress(&format!("{} commits to run on {}", todo.len(), engine.name()));
+    progress(&format!(
+        "{} commit rounds to run on {} ({} commits, {} rounds, each round in its own shuffled order)",
+        todo.len(),
+        engine.name(),
+        plan.commits.len(),
+        plan.rounds
+    ));
     if engine == Engine::Local {
-        for (i, c) in todo.iter().enumerate() {
-            progress(&format!("[{}/{}] running {}", i + 1, todo.len(), &c[..7.min(c.len())]));
-            run_commit(store, plan, c)?;
+        for (i, u) in todo.iter().enumerate() {
+            let short = &u.commit[..7.min(u.commit.len())];
+            progress(&format!("[{}/{}] running {short} (round {})", i + 1, todo.len(), u.round + 1));
+            run_commit(store, plan, &u.commit, u.round)?;
         }
         return Ok(Vec::new());
     }
-    let sub = Plan { commits: todo.iter().map(|c| c.to_string()).collect(), ..plan.clone() };
+    let sub = TaskPlan { plan: plan.clone(), units: todo };
     let work = store.tasks_dir()?;
     crate::results::atomic::create_dir(&work)?;
     let plan_path = work.join("plan.json");
     crate::results::write_atomic(&plan_path, serde_json::to_string_pretty(&sub)?.as_bytes())?;
-    if sub.commits.is_empty() {
+    if sub.units.is_empty() {
         return Ok(Vec::new());
     }
     let tasks = Tasks {
@@ -206,16 +238,52 @@ pub fn run_plan(
             Arg::index("", ""),
         ],
         first: 0,
-        count: sub.commits.len(),
+        count: sub.units.len(),
         work_dir: &work,
     };
     let outcomes = engine::run_tasks(engine, &tasks)?;
     let mut unfinished = Vec::new();
     for (i, o) in outcomes.iter().enumerate() {
         if *o != Outcome::Exited(0) {
-            progress(&format!("task {i} ({}): {o:?}\n{}", sub.commits[i], engine::log_tail(&work, i, 5)));
-            unfinished.push(sub.commits[i].clone());
+            let u = &sub.units[i];
+            progress(&format!(
+                "task {i} ({} round {}): {o:?}\n{}",
+                u.commit,
+                u.round + 1,
+                engine::log_tail(&work, i, 5)
+            ));
+            unfinished.push(format!("{} round {}", u.commit, u.round + 1));
         }
     }
     Ok(unfinished)
+}
+
+/// The plan an engine's tasks read (`history task --index I` runs `units[I]`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TaskPlan {
+    #[serde(flatten)]
+    pub plan: Plan,
+    pub units: Vec<Unit>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_round_visits_every_commit_once_in_its_own_order() {
+        let commits: Vec<String> = (0..8).map(|i| format!("{i:040x}")).collect();
+        let u = units(&commits, 3);
+        assert_eq!(u.len(), 24);
+        let order = |r: usize| -> Vec<&str> { u.iter().filter(|x| x.round == r).map(|x| x.commit.as_str()).collect() };
+        for r in 0..3 {
+            let mut o = order(r);
+            assert_eq!(u[8 * r..8 * r + 8].iter().filter(|x| x.round == r).count(), 8, "rounds run one after another");
+            o.sort();
+            assert_eq!(o, commits.iter().map(String::as_str).collect::<Vec<_>>());
+        }
+        assert_ne!(order(0), order(1));
+        assert_ne!(order(0), commits.iter().map(String::as_str).collect::<Vec<_>>(), "not the history's order");
+        assert_eq!(units(&commits, 3), u, "deterministic");
+    }
 }

@@ -11,6 +11,8 @@
 
 pub mod bisect;
 pub mod build;
+pub mod code;
+pub mod confirm;
 pub mod dashboard;
 pub mod execute;
 pub mod sample;

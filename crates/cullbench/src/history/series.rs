@@ -13,7 +13,7 @@ use crate::results::rows::COUNTER_NAMES;
 use anyhow::Result;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One row of history.csv: a commit x cell, or a commit x experiment that did not run (empty cell).
 #[derive(Clone, Debug, Default, Serialize)]
@@ -47,6 +47,15 @@ pub struct Point {
     pub proof: String,
     /// Why it did not run.
     pub message: String,
+    /// How many rounds of `history run` the values combine (time and ratio: the geometric mean
+    /// over rounds; the ratio's interval: Student-t over the rounds' log ratios from 2 rounds,
+    /// else the run's own bootstrap interval).
+    pub rounds: usize,
+    /// Each round's median time and ratio, `;`-separated, in round order.
+    pub round_times_s: String,
+    pub round_ratios: String,
+    /// For status `same-code`: the measured commit whose values these are (`history::code`).
+    pub same_code_as: String,
 }
 
 /// A cell's series in one machine folder.
@@ -59,8 +68,37 @@ pub struct Series {
     pub is_reference: bool,
     /// Indices into the machine's points, oldest first.
     pub points: Vec<usize>,
-    pub ratio_changes: Vec<ChangePoint>,
-    pub time_changes: Vec<ChangePoint>,
+    /// Steps the fit found on the measured points (candidates), each with what `history confirm`
+    /// (an `ab` of the commits on either side) said of it.
+    pub ratio_changes: Vec<Step>,
+    pub time_changes: Vec<Step>,
+}
+
+/// A change point the fit found, with its confirmation.
+#[derive(Clone, Debug)]
+pub struct Step {
+    pub cp: ChangePoint,
+    /// The point (index into the machine's points) of the measured commit before the step.
+    pub before: usize,
+    pub check: Check,
+}
+
+/// What an `ab` of the two commits around a step said of the cell.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Check {
+    /// No `ab` of the two commits is stored (`history confirm` makes it).
+    NotChecked,
+    /// The `ab` found the change in the step's direction: its factor (head over base) and 95 %
+    /// interval, and its rounds, are the step's size.
+    Confirmed { factor: f64, low: f64, high: f64, rounds: usize },
+    /// The `ab` did not: its verdict (same, inconclusive, or the other direction) and numbers.
+    NotConfirmed { verdict: String, factor: f64, low: f64, high: f64, rounds: usize },
+}
+
+impl Step {
+    pub fn is_confirmed(&self) -> bool {
+        matches!(self.check, Check::Confirmed { .. })
+    }
 }
 
 /// One machine folder of the store.
@@ -142,6 +180,70 @@ fn cell_points(base: &Point, dir: &Path) -> Result<Vec<Point>> {
     Ok(out)
 }
 
+/// The points of a commit's rounds (each a run folder) combined into one per cell: the first
+/// round's cells, counters and image, the time and ratio averaged over the rounds that have the
+/// cell (geometric means), the ratio's interval from the rounds' spread when there are two or more.
+fn combine_rounds(rounds: Vec<Vec<Point>>) -> Vec<Point> {
+    let mut it = rounds.into_iter();
+    let Some(first) = it.next() else { return Vec::new() };
+    let rest: Vec<Vec<Point>> = it.collect();
+    first
+        .into_iter()
+        .map(|p| {
+            let same: Vec<&Point> = std::iter::once(&p)
+                .chain(rest.iter().filter_map(|r| r.iter().find(|q| q.mesh == p.mesh && q.mode == p.mode)))
+                .collect();
+            let logs = |f: &dyn Fn(&Point) -> Option<f64>| -> Vec<f64> {
+                same.iter().filter_map(|q| f(q)).filter(|v| *v > 0.0).map(f64::ln).collect()
+            };
+            let list = |f: &dyn Fn(&Point) -> Option<f64>| -> String {
+                same.iter().map(|q| f(q).map(|v| format!("{v:.6e}")).unwrap_or_default()).collect::<Vec<_>>().join(";")
+            };
+            let mean = |v: &[f64]| (!v.is_empty()).then(|| (v.iter().sum::<f64>() / v.len() as f64).exp());
+            let (lt, lr) = (logs(&|q| q.time_median_s), logs(&|q| q.ratio_vs_ref));
+            let (ci_low, ci_high) = match crate::analysis::ab::paired(&lr) {
+                Some((_, lo, hi, _, _)) if lr.len() >= 2 => (Some(lo.exp()), Some(hi.exp())),
+                _ => (p.ratio_ci_low, p.ratio_ci_high),
+            };
+            Point {
+                time_median_s: mean(&lt),
+                ratio_vs_ref: mean(&lr),
+                ratio_ci_low: ci_low,
+                ratio_ci_high: ci_high,
+                rounds: same.len(),
+                round_times_s: list(&|q| q.time_median_s),
+                round_ratios: list(&|q| q.ratio_vs_ref),
+                ..p.clone()
+            }
+        })
+        .collect()
+}
+
+/// A measured commit's points of one experiment: every stored round that ran, combined.
+fn commit_points(machine_dir: &Path, commit: &str, experiment: &str, base: &Point) -> Result<Option<Vec<Point>>> {
+    let cdir = machine_dir.join(commit);
+    let mut rounds = Vec::new();
+    for round in 0.. {
+        let rel = if round == 0 { PathBuf::new() } else { Path::new("rounds").join(round.to_string()) };
+        let rdir = cdir.join(&rel);
+        let Some(r) = store::stored_run(&rdir, experiment)? else { break };
+        if r.status != RunStatus::Ok {
+            if round == 0 {
+                return Ok(Some(vec![Point {
+                    status: "run-failed".into(),
+                    message: r.message.clone(),
+                    ..base.clone()
+                }]));
+            }
+            continue;
+        }
+        // The run folder itself must be the store's, not a link to some other folder.
+        crate::results::input::check_no_links(machine_dir, &Path::new(commit).join(&rel).join(experiment))?;
+        rounds.push(cell_points(&Point { status: "ok".into(), ..base.clone() }, &rdir.join(experiment))?);
+    }
+    Ok((!rounds.is_empty()).then(|| combine_rounds(rounds)))
+}
+
 /// Reads one machine folder.
 fn read_machine(dir: &Path, fingerprint: Fingerprint, repo: Option<&Path>) -> Result<Machine> {
     let id = dir.file_name().and_then(|s| s.to_str()).unwrap_or("").to_string();
@@ -162,7 +264,6 @@ fn read_machine(dir: &Path, fingerprint: Fingerprint, repo: Option<&Path>) -> Re
     experiments.sort();
     let mut points = Vec::new();
     for (position, b) in builds.iter().enumerate() {
-        let cdir = dir.join(&b.commit.id);
         let base = Point {
             machine: id.clone(),
             position,
@@ -178,34 +279,57 @@ fn read_machine(dir: &Path, fingerprint: Fingerprint, repo: Option<&Path>) -> Re
                 points.push(Point { status: "build-failed".into(), message: b.message.clone(), ..base });
                 continue;
             }
-            match store::stored_run(&cdir, e)? {
-                Some(r) if r.status == RunStatus::Ok => {
-                    // The run folder itself must be the store's, not a link to some other folder.
-                    crate::results::input::check_no_links(dir, &Path::new(&b.commit.id).join(e))?;
-                    let cells = cell_points(&Point { status: "ok".into(), ..base }, &cdir.join(e))?;
-                    points.extend(cells);
+            if b.status == BuildStatus::SameCode {
+                let of = b.same_code_as.clone().unwrap_or_default();
+                let theirs: Vec<Point> = points
+                    .iter()
+                    .filter(|p: &&Point| p.commit == of && &p.experiment == e && p.status == "ok")
+                    .cloned()
+                    .collect();
+                let mine =
+                    Point { status: "same-code".into(), same_code_as: of.clone(), message: b.message.clone(), ..base };
+                if theirs.is_empty() {
+                    points.push(mine.clone());
                 }
-                Some(r) => points.push(Point { status: "run-failed".into(), message: r.message.clone(), ..base }),
-                None => {}
+                for t in theirs {
+                    points.push(Point {
+                        position: mine.position,
+                        commit: mine.commit.clone(),
+                        date: mine.date.clone(),
+                        subject: mine.subject.clone(),
+                        status: mine.status.clone(),
+                        proof: String::new(),
+                        message: mine.message.clone(),
+                        same_code_as: mine.same_code_as.clone(),
+                        ..t
+                    });
+                }
+                continue;
+            }
+            if let Some(ps) = commit_points(dir, &b.commit.id, e, &base)? {
+                points.extend(ps);
             }
         }
     }
     let commits = builds.into_iter().map(|b| b.commit).collect();
-    let series = make_series(&id, &mut points);
+    let series = make_series(&id, dir, &mut points);
     Ok(Machine { id, fingerprint, commits, points, series })
 }
 
-/// Groups the points into series, marks counter and image changes, finds change points.
-fn make_series(machine: &str, points: &mut [Point]) -> Vec<Series> {
+/// Groups the points into series (a same-code commit shows its measured commit's values), marks
+/// counter and image changes, finds change points on the measured points only (a same-code
+/// commit can carry none) and looks up each one's confirmation in `machine_dir`.
+fn make_series(machine: &str, machine_dir: &Path, points: &mut [Point]) -> Vec<Series> {
     let mut groups: BTreeMap<(String, String, String), Vec<usize>> = BTreeMap::new();
     for (i, p) in points.iter().enumerate() {
-        if p.status == "ok" {
+        if p.status == "ok" || (p.status == "same-code" && !p.mesh.is_empty()) {
             groups.entry((p.experiment.clone(), p.mesh.clone(), p.mode.clone())).or_default().push(i);
         }
     }
     let mut out = Vec::new();
     for ((experiment, mesh, mode), idx) in groups {
-        for w in idx.windows(2) {
+        let measured: Vec<usize> = idx.iter().copied().filter(|&i| points[i].status == "ok").collect();
+        for w in measured.windows(2) {
             let (a, b) = (&points[w[0]], &points[w[1]]);
             let counters_changed = a.counters != b.counters && common_counters_differ(&a.counters, &b.counters);
             let image_changed = !a.image_sha.is_empty() && !b.image_sha.is_empty() && a.image_sha != b.image_sha;
@@ -214,17 +338,33 @@ fn make_series(machine: &str, points: &mut [Point]) -> Vec<Series> {
         }
         let is_reference = idx.iter().all(|&i| points[i].mode == points[i].reference);
         let logs = |f: &dyn Fn(&Point) -> Option<f64>| -> (Vec<usize>, Vec<f64>) {
-            idx.iter().filter_map(|&i| f(&points[i]).filter(|v| *v > 0.0).map(|v| (i, v.ln()))).unzip()
+            measured.iter().filter_map(|&i| f(&points[i]).filter(|v| *v > 0.0).map(|v| (i, v.ln()))).unzip()
         };
-        let remap = |at: &[usize], cps: Vec<ChangePoint>| -> Vec<ChangePoint> {
-            cps.into_iter().map(|c| ChangePoint { index: at[c.index], ..c }).collect()
+        let steps = |at: &[usize], cps: Vec<ChangePoint>, metric: &str| -> Vec<Step> {
+            cps.into_iter()
+                .map(|c| {
+                    let (head, before) = (at[c.index], at[c.index - 1]);
+                    let check = super::confirm::check(
+                        machine_dir,
+                        &experiment,
+                        (&points[before].commit, &points[head].commit),
+                        (&mesh, &mode),
+                        metric,
+                        c.factor,
+                    );
+                    Step { cp: ChangePoint { index: head, ..c }, before, check }
+                })
+                .collect()
         };
         let (ra, rv) = logs(&|p| p.ratio_vs_ref);
         let (ta, tv) = logs(&|p| p.time_median_s);
+        let ratio_changes =
+            if is_reference { Vec::new() } else { steps(&ra, changepoint::detect(&rv, MIN_EFFECT), "ratio") };
+        let time_changes = steps(&ta, changepoint::detect(&tv, MIN_EFFECT), "time");
         out.push(Series {
             machine: machine.into(),
-            ratio_changes: if is_reference { Vec::new() } else { remap(&ra, changepoint::detect(&rv, MIN_EFFECT)) },
-            time_changes: remap(&ta, changepoint::detect(&tv, MIN_EFFECT)),
+            ratio_changes,
+            time_changes,
             experiment,
             mesh,
             mode,

@@ -34,6 +34,9 @@ use std::path::{Path, PathBuf};
 pub enum BuildStatus {
     Built,
     BuildFailed,
+    /// Not built: its measured code is its first parent's (`history::code`), whose measurement
+    /// it reuses (`BuildRecord::same_code_as`).
+    SameCode,
 }
 
 /// How the binary is known to be the commit's build.
@@ -62,6 +65,9 @@ pub struct BuildRecord {
     /// stores made before seals, which are built again before anything runs their binary.
     #[serde(default)]
     pub seal: String,
+    /// For [`BuildStatus::SameCode`]: the measured commit whose build and runs stand for this one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub same_code_as: Option<String>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -86,6 +92,10 @@ pub struct RunRecord {
     pub seconds: f64,
     pub started: String,
     pub message: String,
+    /// Which round of `history run` (0: the first, in `<commit>/<experiment>/`; round k > 0 in
+    /// `<commit>/rounds/<k>/<experiment>/`).
+    #[serde(default)]
+    pub round: usize,
 }
 
 pub struct Store {
@@ -242,9 +252,14 @@ impl Store {
     pub fn binary(&self, commit: &str) -> Result<PathBuf> {
         Ok(self.commit_dir(commit)?.join("cullbench")).and_then(|p| self.checked(&p))
     }
-    pub fn run_dir(&self, commit: &str, experiment: &str) -> Result<PathBuf> {
+    /// The folder of a commit's round: the commit's folder for round 0, `rounds/<k>/` in it after.
+    pub fn round_dir(&self, commit: &str, round: usize) -> Result<PathBuf> {
+        let c = self.commit_dir(commit)?;
+        if round == 0 { Ok(c) } else { self.checked(&c.join("rounds").join(round.to_string())) }
+    }
+    pub fn run_dir(&self, commit: &str, experiment: &str, round: usize) -> Result<PathBuf> {
         crate::results::labels::check_experiment_name(experiment).map_err(anyhow::Error::msg)?;
-        self.checked(&self.commit_dir(commit)?.join(experiment))
+        self.checked(&self.round_dir(commit, round)?.join(experiment))
     }
     /// `p` (a path below the root) checked as [`Store::path`] does.
     pub fn checked(&self, p: &Path) -> Result<PathBuf> {
@@ -273,13 +288,13 @@ impl Store {
         r.seal = seal(&r);
         write_json(&self.commit_dir(&r.commit.id)?.join("build.json"), &r)
     }
-    pub fn run_record(&self, commit: &str, experiment: &str) -> Result<Option<RunRecord>> {
+    pub fn run_record(&self, commit: &str, experiment: &str, round: usize) -> Result<Option<RunRecord>> {
         crate::results::labels::check_experiment_name(experiment).map_err(anyhow::Error::msg)?;
-        read_json(&self.commit_dir(commit)?.join(format!("{experiment}.json")))
+        read_json(&self.round_dir(commit, round)?.join(format!("{experiment}.json")))
     }
     pub fn save_run(&self, r: &RunRecord) -> Result<()> {
         crate::results::labels::check_experiment_name(&r.experiment).map_err(anyhow::Error::msg)?;
-        write_json(&self.commit_dir(&r.commit)?.join(format!("{}.json", r.experiment)), r)
+        write_json(&self.round_dir(&r.commit, r.round)?.join(format!("{}.json", r.experiment)), r)
     }
 
     /// The binary of a commit this machine built, ready to run: its record sealed here, built,
