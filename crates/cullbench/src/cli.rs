@@ -96,6 +96,10 @@ pub struct HistoryRunArgs {
     /// stored are kept, so a later run with more rounds adds to them.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(1..=100))]
     pub rounds: u16,
+    /// time (the timed rounds), instructions (one counted run of each measured commit: each
+    /// cell's render under callgrind, one thread; valgrind must be installed), or both.
+    #[arg(long, default_value = "time", value_parser = ["time", "instructions", "both"])]
+    pub metric: String,
     /// The cargo target folder the builds share (default STORE/.build/target). Each build
     /// removes the two local crates' artefacts first, so another checkout's target folder only
     /// lends its dependencies.

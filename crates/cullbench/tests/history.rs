@@ -95,6 +95,26 @@ fn make_store(root: &Path) -> std::path::PathBuf {
     let tests = rows.lines().find(|l| l.contains(",distance,")).unwrap().split(',').count();
     assert!(tests > 0);
     edit_summary(&second, "distance", "triangle_tests", "12345");
+    // Counted runs (`history run --metric instructions`): the second commit does 1.2 % more
+    // work in dolphin/none, the same in dolphin/distance.
+    for (id, none) in [(&ids[0], 1_000_000u64), (&ids[1], 1_012_000)] {
+        let dir = machine.join(id).join("instructions");
+        std::fs::create_dir_all(&dir).unwrap();
+        let rec = serde_json::json!({
+            "commit": id, "experiment": "smoke", "experiment_sha256": "x", "binary_sha256": "", "status": "ok",
+            "message": "", "seconds": 1.0, "counts": { "dolphin/none": none, "dolphin/distance": 777 },
+        });
+        std::fs::write(dir.join("smoke.json"), rec.to_string()).unwrap();
+    }
+    // A fourth commit that changed no measured code: recorded as the second's.
+    let same = "d".repeat(40);
+    std::fs::create_dir_all(machine.join(&same)).unwrap();
+    let rec = serde_json::json!({
+        "commit": { "id": same, "subject": "docs only", "date": "2026-12-14T00:00:00Z" }, "status": "same-code",
+        "proof": null, "build_info": null, "binary_sha256": "", "seconds": 0.0, "message": "not built",
+        "same_code_as": ids[1],
+    });
+    std::fs::write(machine.join(&same).join("build.json"), rec.to_string()).unwrap();
     machine
 }
 
@@ -108,9 +128,14 @@ fn the_dashboard_and_history_csv_of_a_store() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("dolphin/none instructions +1.20 % at bbbbbbb"), "{out}");
+    assert_eq!(out.matches(" instructions ").count(), 1, "only the count that changed: {out}");
     let html = std::fs::read_to_string(site.join("index.html")).unwrap();
     for must in [
-        "Change points",
+        "Change points, confirmed (0)",
+        "Instruction counts changed (1)",
+        "same-code",
         "Counters or images changed (1)",
         "build-failed",
         "subject of bbbbbbb",
@@ -124,6 +149,12 @@ fn the_dashboard_and_history_csv_of_a_store() {
     let cells = rows.iter().filter(|r| r["commit"] == "a".repeat(40)).count();
     assert!(cells >= 4, "one row per cell of the first commit: {cells}");
     assert_eq!(rows.iter().filter(|r| r["commit"] == "c".repeat(40)).count(), 1);
+    let none = |c: &str| rows.iter().find(|r| r["commit"] == c.repeat(40) && r["mode"] == "none").unwrap().clone();
+    assert_eq!((none("a")["instructions"].as_str(), none("b")["instructions"].as_str()), ("1000000", "1012000"));
+    // The same-code commit shows the second commit's values, and says so.
+    let (b, d) = (none("b"), none("d"));
+    assert_eq!((d["status"].as_str(), d["same_code_as"].as_str()), ("same-code", b["commit"].as_str()));
+    assert_eq!((&d["time_median_s"], &d["instructions"]), (&b["time_median_s"], &b["instructions"]));
     assert_eq!(rows.iter().find(|r| r["commit"] == "c".repeat(40)).unwrap()["status"], "build-failed");
     let changed: Vec<_> =
         rows.iter().filter(|r| r["counters_changed"] == "true").map(|r| (&r["commit"][..1], &r["mode"])).collect();
@@ -294,7 +325,8 @@ fn change_points_are_listed_only_when_an_ab_confirms_them() {
     let slow = d.join("four-times.sh");
     let script = format!(
         "#!/bin/sh\nif [ \"$1\" = run ]; then\n  big=\"${{2%.toml}}-big.toml\"\n  sed -e 's/^width = .*/width = 128/' \
-         -e 's/^height = .*/height = 96/' \"$2\" > \"$big\"\n  shift 2\n  exec '{0}' run \"$big\" \"$@\"\nfi\nexec '{0}' \"$@\"\n",
+         -e 's/^height = .*/height = 96/' \"$2\" > \"$big\"\n  shift 2\n  exec '{0}' run \"$big\" \"$@\"\nfi\n\
+         exec '{0}' \"$@\"\n",
         me.display()
     );
     std::fs::write(&slow, script).unwrap();
@@ -306,7 +338,9 @@ fn change_points_are_listed_only_when_an_ab_confirms_them() {
         std::fs::create_dir_all(&cdir).unwrap();
         std::fs::copy(if k < 3 { &me } else { &slow }, cdir.join("cullbench")).unwrap();
         let rec = serde_json::json!({
-            "commit": { "id": id, "subject": format!("subject of {}", &id[..7]), "date": format!("2026-12-1{k}T00:00:00Z") },
+            "commit": {
+                "id": id, "subject": format!("subject of {}", &id[..7]), "date": format!("2026-12-1{k}T00:00:00Z"),
+            },
             "status": "built", "proof": "embedded", "build_info": null,
             "binary_sha256": sha256(&cdir.join("cullbench")), "seconds": 1.0, "message": "",
         });
@@ -338,7 +372,7 @@ fn change_points_are_listed_only_when_an_ab_confirms_them() {
     assert!(html.contains("Change points, confirmed (0)"), "the dashboard says none is confirmed");
     let o = bin()
         .args(["history", "confirm", smoke.to_str().unwrap(), "--store", st])
-        .args(["--min-rounds", "3", "--max-rounds", "6", "--precision", "0.05", "--budget-s", "20"])
+        .args(["--min-rounds", "5", "--max-rounds", "8", "--precision", "0.05", "--budget-s", "30"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -79,7 +79,17 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
         quick: a.quick,
         rounds: a.rounds.into(),
     };
-    let unfinished = execute::run_plan(&store, &plan, engine, &me, &|m| eprintln!("{}", terminal(m)))?;
+    let unfinished = if a.metric == "instructions" {
+        Vec::new()
+    } else {
+        execute::run_plan(&store, &plan, engine, &me, &|m| eprintln!("{}", terminal(m)))?
+    };
+    if a.metric != "time" {
+        for (i, c) in measured.iter().enumerate() {
+            eprintln!("[{}/{}] counting {} (callgrind)", i + 1, measured.len(), c.short());
+            execute::count_commit(&store, &plan, &c.id)?;
+        }
+    }
     let mut ran_failed = 0;
     for c in &measured {
         for e in &experiments {
@@ -173,8 +183,8 @@ fn task(a: &HistoryTaskArgs) -> Result<ExitCode> {
         crate::results::labels::check_experiment_name(&e.name)
             .map_err(|m| anyhow::anyhow!("{}: experiment name {m}", a.plan.display()))?;
     }
-    let unit =
-        tp.units.get(a.index).with_context(|| format!("--index {}: the plan has {}", a.index, tp.units.len()))?;
+    let n = tp.units.len().max(if tp.units.is_empty() { plan.commits.len() } else { 0 });
+    let unit = tp.unit(a.index).with_context(|| format!("--index {}: the plan has {n} tasks", a.index))?;
     let store = open_store(&a.store)?;
     execute::run_commit(&store, plan, &unit.commit, unit.round)?;
     Ok(ExitCode::SUCCESS)
@@ -218,6 +228,29 @@ fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
             }
         }
     }
+    for m in &machines {
+        for s in &m.series {
+            for w in &s.instruction_changes {
+                let p = &m.points[w.index];
+                let clock = match &w.clock {
+                    history::series::Check::Confirmed { factor, low, high, .. } => {
+                        format!("the clock moved too: ab time x{factor:.3} ({low:.3}-{high:.3})")
+                    }
+                    history::series::Check::NotConfirmed { verdict, .. } => format!("ab time: {verdict}"),
+                    history::series::Check::NotChecked => "clock not checked".into(),
+                };
+                println!(
+                    "{}: {}/{} instructions {:+.2} % at {} {} ({clock})",
+                    terminal(&s.experiment),
+                    terminal(&s.mesh),
+                    terminal(&s.mode),
+                    100.0 * (w.factor - 1.0),
+                    terminal(p.commit.get(..7).unwrap_or("")),
+                    terminal(&p.subject)
+                );
+            }
+        }
+    }
     if unchecked + unconfirmed > 0 {
         eprintln!(
             "not listed: {unconfirmed} steps of the fit that their ab did not confirm, {unchecked} not yet checked \
@@ -235,8 +268,14 @@ fn unchecked_steps(m: &history::series::Machine, names: &[String]) -> Vec<(Strin
     use history::series::Check;
     let mut todo: Vec<(String, String, String)> = Vec::new();
     for s in m.series.iter().filter(|s| names.contains(&s.experiment)) {
-        for st in s.ratio_changes.iter().chain(&s.time_changes).filter(|st| st.check == Check::NotChecked) {
-            let key = (s.experiment.clone(), m.points[st.before].commit.clone(), m.points[st.cp.index].commit.clone());
+        let steps =
+            s.ratio_changes.iter().filter(|st| st.check == Check::NotChecked).map(|st| (st.before, st.cp.index));
+        let steps = steps
+            .chain(s.time_changes.iter().filter(|st| st.check == Check::NotChecked).map(|st| (st.before, st.cp.index)));
+        // A change of the work, to see whether it moved the clock.
+        let work = s.instruction_changes.iter().filter(|w| w.clock == Check::NotChecked).map(|w| (w.before, w.index));
+        for (before, after) in steps.chain(work) {
+            let key = (s.experiment.clone(), m.points[before].commit.clone(), m.points[after].commit.clone());
             if !todo.contains(&key) {
                 todo.push(key);
             }

@@ -137,7 +137,8 @@ pub struct Bisect<'a> {
 }
 
 /// The store's measurement of `mesh/mode` in `experiment`: a commit is built (or its stored build
-/// used), its runs are the store's `history run` rounds (run where missing); with [`Metric::Instructions`] each is a counted run of the build (one
+/// used), its runs are the store's `history run` rounds (run where missing); with
+/// [`Metric::Instructions`] each is a counted run of the build (one
 /// thread, under callgrind) in `<commit>/bisect-instructions/`.
 pub fn store_measure<'a>(
     store: &'a Store,

@@ -121,6 +121,44 @@ fn changes_table(page: &mut Page, m: &Machine) {
     page.table(&["cell", "metric", "fit's factor", "ab said", "at commit"], &rows, true);
 }
 
+fn work_table(page: &mut Page, m: &Machine) {
+    let rows: Vec<Vec<Cell>> = m
+        .series
+        .iter()
+        .flat_map(|s| s.instruction_changes.iter().map(move |w| (s, w)))
+        .map(|(s, w)| {
+            let p = &m.points[w.index];
+            let clock = match &w.clock {
+                Check::Confirmed { factor, low, high, rounds } => {
+                    format!("moved: {} ({factor:.3}, {low:.3}-{high:.3}), {rounds} rounds", describe_factor(*factor))
+                }
+                Check::NotConfirmed { verdict, factor, low, high, .. } if factor.is_finite() => {
+                    format!("{verdict}: {factor:.3} ({low:.3}-{high:.3})")
+                }
+                Check::NotConfirmed { verdict, .. } => verdict.clone(),
+                Check::NotChecked => "not checked (history confirm)".into(),
+            };
+            vec![
+                cell_link(s),
+                Cell::Num(format!("{:+.3} %", 100.0 * (w.factor - 1.0)), w.factor),
+                Cell::text(&clock),
+                commit_cell(&p.commit, &p.subject),
+            ]
+        })
+        .collect();
+    if rows.is_empty() && !m.points.iter().any(|p| p.instructions.is_some()) {
+        return;
+    }
+    page.heading(2, &format!("Instruction counts changed ({})", rows.len()), &format!("work-{}", m.id));
+    page.para(&format!(
+        "Each cell's render counted by callgrind (history run --metric instructions; one thread): the work a build \
+         does, exact, so every change beyond {:.1} % between consecutive measured commits is listed. Whether it \
+         moved the clock is what the ab of the two commits (history confirm) said of the cell's time.",
+        100.0 * super::series::MIN_EFFECT_INSTRUCTIONS
+    ));
+    page.table(&["cell", "instructions", "the clock (ab)", "at commit"], &rows, true);
+}
+
 fn events_table(page: &mut Page, m: &Machine) {
     let rows: Vec<Vec<Cell>> = m
         .points
@@ -148,7 +186,45 @@ fn events_table(page: &mut Page, m: &Machine) {
 }
 
 fn tooltip(p: &Point, value: &str) -> String {
-    format!("{} {}\n{}\n{value}", p.commit.chars().take(7).collect::<String>(), p.date, p.subject)
+    let same = if p.same_code_as.is_empty() {
+        String::new()
+    } else {
+        format!("\n(the measured code of {}: its values)", p.same_code_as.chars().take(7).collect::<String>())
+    };
+    format!("{} {}\n{}\n{value}{same}", p.commit.chars().take(7).collect::<String>(), p.date, p.subject)
+}
+
+/// The chart of a cell's instruction counts, when it has any.
+fn instructions_chart(m: &Machine, s: &Series, x_labels: &[String]) -> String {
+    let mut counts = vec![None; x_labels.len()];
+    for &i in &s.points {
+        let p = &m.points[i];
+        if let Some(c) = p.instructions {
+            counts[p.position] = Some((c as f64, None, tooltip(p, &format!("{c} instructions"))));
+        }
+    }
+    if counts.iter().all(Option::is_none) {
+        return String::new();
+    }
+    let markers = s
+        .instruction_changes
+        .iter()
+        .map(|w| {
+            let p = &m.points[w.index];
+            let text = format!("instructions {:+.3} %", 100.0 * (w.factor - 1.0));
+            Marker { x: p.position, change: true, color: CHANGE.into(), tooltip: tooltip(p, &text) }
+        })
+        .collect();
+    let c = Chart {
+        title: format!("{}/{}: instructions", s.mesh, s.mode),
+        y_label: "instructions".into(),
+        x_labels: x_labels.to_vec(),
+        lines: vec![Line { name: "instructions (callgrind)".into(), color: hex_of_label(&s.mode), values: counts }],
+        markers,
+        width: 560.0,
+        height: 240.0,
+    };
+    c.svg()
 }
 
 fn charts(m: &Machine, s: &Series) -> String {
@@ -204,6 +280,7 @@ fn charts(m: &Machine, s: &Series) -> String {
             .collect()
     };
     let mut out = String::from("<div class=\"charts\">");
+    out.push_str(&instructions_chart(m, s, &x_labels));
     if !s.is_reference {
         let c = Chart {
             title: format!("{}/{}: ratio to {}", s.mesh, s.mode, m.points[s.points[0]].reference),
@@ -252,7 +329,7 @@ fn commits_table(page: &mut Page, m: &Machine) {
                     pts.iter().find(|p| &p.experiment == e).map_or(("not run".to_string(), String::new()), |p| {
                         (p.status.clone(), p.message.lines().last().unwrap_or("").to_string())
                     });
-                let class = if status.0 == "ok" { "good" } else { "bad" };
+                let class = if status.0 == "ok" || status.0 == "same-code" { "good" } else { "bad" };
                 row.push(Cell::Html(format!(
                     "<span class=\"{class}\" title=\"{}\">{}</span>",
                     esc(&status.1),
@@ -279,6 +356,7 @@ pub fn page(machines: &[Machine], store: &str) -> String {
         let fp = &m.fingerprint;
         page.para(&format!("{} ({} cores), kernel {}, {}; {}", fp.cpu_model, fp.cores, fp.kernel, fp.rustc, fp.build));
         changes_table(&mut page, m);
+        work_table(&mut page, m);
         events_table(&mut page, m);
         let mut last_exp = String::new();
         for s in &m.series {

@@ -258,12 +258,98 @@ pub fn run_plan(
     Ok(unfinished)
 }
 
+/// A commit's counted run of one experiment (`history run --metric instructions`): each cell's
+/// render counted by callgrind, one thread (`history::sample`), in
+/// `<commit>/instructions/<experiment>/`, the counts in `<commit>/instructions/<experiment>.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CountRecord {
+    pub commit: String,
+    pub experiment: String,
+    pub experiment_sha256: String,
+    pub binary_sha256: String,
+    /// ok, or why there are no counts (a build before counting, valgrind missing).
+    pub status: String,
+    pub message: String,
+    /// `mesh/mode` -> instructions of its render.
+    pub counts: std::collections::BTreeMap<String, u64>,
+    pub seconds: f64,
+}
+
+/// The stored count record of `commit`'s run of `experiment`, if any (read as every record is).
+pub fn count_record(store: &Store, commit: &str, experiment: &str) -> Result<Option<CountRecord>> {
+    crate::results::labels::check_experiment_name(experiment).map_err(anyhow::Error::msg)?;
+    let dir = store.checked(&store.commit_dir(commit)?.join("instructions"))?;
+    if !dir.is_dir() {
+        return Ok(None);
+    }
+    super::store::read_record(&dir.join(format!("{experiment}.json")))
+}
+
+/// Counts every experiment of `plan` with one commit's binary, unless counted already for this
+/// file and binary. Counts are deterministic, so one run a commit, here, one after another.
+pub fn count_commit(store: &Store, plan: &Plan, commit: &str) -> Result<()> {
+    use crate::analysis::ab::{Metric, Side};
+    let (binary, build) = store.trusted_binary(commit)?;
+    let dir = store.checked(&store.commit_dir(commit)?.join("instructions"))?;
+    crate::results::atomic::create_dir(&dir)?;
+    for exp in &plan.experiments {
+        if count_record(store, commit, &exp.name)?
+            .is_some_and(|r| r.experiment_sha256 == exp.sha256 && r.binary_sha256 == build.binary_sha256)
+        {
+            continue;
+        }
+        let t0 = Instant::now();
+        let side = Side {
+            rev: commit[..7.min(commit.len())].to_string(),
+            commit: Some(commit.into()),
+            binary: binary.clone(),
+        };
+        let work = store.checked(&dir.join(format!("{}-experiment", exp.name)))?;
+        crate::results::atomic::create_dir(&work)?;
+        let copy = super::sample::round_experiment(&exp.path, &work, Metric::Instructions, plan.quick)?;
+        let out = store.checked(&dir.join(&exp.name))?;
+        let (status, message, counts) = match super::sample::run_one(&side, &copy, &out, Metric::Instructions) {
+            Ok(s) => {
+                let counts = s.values.iter().map(|((mesh, mode), v)| (format!("{mesh}/{mode}"), *v as u64)).collect();
+                ("ok".to_string(), String::new(), counts)
+            }
+            Err(e) => ("no-counts".to_string(), format!("{e:#}"), Default::default()),
+        };
+        let rec = CountRecord {
+            commit: commit.into(),
+            experiment: exp.name.clone(),
+            experiment_sha256: exp.sha256.clone(),
+            binary_sha256: build.binary_sha256.clone(),
+            status,
+            message,
+            counts,
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        crate::results::write_atomic(
+            &store.checked(&dir.join(format!("{}.json", exp.name)))?,
+            serde_json::to_string_pretty(&rec)?.as_bytes(),
+        )?;
+    }
+    Ok(())
+}
+
 /// The plan an engine's tasks read (`history task --index I` runs `units[I]`).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct TaskPlan {
     #[serde(flatten)]
     pub plan: Plan,
+    /// Empty in a plan of a build before rounds: then task I is round 0 of commit I.
+    #[serde(default)]
     pub units: Vec<Unit>,
+}
+
+impl TaskPlan {
+    pub fn unit(&self, index: usize) -> Option<Unit> {
+        if self.units.is_empty() {
+            return self.plan.commits.get(index).map(|c| Unit { round: 0, commit: c.clone() });
+        }
+        self.units.get(index).cloned()
+    }
 }
 
 #[cfg(test)]

@@ -56,6 +56,8 @@ pub struct Point {
     pub round_ratios: String,
     /// For status `same-code`: the measured commit whose values these are (`history::code`).
     pub same_code_as: String,
+    /// The cell's render counted by callgrind (`history run --metric instructions`).
+    pub instructions: Option<u64>,
 }
 
 /// A cell's series in one machine folder.
@@ -72,7 +74,25 @@ pub struct Series {
     /// (an `ab` of the commits on either side) said of it.
     pub ratio_changes: Vec<Step>,
     pub time_changes: Vec<Step>,
+    /// Consecutive measured commits whose instruction counts differ by more than
+    /// [`MIN_EFFECT_INSTRUCTIONS`]. Counts are exact, so every such change is listed; whether it
+    /// moved the clock is what `history confirm`'s ab of the two commits said of the cell's time.
+    pub instruction_changes: Vec<WorkStep>,
 }
+
+#[derive(Clone, Debug)]
+pub struct WorkStep {
+    /// Points (indices into the machine's points) after and before.
+    pub index: usize,
+    pub before: usize,
+    /// Count after over count before.
+    pub factor: f64,
+    /// The ab's time verdict: confirmed when the clock moved the way the count did.
+    pub clock: Check,
+}
+
+/// The smallest change of an instruction count listed (0.1 %, as `compare` and `ab` judge counts).
+pub const MIN_EFFECT_INSTRUCTIONS: f64 = 0.001;
 
 /// A change point the fit found, with its confirmation.
 #[derive(Clone, Debug)]
@@ -244,6 +264,48 @@ fn commit_points(machine_dir: &Path, commit: &str, experiment: &str, base: &Poin
     Ok((!rounds.is_empty()).then(|| combine_rounds(rounds)))
 }
 
+/// `points` (a commit's timed points of one experiment, if any) with the cell counts of its
+/// counted run; a commit counted but not timed gets its points (counters, image) from the counted
+/// run's folder, without times.
+fn with_counts(
+    machine_dir: &Path,
+    commit: &str,
+    experiment: &str,
+    base: &Point,
+    points: Option<Vec<Point>>,
+) -> Result<Option<Vec<Point>>> {
+    let rel = Path::new(commit).join("instructions");
+    let rec_path = machine_dir.join(&rel).join(format!("{experiment}.json"));
+    if !machine_dir.join(&rel).is_dir() || crate::results::input::check_no_links(machine_dir, &rel).is_err() {
+        return Ok(points);
+    }
+    let Some(rec) = store::read_record::<super::execute::CountRecord>(&rec_path)? else { return Ok(points) };
+    if rec.status != "ok" {
+        return Ok(points);
+    }
+    let mut points = match points {
+        Some(p) => p,
+        None => {
+            crate::results::input::check_no_links(machine_dir, &rel.join(experiment))?;
+            let ok = Point { status: "ok".into(), ..base.clone() };
+            cell_points(&ok, &machine_dir.join(&rel).join(experiment))?
+                .into_iter()
+                .map(|p| Point {
+                    time_median_s: None,
+                    ratio_vs_ref: None,
+                    ratio_ci_low: None,
+                    ratio_ci_high: None,
+                    ..p
+                })
+                .collect()
+        }
+    };
+    for p in &mut points {
+        p.instructions = rec.counts.get(&format!("{}/{}", p.mesh, p.mode)).copied();
+    }
+    Ok(Some(points))
+}
+
 /// Reads one machine folder.
 fn read_machine(dir: &Path, fingerprint: Fingerprint, repo: Option<&Path>) -> Result<Machine> {
     let id = dir.file_name().and_then(|s| s.to_str()).unwrap_or("").to_string();
@@ -306,7 +368,7 @@ fn read_machine(dir: &Path, fingerprint: Fingerprint, repo: Option<&Path>) -> Re
                 }
                 continue;
             }
-            if let Some(ps) = commit_points(dir, &b.commit.id, e, &base)? {
+            if let Some(ps) = with_counts(dir, &b.commit.id, e, &base, commit_points(dir, &b.commit.id, e, &base)?)? {
                 points.extend(ps);
             }
         }
@@ -361,10 +423,23 @@ fn make_series(machine: &str, machine_dir: &Path, points: &mut [Point]) -> Vec<S
         let ratio_changes =
             if is_reference { Vec::new() } else { steps(&ra, changepoint::detect(&rv, MIN_EFFECT), "ratio") };
         let time_changes = steps(&ta, changepoint::detect(&tv, MIN_EFFECT), "time");
+        let counted: Vec<(usize, u64)> =
+            measured.iter().filter_map(|&i| points[i].instructions.filter(|n| *n > 0).map(|n| (i, n))).collect();
+        let instruction_changes = counted
+            .windows(2)
+            .map(|w| (w[1].0, w[0].0, w[1].1 as f64 / w[0].1 as f64))
+            .filter(|(_, _, f)| (f - 1.0).abs() > MIN_EFFECT_INSTRUCTIONS)
+            .map(|(index, before, factor)| {
+                let commits = (points[before].commit.as_str(), points[index].commit.as_str());
+                let clock = super::confirm::check(machine_dir, &experiment, commits, (&mesh, &mode), "time", factor);
+                WorkStep { index, before, factor, clock }
+            })
+            .collect();
         out.push(Series {
             machine: machine.into(),
             ratio_changes,
             time_changes,
+            instruction_changes,
             experiment,
             mesh,
             mode,

@@ -113,7 +113,7 @@ pub fn sha256_file(p: &Path) -> Result<String> {
 
 /// A record of the store (someone else's, as a run folder is): read without following a link,
 /// at most [`MAX_TABLE_BYTES`](crate::results::input::MAX_TABLE_BYTES); `None` when absent.
-fn read_json<T: for<'de> Deserialize<'de>>(p: &Path) -> Result<Option<T>> {
+pub fn read_record<T: for<'de> Deserialize<'de>>(p: &Path) -> Result<Option<T>> {
     use crate::results::input::{MAX_TABLE_BYTES, read_in_folder};
     let (Some(dir), Some(name)) = (p.parent(), p.file_name().and_then(|n| n.to_str())) else {
         anyhow::bail!("{}: not a record path", p.display());
@@ -280,7 +280,7 @@ impl Store {
     }
 
     pub fn build_record(&self, commit: &str) -> Result<Option<BuildRecord>> {
-        read_json(&self.commit_dir(commit)?.join("build.json"))
+        read_record(&self.commit_dir(commit)?.join("build.json"))
     }
     /// Seals (this machine's key) and saves a build record.
     pub fn save_build(&self, r: &BuildRecord) -> Result<()> {
@@ -290,7 +290,7 @@ impl Store {
     }
     pub fn run_record(&self, commit: &str, experiment: &str, round: usize) -> Result<Option<RunRecord>> {
         crate::results::labels::check_experiment_name(experiment).map_err(anyhow::Error::msg)?;
-        read_json(&self.round_dir(commit, round)?.join(format!("{experiment}.json")))
+        read_record(&self.round_dir(commit, round)?.join(format!("{experiment}.json")))
     }
     pub fn save_run(&self, r: &RunRecord) -> Result<()> {
         crate::results::labels::check_experiment_name(&r.experiment).map_err(anyhow::Error::msg)?;
@@ -344,7 +344,7 @@ pub fn stored_builds(machine_dir: &Path) -> Result<Vec<BuildRecord>> {
     // Real folders only (`file_type` does not follow links): a linked commit folder is not read.
     for e in rd.flatten().filter(|e| e.file_type().is_ok_and(|t| t.is_dir())) {
         let path = e.path().join("build.json");
-        if let Some(r) = read_json::<BuildRecord>(&path)? {
+        if let Some(r) = read_record::<BuildRecord>(&path)? {
             check_commit_id(&r.commit.id, &path)?;
             if e.file_name().to_str() != Some(r.commit.id.as_str()) {
                 anyhow::bail!("{}: the record is of commit {}, not of its folder", path.display(), r.commit.id);
@@ -357,5 +357,5 @@ pub fn stored_builds(machine_dir: &Path) -> Result<Vec<BuildRecord>> {
 
 /// A stored run record of `dir` (a commit folder).
 pub fn stored_run(commit_dir: &Path, experiment: &str) -> Result<Option<RunRecord>> {
-    read_json(&commit_dir.join(format!("{experiment}.json")))
+    read_record(&commit_dir.join(format!("{experiment}.json")))
 }
