@@ -105,6 +105,21 @@ fn make_store(root: &Path) -> std::path::PathBuf {
             "message": "", "seconds": 1.0, "counts": { "dolphin/none": none, "dolphin/distance": 777 },
         });
         std::fs::write(dir.join("smoke.json"), rec.to_string()).unwrap();
+        // An experiment only counted, never timed: its points come from the counted run's folder.
+        let rec = serde_json::json!({
+            "commit": id, "experiment": "counted", "experiment_sha256": "x", "binary_sha256": "", "status": "ok",
+            "message": "", "seconds": 1.0, "counts": { "dolphin/none": none },
+        });
+        std::fs::write(dir.join("counted.json"), rec.to_string()).unwrap();
+        assert!(
+            Command::new("cp")
+                .arg("-r")
+                .arg(machine.join(&ids[0]).join("smoke"))
+                .arg(dir.join("counted"))
+                .status()
+                .unwrap()
+                .success()
+        );
     }
     // A fourth commit that changed no measured code: recorded as the second's.
     let same = "d".repeat(40);
@@ -130,11 +145,12 @@ fn the_dashboard_and_history_csv_of_a_store() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("dolphin/none instructions +1.20 % at bbbbbbb"), "{out}");
-    assert_eq!(out.matches(" instructions ").count(), 1, "only the count that changed: {out}");
+    assert!(out.contains("counted: dolphin/none instructions +1.20 % at bbbbbbb"), "{out}");
+    assert_eq!(out.matches(" instructions ").count(), 2, "only the counts that changed: {out}");
     let html = std::fs::read_to_string(site.join("index.html")).unwrap();
     for must in [
         "Change points, confirmed (0)",
-        "Instruction counts changed (1)",
+        "Instruction counts changed (2)",
         "same-code",
         "Counters or images changed (1)",
         "build-failed",
@@ -148,8 +164,13 @@ fn the_dashboard_and_history_csv_of_a_store() {
     let rows: Vec<std::collections::BTreeMap<String, String>> = r.deserialize().map(|x| x.unwrap()).collect();
     let cells = rows.iter().filter(|r| r["commit"] == "a".repeat(40)).count();
     assert!(cells >= 4, "one row per cell of the first commit: {cells}");
-    assert_eq!(rows.iter().filter(|r| r["commit"] == "c".repeat(40)).count(), 1);
-    let none = |c: &str| rows.iter().find(|r| r["commit"] == c.repeat(40) && r["mode"] == "none").unwrap().clone();
+    assert_eq!(rows.iter().filter(|r| r["commit"] == "c".repeat(40)).count(), 2, "a row per experiment");
+    let none = |c: &str| {
+        rows.iter()
+            .find(|r| r["commit"] == c.repeat(40) && r["mode"] == "none" && r["experiment"] == "smoke")
+            .unwrap()
+            .clone()
+    };
     assert_eq!((none("a")["instructions"].as_str(), none("b")["instructions"].as_str()), ("1000000", "1012000"));
     // The same-code commit shows the second commit's values, and says so.
     let (b, d) = (none("b"), none("d"));

@@ -281,7 +281,8 @@ fn charts(m: &Machine, s: &Series) -> String {
     };
     let mut out = String::from("<div class=\"charts\">");
     out.push_str(&instructions_chart(m, s, &x_labels));
-    if !s.is_reference {
+    // A counted-only cell has no ratio or time: no empty chart for it.
+    if !s.is_reference && ratio.iter().any(Option::is_some) {
         let c = Chart {
             title: format!("{}/{}: ratio to {}", s.mesh, s.mode, m.points[s.points[0]].reference),
             y_label: "ratio".into(),
@@ -293,16 +294,18 @@ fn charts(m: &Machine, s: &Series) -> String {
         };
         out.push_str(&c.svg());
     }
-    let c = Chart {
-        title: format!("{}/{}: median time", s.mesh, s.mode),
-        y_label: "seconds".into(),
-        x_labels,
-        lines: vec![Line { name: "median time".into(), color: hex_of_label(&s.mode), values: time }],
-        markers: change_markers(&s.time_changes),
-        width: 560.0,
-        height: 240.0,
-    };
-    out.push_str(&c.svg());
+    if time.iter().any(Option::is_some) {
+        let c = Chart {
+            title: format!("{}/{}: median time", s.mesh, s.mode),
+            y_label: "seconds".into(),
+            x_labels,
+            lines: vec![Line { name: "median time".into(), color: hex_of_label(&s.mode), values: time }],
+            markers: change_markers(&s.time_changes),
+            width: 560.0,
+            height: 240.0,
+        };
+        out.push_str(&c.svg());
+    }
     out.push_str("</div>");
     out
 }

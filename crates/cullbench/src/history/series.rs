@@ -312,8 +312,11 @@ fn read_machine(dir: &Path, fingerprint: Fingerprint, repo: Option<&Path>) -> Re
     let mut builds = store::stored_builds(dir)?;
     order(&mut builds, repo);
     let mut experiments: Vec<String> = Vec::new();
-    for b in &builds {
-        for e in std::fs::read_dir(dir.join(&b.commit.id)).into_iter().flatten().flatten() {
+    // Experiments of the timed runs (`<commit>/<exp>.json`) and of the counted ones
+    // (`<commit>/instructions/<exp>.json`).
+    let folders = builds.iter().flat_map(|b| [dir.join(&b.commit.id), dir.join(&b.commit.id).join("instructions")]);
+    for f in folders.filter(|f| std::fs::symlink_metadata(f).is_ok_and(|m| m.is_dir())) {
+        for e in std::fs::read_dir(f).into_iter().flatten().flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
             if let Some(stem) = name.strip_suffix(".json").filter(|s| *s != "build")
                 && crate::results::labels::check_experiment_name(stem).is_ok()
