@@ -197,7 +197,9 @@ fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
         bail!("{}: no stored commits (run `cullbench history run` first)", a.store.display());
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
-    let html = crate::history::dashboard::page(&machines, &a.store.display().to_string());
+    // The store by its folder's name: a published page names no path of the machine it ran on.
+    let name = a.store.file_name().map_or_else(|| a.store.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let html = crate::history::dashboard::page(&machines, &name);
     crate::results::write_atomic(&a.out.join("index.html"), html.as_bytes())?;
     crate::history::series::write_csv(&machines, &a.out.join("history.csv"))?;
     // Only confirmed steps are change points; the others are counted, by what their ab said.
