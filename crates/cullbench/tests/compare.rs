@@ -86,7 +86,7 @@ fn a_reference_a_shared_and_a_short_render_slowdown_exit_1() {
         &exp,
         format!(
             "meshes = [\"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}, {{ mode = \"bvh\" }}]\n\
-             width = 64\nheight = 48\nrepetitions = 5\nwarmup = 1\n",
+             width = 64\nheight = 48\nrepetitions = 9\nwarmup = 1\n",
             mesh.display()
         ),
     )
@@ -99,8 +99,9 @@ fn a_reference_a_shared_and_a_short_render_slowdown_exit_1() {
         let c = v["cells"].as_array().unwrap().iter().find(|c| c["mode"] == mode).unwrap().clone();
         (code, c["verdict"].as_str().unwrap().to_string(), out)
     };
-    // x2: a 64x48 render on this shared machine moves up to 15 % from round to round, so a
-    // 5-round comparison detects about 30 %; the test asserts that these cells are judged at
+    // x2: a 64x48 render on this shared machine moves up to 15 % from round to round (and a
+    // round beside another process's burst by 2x: a 5-round run read a shared x2 of the 5 ms
+    // distance render as inconclusive in a CI rehearsal), so 9 rounds; the test asserts that these cells are judged at
     // all (tests/gate.rs and the simulations in analysis/compare/tests.rs measure how finely).
     let b = slowed_copy(&d, &a, "ref", &|m| m == "none" || m == "none-control", 2.0);
     let (code, v, out) = verdict(&b, "none");

@@ -92,7 +92,7 @@ pub struct WorkStep {
 }
 
 /// The smallest change of an instruction count listed (0.1 %, as `compare` and `ab` judge counts).
-pub const MIN_EFFECT_INSTRUCTIONS: f64 = 0.001;
+pub const MIN_EFFECT_INSTRUCTIONS: f64 = crate::analysis::compare::DEFAULT_MIN_EFFECT_INSTRUCTIONS;
 
 /// A change point the fit found, with its confirmation.
 #[derive(Clone, Debug)]
