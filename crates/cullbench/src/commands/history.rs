@@ -270,10 +270,8 @@ fn unchecked_steps(m: &history::series::Machine, names: &[String]) -> Vec<(Strin
     use history::series::Check;
     let mut todo: Vec<(String, String, String)> = Vec::new();
     for s in m.series.iter().filter(|s| names.contains(&s.experiment)) {
-        let steps =
-            s.ratio_changes.iter().filter(|st| st.check == Check::NotChecked).map(|st| (st.before, st.cp.index));
-        let steps = steps
-            .chain(s.time_changes.iter().filter(|st| st.check == Check::NotChecked).map(|st| (st.before, st.cp.index)));
+        let steps = s.ratio_changes.iter().chain(&s.time_changes);
+        let steps = steps.filter(|st| st.check == Check::NotChecked).map(|st| (st.before, st.cp.index));
         // A change of the work, to see whether it moved the clock.
         let work = s.instruction_changes.iter().filter(|w| w.clock == Check::NotChecked).map(|w| (w.before, w.index));
         for (before, after) in steps.chain(work) {

@@ -79,25 +79,18 @@ pub fn check(
     factor: f64,
 ) -> Check {
     let Some(c) = load(machine_dir, experiment, commits.0, commits.1) else { return Check::NotChecked };
+    let unjudged = |verdict: &str| Check::NotConfirmed {
+        verdict: verdict.into(),
+        factor: f64::NAN,
+        low: f64::NAN,
+        high: f64::NAN,
+        rounds: 0,
+    };
     let Some(cell) = c.cells.iter().find(|x| x.mesh == cell.0 && x.mode == cell.1) else {
-        return Check::NotConfirmed {
-            verdict: "not in the ab".into(),
-            factor: f64::NAN,
-            low: f64::NAN,
-            high: f64::NAN,
-            rounds: 0,
-        };
+        return unjudged("not in the ab");
     };
     let j = if metric == "ratio" { cell.ratio.as_ref() } else { cell.time.as_ref() };
-    let Some(j) = j else {
-        return Check::NotConfirmed {
-            verdict: "not judged".into(),
-            factor: f64::NAN,
-            low: f64::NAN,
-            high: f64::NAN,
-            rounds: 0,
-        };
-    };
+    let Some(j) = j else { return unjudged("not judged") };
     let along = (j.verdict == "slower" && factor > 1.0) || (j.verdict == "faster" && factor < 1.0);
     if along {
         Check::Confirmed { factor: j.factor, low: j.low, high: j.high, rounds: j.rounds }
