@@ -181,9 +181,10 @@ pub struct HistoryBisectArgs {
     /// Stop when the posterior probability of the answer reaches this.
     #[arg(long, default_value_t = 0.95)]
     pub confidence: f64,
-    /// At most this many extra measurement rounds per commit where the evidence is weak.
-    #[arg(long, default_value_t = 3)]
-    pub max_rounds: usize,
+    /// At most this many paired rounds (good, commit, bad: a fresh process each) per decision;
+    /// a timed decision takes at least 3, a count one.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u16).range(3..=1000))]
+    pub max_rounds: u16,
 }
 
 #[derive(clap::Args, Debug)]

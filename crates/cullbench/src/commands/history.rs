@@ -365,6 +365,15 @@ fn confirm(a: &HistoryConfirmArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// A commit subject cut to 72 characters for a table or a line (`git log` has the rest).
+fn short_subject(s: &str) -> String {
+    let mut out: String = s.chars().take(72).collect();
+    if s.chars().count() > 72 {
+        out.push('…');
+    }
+    out
+}
+
 fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
     use crate::history::bisect::{Bisect, Metric, store_measure};
     let metric = match a.metric.as_str() {
@@ -413,18 +422,18 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
         mode: mode.into(),
         metric,
         confidence: a.confidence,
-        max_rounds: a.max_rounds,
+        max_rounds: a.max_rounds.into(),
         log: &|m| eprintln!("{}", terminal(m)),
     };
     let ans = b.run(&commits)?;
-    println!("| commit | subject | runs | {} | P(bad) |\n|---|---|---|---|---|", a.metric);
+    println!("| commit | subject | paired rounds | {} of good | P(bad) |\n|---|---|---|---|---|", a.metric);
     for s in &ans.steps {
         println!(
-            "| `{}` | {} | {} | {:.4} | {:.3} |",
+            "| `{}` | {} | {} | x{:.4} | {:.3} |",
             s.commit.short(),
-            md(&s.commit.subject),
-            s.runs,
-            s.value,
+            md(&short_subject(&s.commit.subject)),
+            s.rounds,
+            s.factor,
             s.p_bad
         );
     }
@@ -433,17 +442,18 @@ fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {
     let sure = ans.confidence >= a.confidence;
     println!(
         "\n{} {}/{} changed ({}, x{:.3} from good to bad): {} {}\n(last good {}; confidence {:.3}, the \
-         product of {} steps' probabilities{}{})",
+         product of {} steps' probabilities; {} runs{}{})",
         if sure { "first commit where" } else { "INCONCLUSIVE: the most likely first commit where" },
         mesh,
         mode,
         a.metric,
         ans.factor,
         ans.first_bad.id,
-        terminal(&ans.first_bad.subject),
+        terminal(&short_subject(&ans.first_bad.subject)),
         ans.last_good.short(),
         ans.confidence,
         ans.steps.len(),
+        ans.runs,
         if ans.skipped.is_empty() {
             String::new()
         } else {
