@@ -18,6 +18,10 @@ Rates, all from the files of a round (rK/):
 - build: cullbench's `preprocess_s` (median of `repetitions` warm preparations; runs before it
   existed hold the cold one) against embree_bench's `build_ms` (median of its builds), MEDIUM.
 Prints Markdown tables.
+
+A session run without the anchors (no brute.txt or embree.txt in its rounds: a clone without
+../shared/anchors) gives the ratios taken inside cullbench only: the BVH against Embree in the same
+renderer, and the build times of the two.
 """
 import csv
 import statistics
@@ -66,13 +70,18 @@ def main():
     session = Path(sys.argv[1])
     rounds = sorted(p for p in session.glob("r*") if p.is_dir())
     # A round still running (or cut short) has not written every run's summary: left out, said.
-    need = ["brute.txt", "embree.txt"] + [f"{n}/summary.csv" for n in ("kernels-320", "kernels-640", "bvh", "embree")]
+    with_anchors = any((r / "brute.txt").exists() or (r / "embree.txt").exists() for r in rounds)
+    need = [f"{n}/summary.csv" for n in ("kernels-320", "kernels-640", "bvh", "embree")]
+    if with_anchors:
+        need += ["brute.txt", "embree.txt"]
     partial = [r for r in rounds if not all((r / f).exists() for f in need)]
     for r in partial:
         print(f"anchor-ratios: {r.name} is incomplete (a round still running?); left out", file=sys.stderr)
     rounds = [r for r in rounds if r not in partial]
     if not rounds:
         sys.exit(f"anchor-ratios: no round folders (r1, r2, ...) in {session}")
+    if not with_anchors:
+        return own_only(session, rounds)
     brute, bvh, inside, alone_ratio, build, isas = {}, {}, {}, {}, {}, set()
     for r in rounds:
         c, isa = brute_rates(r / "brute.txt")
@@ -128,6 +137,26 @@ def main():
     print("| Embree in cullbench / Embree alone | " + " | ".join(spread(inside.get(n, [])) for n in sizes) + " |")
     print("| BVH / Embree, both in cullbench | " + " | ".join(spread(alone_ratio.get(n, [])) for n in sizes) + " |")
     print("| BVH build / Embree MEDIUM build (time) | " + " | ".join(spread(build.get(n, [])) for n in sizes) + " |")
+
+
+def own_only(session, rounds):
+    """The session without anchors: the BVH against Embree, both in cullbench's runs of anchor-embree."""
+    speed, build = {}, {}
+    for r in rounds:
+        rows = {(row["mode"], int(row["triangles"])): row for row in summary(r / "embree" / "summary.csv")}
+        for (mode, n), row in rows.items():
+            e = rows.get(("embree", n))
+            if mode != "bvh" or e is None:
+                continue
+            rate = lambda x: float(x["rays_total"]) / float(x["time_median_s"])
+            speed.setdefault(n, []).append(rate(row) / rate(e))
+            build.setdefault(n, []).append(float(row["preprocess_s"]) / float(e["preprocess_s"]))
+    sizes = sorted(speed)
+    print(f"Session {session}: {len(rounds)} rounds without the anchors; median [min-max] over the rounds.\n")
+    print("| 640x480 | " + " | ".join(f"{n:,}" for n in sizes) + " |")
+    print("|---|" + "---|" * len(sizes))
+    print("| BVH / Embree, both in cullbench (rays/s) | " + " | ".join(spread(speed[n]) for n in sizes) + " |")
+    print("| BVH build / Embree build in cullbench (time) | " + " | ".join(spread(build[n]) for n in sizes) + " |")
 
 
 if __name__ == "__main__":

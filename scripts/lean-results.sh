@@ -17,5 +17,10 @@ for d in "$@"; do
   fi
   find "$d" -type d -name images -prune -exec rm -r -- {} +
   "$cullbench" report -- "$d"
+  # A folder of several runs (reproduce: table1/, table2/) has a report per run too: each is
+  # written again, so that none links a render that is no longer there.
+  find "$d" -mindepth 2 -name manifest.toml -printf '%h\0' | sort -zu | while IFS= read -r -d '' sub; do
+    "$cullbench" report -- "$sub"
+  done
   find "$d" -type f \( -name REPORT.html -o -name '*.svg' \) -delete
 done

@@ -46,11 +46,32 @@ fn broken_links(file: &Path) -> Vec<String> {
         .into_iter()
         .filter(|t| !is_external(t))
         .filter(|t| {
-            let path = t.split('#').next().unwrap_or("").replace("%20", " ");
+            let path = percent_decoded(t.split('#').next().unwrap_or(""));
             !file.parent().unwrap().join(&path).exists()
         })
         .map(|t| format!("{}: {t}", file.strip_prefix(repo()).unwrap_or(file).display()))
         .collect()
+}
+
+/// A link target with its `%XX` escapes decoded (a report escapes `@` and spaces in names).
+fn percent_decoded(t: &str) -> String {
+    let b = t.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = b.get(i + 1..i + 3).and_then(|h| u8::from_str_radix(std::str::from_utf8(h).ok()?, 16).ok());
+        match (b[i], hex) {
+            (b'%', Some(v)) => {
+                out.push(v);
+                i += 3;
+            }
+            (c, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 fn markdown_files() -> Vec<PathBuf> {
@@ -61,7 +82,20 @@ fn markdown_files() -> Vec<PathBuf> {
             files.push(e.path());
         }
     }
+    reports(&root.join("results"), &mut files);
     files
+}
+
+/// Every committed REPORT.md under `dir` (a lean copy must link only what it keeps).
+fn reports(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() && !p.is_symlink() {
+            reports(&p, out);
+        } else if p.file_name().is_some_and(|n| n == "REPORT.md") {
+            out.push(p);
+        }
+    }
 }
 
 #[test]
@@ -90,7 +124,8 @@ fn every_docs_page_starts_with_what_it_answers() {
 fn the_link_checker_sees_a_broken_link() {
     let d = common::tmpdir("links");
     let f = d.join("page.md");
-    std::fs::write(&f, "[ok](page.md) [gone](missing.md#x) [web](https://x.org) `[code](nope)`\n").unwrap();
+    let text = "[ok](page.md) [enc](pa%67e.md) [gone](missing.md#x) [web](https://x.org) `[code](nope)`\n";
+    std::fs::write(&f, text).unwrap();
     assert_eq!(broken_links(&f).len(), 1, "{:?}", broken_links(&f));
 }
 
@@ -145,4 +180,32 @@ fn committed_runs_are_current_and_indexed() {
         runs.dedup();
         assert!(runs.len() <= 1, "{file} has {} committed runs (superseded ones go): {runs:?}", runs.len());
     }
+}
+
+/// A clone without `../shared/anchors` still gets the project's own yardstick from a session:
+/// anchor-ratios.py on rounds holding only cullbench's runs (no brute.txt, no embree.txt) prints
+/// the BVH against Embree in the same renderer, as the full session's table does.
+#[test]
+fn anchor_ratios_without_the_anchors_give_the_ratios_inside_cullbench() {
+    let src = repo().join("results/anchors/rounds-275e560");
+    let d = common::tmpdir("no-anchors");
+    for r in ["r1", "r2"] {
+        for run in ["bvh", "embree", "kernels-320", "kernels-640"] {
+            let to = d.join(r).join(run);
+            std::fs::create_dir_all(&to).unwrap();
+            std::fs::copy(src.join(r).join(run).join("summary.csv"), to.join("summary.csv")).unwrap();
+        }
+    }
+    let o = std::process::Command::new("python3")
+        .arg(repo().join("scripts/anchor-ratios.py"))
+        .arg(&d)
+        .output()
+        .expect("python3 runs");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("2 rounds without the anchors"), "{out}");
+    let row = out.lines().find(|l| l.starts_with("| BVH / Embree, both in cullbench")).expect("the BVH row");
+    // Five sizes, each a median with its range, none missing.
+    assert_eq!(row.matches("x [").count(), 5, "{row}");
+    assert!(!out.contains("/ C "), "no C kernel rows without the anchors: {out}");
 }

@@ -125,8 +125,10 @@ impl Captions {
         .join(", ");
         let command = distinct(manifests.iter().map(|m| md_code(&m.command_line))).join("; ");
         let setup = distinct(manifests.iter().map(|m| {
+            // With a precision target the repetitions are the fewest; rounds were added to it.
+            let more = if m.precision_target.is_some() { " or more, to a precision target" } else { "" };
             format!(
-                "{}x{} pixels, {} repetitions{}",
+                "{}x{} pixels, {} repetitions{more}{}",
                 m.width,
                 m.height,
                 m.repetitions,

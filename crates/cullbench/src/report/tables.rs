@@ -25,6 +25,22 @@ fn mode_title_scalar(r: &SummaryRow) -> String {
     }
 }
 
+/// Decimals that give a ratio two significant digits, at least two (0.38, 0.054, 0.0054): a BVH
+/// cell at 0.005x of `none` read "0.00x, 0.00-0.00" with two.
+pub fn ratio_decimals(x: f64) -> usize {
+    if !(x.is_finite() && x > 0.0) {
+        return 2;
+    }
+    (1 - x.log10().floor() as i64).clamp(2, 6) as usize
+}
+
+/// The group's repetitions: cells may have had rounds added (a precision target), so the range
+/// over its cells.
+fn repetitions_range(g: &Group) -> String {
+    let (few, many) = g.rows.iter().fold((u32::MAX, 0), |(a, b), r| (a.min(r.repetitions), b.max(r.repetitions)));
+    if few == many { few.to_string() } else { format!("{few} to {many}") }
+}
+
 pub fn fmt_s(t: f64) -> String {
     if t >= 100.0 {
         format!("{t:.1}")
@@ -49,6 +65,7 @@ pub fn table_md(g: &Group) -> (String, String) {
         let _ = writeln!(out, "{}\n", md(g.description.trim()));
     }
     if let Some(r) = g.rows.first() {
+        let reps = repetitions_range(g);
         let _ = writeln!(
             out,
             "{}x{} pixels, {} threads, median of {} repetitions after {} warm-up. Each cell: **our median time** \
@@ -58,7 +75,7 @@ pub fn table_md(g: &Group) -> (String, String) {
             r.width,
             r.height,
             r.threads,
-            r.repetitions,
+            reps,
             r.warmup,
             md_code(&r.reference),
             r.ci_confidence.map(|c| format!(" at {:.1} %", 100.0 * c)).unwrap_or_default()
@@ -97,7 +114,9 @@ pub fn table_md(g: &Group) -> (String, String) {
                 Some(r) => {
                     let mut cell = format!("**{} s**", fmt_s(r.time_median_s));
                     if r.mode != r.reference {
-                        let _ = write!(cell, " ({:.2}x, {:.2}-{:.2})", r.ratio_vs_ref, r.ratio_ci_low, r.ratio_ci_high);
+                        let (x, lo, hi) = (r.ratio_vs_ref, r.ratio_ci_low, r.ratio_ci_high);
+                        let d = ratio_decimals(x);
+                        let _ = write!(cell, " ({x:.d$}x, {lo:.d$}-{hi:.d$})");
                     }
                     if let Some(p) = r.paper_time_s {
                         let _ = write!(cell, " <br> *paper {} s", fmt_s(p));
@@ -242,4 +261,18 @@ pub fn crossover_md(rows: &[SummaryRow]) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_ratio_keeps_two_significant_digits() {
+        let f = |x: f64| format!("{x:.d$}", d = super::ratio_decimals(x));
+        assert_eq!(f(0.38), "0.38");
+        assert_eq!(f(1.83), "1.83");
+        assert_eq!(f(0.054), "0.054");
+        assert_eq!(f(0.0054), "0.0054");
+        assert_eq!(f(0.0), "0.00");
+        assert_eq!(f(f64::NAN), "NaN");
+    }
 }
