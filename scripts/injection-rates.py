@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""How often `cullbench compare` catches an injected slowdown (issue 30): copies of run NEW with
+raw samples scaled by FACTOR, compared against run BASE.
+
+    scripts/injection-rates.py BASE NEW FACTOR [FACTOR ...]
+
+For each FACTOR: one copy per timed cell of NEW (every cell but the A/A yardstick) with only
+that cell's raw samples scaled, then one copy with every cell scaled (a slowdown of shared code).
+A cell is caught when compare's JSON calls it `slower`. Prints one Markdown row per factor:
+cells caught one at a time, and cells caught (and compare's exit code) when all are scaled. Also
+prints the A/A line (NEW against BASE unchanged). The copies are made by `cullbench merge`, in a
+temporary folder removed at the end. CULLBENCH names the binary (default
+target/release/cullbench).
+"""
+import csv
+import io
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+CULLBENCH = os.environ.get("CULLBENCH", "target/release/cullbench")
+
+
+def scale(folder, pick, factor):
+    p = Path(folder) / "raw.csv"
+    rows = list(csv.reader(io.StringIO(p.read_text())))
+    head = rows[0]
+    mesh, mode, t = head.index("mesh"), head.index("mode"), head.index("time_s")
+    for r in rows[1:]:
+        if r[mode] != "yardstick" and pick(r[mesh], r[mode]):
+            r[t] = repr(float(r[t]) * factor)
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerows(rows)
+    p.write_text(out.getvalue())
+
+
+def compare(base, new):
+    o = subprocess.run([CULLBENCH, "compare", str(base), str(new), "--format", "json"], capture_output=True, text=True)
+    if o.returncode not in (0, 1):
+        sys.exit(f"injection-rates: compare failed ({o.returncode}): {o.stderr.strip()[-400:]}")
+    return o.returncode, {(c["mesh"], c["mode"]): c["verdict"] for c in json.loads(o.stdout)["cells"]}
+
+
+def copy(new, to):
+    o = subprocess.run([CULLBENCH, "merge", str(new), "--out", str(to)], capture_output=True, text=True)
+    if o.returncode != 0:
+        sys.exit(f"injection-rates: merge failed: {o.stderr.strip()[-400:]}")
+
+
+def main():
+    if len(sys.argv) < 4:
+        sys.exit(__doc__)
+    base, new, factors = Path(sys.argv[1]), Path(sys.argv[2]), [float(f) for f in sys.argv[3:]]
+    code, aa = compare(base, new)
+    cells = [c for c in sorted(aa) if c[1] != "yardstick"]
+    called = sum(v in ("slower", "faster") for v in aa.values())
+    print(f"A/A {new.name} against {base.name}: exit {code}, {called} of {len(cells)} cells slower or faster\n")
+    print("| factor | one cell at a time: caught | every cell scaled: caught | exit |")
+    print("|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for f in factors:
+            caught = 0
+            for i, cell in enumerate(cells):
+                d = Path(tmp) / f"one-{f}-{i}"
+                copy(new, d)
+                scale(d, lambda m, o: (m, o) == cell, f)
+                caught += compare(base, d)[1].get(cell) == "slower"
+            d = Path(tmp) / f"all-{f}"
+            copy(new, d)
+            scale(d, lambda m, o: True, f)
+            code, v = compare(base, d)
+            every = sum(x == "slower" for x in v.values())
+            print(f"| x{f:g} | {caught} of {len(cells)} | {every} of {len(cells)} | {code} |")
+
+
+if __name__ == "__main__":
+    main()
