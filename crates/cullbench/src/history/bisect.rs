@@ -420,18 +420,8 @@ mod tests {
     type Calls = std::cell::RefCell<Vec<(usize, usize)>>;
 
     /// A scripted measurement: commit `i`'s level `level(i)` plus noise of SD `sd` (a fixed
-    /// pseudo-random uniform per commit and run, splitmix64), plus `wild(i, k)`; `None` for the commits in
-    /// `broken`.
-    fn scripted<'a>(
-        level: &'a dyn Fn(usize) -> f64,
-        sd: f64,
-        broken: &'a [usize],
-        wild: &'a dyn Fn(usize, usize) -> f64,
-        calls: &'a Calls,
-    ) -> impl Fn(&Commit, usize) -> Result<Option<f64>> + 'a {
-        seeded(level, sd, broken, wild, calls, 0)
-    }
-
+    /// pseudo-random uniform per commit, run and `seed`, splitmix64), plus `wild(i, k)`; `None`
+    /// for the commits in `broken`.
     fn seeded<'a>(
         level: &'a dyn Fn(usize) -> f64,
         sd: f64,
@@ -468,7 +458,7 @@ mod tests {
         // 14 commits, a 5 % slowdown from commit 9 on, 1 % noise a run, commits 4 and 7 broken.
         let step = |i: usize| if i >= 9 { 0.05f64.ln_1p() } else { 0.0 };
         let calls = Calls::default();
-        let m = scripted(&step, 0.01, &[4, 7], CALM, &calls);
+        let m = seeded(&step, 0.01, &[4, 7], CALM, &calls, 0);
         let cs = commits(14);
         let ans = bisect(Metric::Time, 10, &m).run(&cs).unwrap();
         assert_eq!(ans.first_bad.id, cs[9].id, "{:?}", ans.steps.iter().map(|s| &s.commit.subject).collect::<Vec<_>>());
@@ -500,7 +490,7 @@ mod tests {
         let step = |i: usize| if i >= 8 { 0.05f64.ln_1p() } else { 0.0 };
         let wild = |i: usize, k: usize| if (i, k) == (5, 1) { 1.96f64.ln() } else { 0.0 };
         let calls = Calls::default();
-        let m = scripted(&step, 0.005, &[], &wild, &calls);
+        let m = seeded(&step, 0.005, &[], &wild, &calls, 0);
         let cs = commits(12);
         let ans = bisect(Metric::Time, 10, &m).run(&cs).unwrap();
         assert_eq!(ans.first_bad.id, cs[8].id);
@@ -514,7 +504,7 @@ mod tests {
         // Instruction counts: a 1 % step at commit 5 of 11, no noise: one run a commit.
         let step = |i: usize| 1e9f64.ln() + if i >= 5 { 0.01f64.ln_1p() } else { 0.0 };
         let calls = Calls::default();
-        let m = scripted(&step, 0.0, &[], CALM, &calls);
+        let m = seeded(&step, 0.0, &[], CALM, &calls, 0);
         let cs = commits(11);
         let ans = bisect(Metric::Instructions, 10, &m).run(&cs).unwrap();
         assert_eq!(ans.first_bad.id, cs[5].id);
@@ -530,7 +520,7 @@ mod tests {
         let step = |i: usize| if i >= 6 { 0.03f64.ln_1p() } else { 0.0 };
         for max_rounds in [4, 20] {
             let calls = Calls::default();
-            let m = scripted(&step, 0.06, &[], CALM, &calls);
+            let m = seeded(&step, 0.06, &[], CALM, &calls, 0);
             let cs = commits(12);
             match bisect(Metric::Time, max_rounds, &m).run(&cs) {
                 Ok(ans) if max_rounds == 4 => assert!(ans.confidence < 0.95, "{}", ans.confidence),
@@ -542,7 +532,7 @@ mod tests {
         for metric in [Metric::Instructions, Metric::Time] {
             let flat = |_: usize| 0.0;
             let calls = Calls::default();
-            let m = scripted(&flat, 0.0, &[], CALM, &calls);
+            let m = seeded(&flat, 0.0, &[], CALM, &calls, 0);
             let e = bisect(metric, 5, &m).run(&commits(5)).err().expect("no step");
             assert!(e.to_string().contains("m/x does not differ measurably"), "{e}");
         }
