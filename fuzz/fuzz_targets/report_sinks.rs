@@ -5,7 +5,7 @@
 //! manifest table of REPORT.md, compare's Markdown, REPORT.html's renderer, and the escaping
 //! functions themselves. Whatever the strings, the output must be inert:
 //! - Markdown: no raw HTML event but `<br>`, no link or image to a script address, no control
-//!   character;
+//!   character, no bare-text autolink (GitHub's `https://`, `www.`, `a@b`);
 //! - HTML: the page's own two scripts only, no handler attribute;
 //! - CSV: no field that starts a formula unless it is a number, and `csv_in` reads back exactly;
 //! - terminal: no control character but line feeds and tabs.
@@ -29,6 +29,19 @@ fn check_markdown(what: &str, md: &str) {
         }
     }
     assert!(!md.chars().any(|c| c.is_control() && c != '\n'), "{what}: a control character");
+}
+
+/// GitHub's bare-text autolinks (`https://`, `www.`, `a@b`) are no CommonMark, so they are
+/// checked on `md`'s text itself (a code span of `md_code` links nothing): every `@`, the `:` of
+/// `://` and the `.` after `www` come escaped.
+fn check_no_autolink(md: &str) {
+    let b = md.as_bytes();
+    for (i, &c) in b.iter().enumerate() {
+        let escaped = i > 0 && b[i - 1] == b'\\';
+        let www = c == b'.' && i >= 3 && b[i - 3..i].eq_ignore_ascii_case(b"www");
+        let autolink = c == b'@' || (c == b':' && b[i..].starts_with(b"://")) || www;
+        assert!(!autolink || escaped, "md: a bare autolink at byte {i} of {md:?}");
+    }
 }
 
 fn check_csv(what: &str, bytes: &[u8]) {
@@ -58,6 +71,7 @@ fuzz_target!(|data: &[u8]| {
         &format!("{}\n\n- {}\n\n| a |\n|---|\n| {} |\n", escape::md(&s), escape::md(&s), escape::md(&s)),
     );
     check_markdown("md_code", &format!("| a |\n|---|\n| {} |\n", escape::md_code(&s)));
+    check_no_autolink(&escape::md(&s));
 
     // A reference cell and a second cell of one mesh, every text field from the input.
     let mesh = next();

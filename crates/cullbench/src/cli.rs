@@ -9,6 +9,43 @@ use tracer::TriangleTest;
 use tracer::simd::SimdIsa;
 use tracer::{AngleForm, Kernel};
 
+/// A share typed as a fraction (0.02: 2 %): a finite number in [0, 1). NaN, infinities and
+/// negatives were taken as they were and made every comparison with them false.
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && (0.0..1.0).contains(&x) => Ok(x),
+        Ok(_) => Err(format!("{s}: must be a fraction in [0, 1) (0.02: 2 %)")),
+        Err(e) => Err(format!("{s}: {e}")),
+    }
+}
+
+/// A minimum effect, as a fraction of the value: finite, in [0, 10) (`compare --min-effect 9`
+/// judges only a tenfold change).
+fn effect(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && (0.0..10.0).contains(&x) => Ok(x),
+        Ok(_) => Err(format!("{s}: must be in [0, 10) (0.025: 2.5 %)")),
+        Err(e) => Err(format!("{s}: {e}")),
+    }
+}
+
+/// A probability in (0, 1).
+fn probability(s: &str) -> Result<f64, String> {
+    match fraction(s) {
+        Ok(x) if x > 0.0 => Ok(x),
+        _ => Err(format!("{s}: must be a probability in (0, 1)")),
+    }
+}
+
+/// A time budget in seconds: finite, in [0, 10^6] (about 11 days).
+fn seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && (0.0..=1e6).contains(&x) => Ok(x),
+        Ok(_) => Err(format!("{s}: must be a number of seconds in [0, 1000000]")),
+        Err(e) => Err(format!("{s}: {e}")),
+    }
+}
+
 #[derive(Parser, Debug)]
 #[command(
     name = "cullbench",
@@ -123,17 +160,17 @@ pub struct HistoryConfirmArgs {
     #[arg(long)]
     pub store: PathBuf,
     /// The equivalence margin of each ab (0.02: 2 %).
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = 0.02, value_parser = fraction)]
     pub margin: f64,
     /// Each ab adds rounds until every cell's 95 % interval is within plus or minus this.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, value_parser = probability)]
     pub precision: f64,
     #[arg(long, default_value_t = 6)]
     pub min_rounds: usize,
     #[arg(long, default_value_t = 30)]
     pub max_rounds: usize,
     /// The time each ab's rounds may take, seconds (past --min-rounds).
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = 300.0, value_parser = seconds)]
     pub budget_s: f64,
 }
 
@@ -179,7 +216,7 @@ pub struct HistoryBisectArgs {
     #[arg(long)]
     pub store: PathBuf,
     /// Stop when the posterior probability of the answer reaches this.
-    #[arg(long, default_value_t = 0.95)]
+    #[arg(long, default_value_t = 0.95, value_parser = probability)]
     pub confidence: f64,
     /// At most this many paired rounds (good, commit, bad: a fresh process each) per decision;
     /// a timed decision takes at least 3, a count one.
@@ -201,7 +238,7 @@ pub struct CompareArgs {
     /// The smallest relative change of a cell's time that counts as slower or faster (default
     /// 0.03: 3 %; with --metric instructions 0.001); the change must also be significant
     /// (docs/comparing-runs.md).
-    #[arg(long, alias = "time-tolerance")]
+    #[arg(long, alias = "time-tolerance", value_parser = effect)]
     pub min_effect: Option<f64>,
     /// time (the raw samples, as above) or instructions (the runs' `instructions` columns, from
     /// `run --metric instructions`: a count is deterministic, so a change beyond the minimum
@@ -244,10 +281,10 @@ pub struct AbArgs {
     pub out: PathBuf,
     /// The equivalence margin: a change within it is "same" (default 0.02 for time, 0.001 for
     /// instructions).
-    #[arg(long)]
+    #[arg(long, value_parser = fraction)]
     pub margin: Option<f64>,
     /// Rounds are added until every cell's 95 % interval is within plus or minus this (0.01: 1 %).
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, value_parser = probability)]
     pub precision: f64,
     /// The fewest rounds (default 6 for time, 2 for instructions).
     #[arg(long)]
@@ -255,7 +292,7 @@ pub struct AbArgs {
     #[arg(long, default_value_t = 30)]
     pub max_rounds: usize,
     /// The time the rounds may take, seconds (rounds stop when it is spent, past --min-rounds).
-    #[arg(long, default_value_t = 900.0)]
+    #[arg(long, default_value_t = 900.0, value_parser = seconds)]
     pub budget_s: f64,
     /// Each experiment at the image size of its `[quick]` section (or 64x48): for a count under
     /// Valgrind, which runs a render about 50 times slower than the machine.

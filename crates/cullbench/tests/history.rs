@@ -215,7 +215,7 @@ fn history_errors_name_what_is_wrong() {
     );
     expect_exit_2(
         &["history", "run", e, "--commits", "HEAD", "--store", st, "--binary", "/no/such/binary"],
-        &["/no/such/binary", "does not say which commit"],
+        &["/no/such/binary", "not a file"],
     );
 }
 

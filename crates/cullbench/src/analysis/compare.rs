@@ -88,6 +88,9 @@ impl Options {
 fn judge_row_counts(row: &mut CompareRow, ra: &SummaryRow, rb: &SummaryRow, min_effect: f64) {
     match (ra.instructions, rb.instructions) {
         _ if !row.not_judged.is_empty() => {}
+        // No render runs on no instructions: a 0 is a count that was not made (and a ratio to it
+        // means nothing).
+        (Some(0), _) | (_, Some(0)) => row.not_judged = "an instruction count of 0 (not a counted render)".into(),
         (Some(x), Some(y)) => row.instructions = Some(judge_counts(x, y, min_effect)),
         _ => row.not_judged = "no instruction count in both runs (`run --metric instructions` counts them)".into(),
     }
@@ -424,6 +427,34 @@ fn work_row(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>) -> CompareRow {
             ra.width, ra.height, ra.triangles, rb.width, rb.height, rb.triangles
         ));
         row.not_judged = "the cells are not comparable".into();
+        return row;
+    }
+    // Paired by name, but measured another way: a ratio to another reference, another full
+    // triangle test, kernel or thread count is another quantity, not a change of this one.
+    let design = [
+        ("reference", &ra.reference, &rb.reference),
+        ("triangle test", &ra.triangle_test, &rb.triangle_test),
+        ("kernel", &ra.kernel, &rb.kernel),
+        ("condition", &ra.condition, &rb.condition),
+    ];
+    let mut other: Vec<String> = design
+        .iter()
+        // Empty: a run made before the field existed (not a difference).
+        .filter(|(_, a, b)| a != b && !a.is_empty() && !b.is_empty())
+        .map(|(what, a, b)| {
+            format!(
+                "{what} {} against {}",
+                crate::results::escape::excerpt(a, 40),
+                crate::results::escape::excerpt(b, 40)
+            )
+        })
+        .collect();
+    if ra.threads != rb.threads {
+        other.push(format!("{} threads against {}", ra.threads, rb.threads));
+    }
+    if !other.is_empty() {
+        row.differences.push(format!("not comparable: {}", other.join(", ")));
+        row.not_judged = "the cells are measured differently".into();
         return row;
     }
     let changed = changed_counters(ra, rb);

@@ -17,20 +17,8 @@ pub struct Ask<'a> {
     pub require_judged: bool,
 }
 
-/// With `--format json` an error is JSON too (`{"error": ...}` on stdout, beside the message on
-/// stderr), so a script reading stdout never gets nothing.
+/// With `--format json` an error is JSON too (`commands::dispatch`).
 pub fn run(base: &Path, new: &Path, ask: &Ask) -> Result<ExitCode> {
-    let r = compare(base, new, ask);
-    if ask.format == "json"
-        && let Err(e) = &r
-    {
-        let msg = crate::results::escape::message(&format!("{e:#}"));
-        println!("{}", crate::results::escape::json(&serde_json::json!({ "error": msg, "difference": null })));
-    }
-    r
-}
-
-fn compare(base: &Path, new: &Path, ask: &Ask) -> Result<ExitCode> {
     let m = ask.options.min_effect;
     if !(0.0..10.0).contains(&m) {
         bail!("--min-effect {m}: must be in [0, 10) (0.025: 2.5 %)");
@@ -56,6 +44,11 @@ fn compare(base: &Path, new: &Path, ask: &Ask) -> Result<ExitCode> {
             use std::io::Write as _;
             std::io::stdout()
                 .write_all(crate::results::escape::terminal(&String::from_utf8_lossy(&bytes)).as_bytes())?;
+            // A CSV holds rows only: its notes (different experiments, cells one side lacks)
+            // go to stderr, as Markdown and JSON carry them in their text.
+            for n in &r.notes {
+                eprintln!("cullbench: note: {}", crate::results::escape::terminal(n));
+            }
         }
     }
     eprintln!("cullbench: {}", r.tally());

@@ -64,6 +64,12 @@ fn history_run(a: &HistoryRunArgs) -> Result<ExitCode> {
     // Binaries given with --binary, each matched to the commit it names.
     let mut adopted: Vec<(String, PathBuf)> = Vec::new();
     for b in &a.binaries {
+        // One file, named by its absolute path, is both asked what it is and copied: a bare name
+        // was started through PATH but copied from the current folder (another program).
+        let b = &std::path::absolute(b).with_context(|| format!("--binary {}: bad path", b.display()))?;
+        if !b.is_file() {
+            bail!("--binary {}: not a file", b.display());
+        }
         let info = build::build_info(b).with_context(|| {
             format!("--binary {}: it does not say which commit it is (`version --json`)", b.display())
         })?;
@@ -132,7 +138,7 @@ fn build_all(
     for (i, (c, same)) in commits.iter().zip(&same).enumerate() {
         let what = if let Some(m) = same {
             build::same_code(store, c, m)?;
-            format!("same code as {}: reuses its measurement", &m[..7])
+            format!("same code as {}: reuses its measurement", crate::results::escape::prefix(m, 7))
         } else {
             let r = match adopted.iter().find(|(id, _)| *id == c.id) {
                 Some((_, b)) => build::adopt(store, c, b)?,
@@ -161,13 +167,11 @@ fn build_all(
 /// file was replaced since this process started).
 fn task_program(store: &Store) -> Result<PathBuf> {
     let dir = store.tasks_dir()?;
-    std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    crate::results::atomic::create_dir(&dir)?;
     let dest = dir.join("cullbench");
     let me = std::env::current_exe().context("cannot find this binary")?;
     let src = if Path::new("/proc/self/exe").exists() { PathBuf::from("/proc/self/exe") } else { me };
-    let tmp = dir.join(format!(".cullbench.tmp{}", std::process::id()));
-    std::fs::copy(&src, &tmp).with_context(|| format!("{}: cannot copy this binary", tmp.display()))?;
-    std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
+    crate::results::atomic::copy_file(&src, &dest)?;
     Ok(dest)
 }
 
@@ -242,13 +246,14 @@ fn report(a: &HistoryReportArgs) -> Result<ExitCode> {
                     history::series::Check::NotChecked => "clock not checked".into(),
                 };
                 println!(
-                    "{}: {}/{} instructions {:+.2} % at {} {} ({clock})",
+                    "{}: {}/{} instructions {:+.2} % at {} {} ({})",
                     terminal(&s.experiment),
                     terminal(&s.mesh),
                     terminal(&s.mode),
                     100.0 * (w.factor - 1.0),
                     terminal(p.commit.get(..7).unwrap_or("")),
-                    terminal(&p.subject)
+                    terminal(&p.subject),
+                    terminal(&clock)
                 );
             }
         }
@@ -311,11 +316,15 @@ fn confirm(a: &HistoryConfirmArgs) -> Result<ExitCode> {
         let exp = exps.iter().find(|e| e.name == exp_name).expect("only the given experiments are confirmed");
         let side = |c: &str| -> Result<Side> {
             let (binary, _) = store.trusted_binary(c)?;
-            Ok(Side { rev: c[..7].to_string(), commit: Some(c.to_string()), binary })
+            Ok(Side { rev: crate::results::escape::prefix(c, 7).to_string(), commit: Some(c.to_string()), binary })
         };
         let dir = history::confirm::dir(&store.machine_dir(), &before, &after);
         let out = store.checked(&dir.join(&exp.name))?;
-        eprintln!("history confirm: {exp_name}: ab {} {}", &before[..7], &after[..7]);
+        eprintln!(
+            "history confirm: {exp_name}: ab {} {}",
+            crate::results::escape::prefix(&before, 7),
+            crate::results::escape::prefix(&after, 7)
+        );
         let t0 = std::time::Instant::now();
         let measured = super::ab::measure(side(&before)?, side(&after)?, std::slice::from_ref(exp), &out, &o, &|l| {
             eprintln!("  {l}")

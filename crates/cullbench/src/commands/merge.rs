@@ -8,7 +8,7 @@
 
 use crate::report::{self, Group};
 use crate::results::folders::{read_finished, read_raw};
-use crate::results::input::{MAX_IMAGE_BYTES, read_in_folder};
+use crate::results::input::read_image_bytes;
 use crate::results::lock::{is_abandoned, lock_exclusive, lock_shared};
 use crate::results::{Manifest, RawRow, SummaryRow, write_csv};
 use anyhow::{Context, Result, bail};
@@ -69,7 +69,7 @@ fn gather(dirs: &[PathBuf], tmp: &Path) -> Result<(Vec<SummaryRow>, Vec<RawRow>,
             for img in [&r.image, &r.diff_image, &r.tests_image] {
                 if !img.is_empty() {
                     // Read without following links (a linked image would copy a private file).
-                    let bytes = read_in_folder(d, img, "image", MAX_IMAGE_BYTES)?;
+                    let bytes = read_image_bytes(d, img)?;
                     crate::results::write_atomic(&tmp.join(img), &bytes)?;
                 }
             }
@@ -86,7 +86,7 @@ fn gather(dirs: &[PathBuf], tmp: &Path) -> Result<(Vec<SummaryRow>, Vec<RawRow>,
 
 /// Merges into `tmp`; returns the number of cells and whether a conservative cell differs.
 fn merge_into(dirs: &[PathBuf], tmp: &Path) -> Result<(usize, bool)> {
-    std::fs::create_dir_all(tmp.join("images")).with_context(|| format!("{}: cannot create", tmp.display()))?;
+    crate::results::atomic::create_dir(&tmp.join("images"))?;
     let (rows, raw, manifests) = gather(dirs, tmp)?;
     write_csv(&tmp.join("summary.csv"), &rows)?;
     write_csv(&tmp.join("raw.csv"), &raw)?;

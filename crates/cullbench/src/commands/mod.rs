@@ -17,7 +17,37 @@ use crate::cli::{Cli, Command};
 use anyhow::Result;
 use std::process::ExitCode;
 
+/// Whether the command promised JSON on stdout (`--json`, `--format json`).
+fn prints_json(c: &Command) -> bool {
+    match c {
+        Command::Render(a) => a.json,
+        Command::Stats(a) => a.json,
+        Command::Version(a) => a.json,
+        Command::Compare(a) => a.format == "json",
+        Command::Ab(a) => a.format == "json",
+        _ => false,
+    }
+}
+
+/// Runs the command; one that promised JSON on stdout prints `{"error": ...}` there when it
+/// fails (beside the message on stderr), so a script reading stdout never gets nothing.
 pub fn dispatch(cli: Cli) -> Result<ExitCode> {
+    let json = prints_json(&cli.command);
+    let judges = matches!(cli.command, Command::Compare(_) | Command::Ab(_));
+    let r = dispatch_command(cli);
+    if json && let Err(e) = &r {
+        let msg = crate::results::escape::message(&format!("{e:#}"));
+        let v = if judges {
+            serde_json::json!({ "error": msg, "difference": null })
+        } else {
+            serde_json::json!({ "error": msg })
+        };
+        println!("{}", crate::results::escape::json(&v));
+    }
+    r
+}
+
+fn dispatch_command(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Render(a) => render::run(&a),
         Command::Stats(a) => stats::run(&a),

@@ -26,6 +26,11 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
 /// Runs one experiment into `out` and writes its report, holding the folder's lock throughout.
 fn run_and_report(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let _lock = crate::results::lock::lock_exclusive(&opts.out)?;
+    run_and_report_locked(exp, opts)
+}
+
+/// [`run_and_report`] for a caller that holds the folder's lock.
+fn run_and_report_locked(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let o = run::run(exp, opts)?;
     // A sample of `ab` is read for its summary.csv (and counts) only: no tables, plots or report
     // (under Valgrind a fifth of its instructions, and its times are Valgrind's, not the machine's).
@@ -115,10 +120,14 @@ pub fn run(
     }
     let out = folder.out.unwrap_or_else(|| PathBuf::from("results/latest").join(&exp.name));
     let opts = RunOptions { out: out.clone(), resume: folder.resume, overwrite: folder.overwrite, quick, shard };
-    let o = run_and_report(&exp, &opts)?;
+    // The lock is held until the counts are in: a second writer let in between the timed run
+    // and the counted one would have its summary.csv rewritten with this run's rows.
+    let lock = crate::results::lock::lock_exclusive(&out)?;
+    let o = run_and_report_locked(&exp, &opts)?;
     if count {
         count_instructions(file, &out, quick)?;
     }
+    drop(lock);
     let code = report_outcome(&exp.name, &out, &o);
     match baseline {
         None => Ok(code),
@@ -154,8 +163,19 @@ pub fn run_sharded(file: &Path, out: Option<PathBuf>, quick: bool, shards: usize
     }
     let name = out.file_name().map_or("run".into(), |n| n.to_string_lossy().into_owned());
     let work = out.with_file_name(format!("{name}.shards"));
+    // The work folder and the shards' folders in it are written by this process and its tasks:
+    // a link there (planted beside --out) would send them elsewhere.
+    if work.symlink_metadata().is_ok_and(|m| m.file_type().is_symlink()) {
+        bail!(
+            "{}: is a symbolic link; the shards' work folder must be a real folder (remove the link)",
+            work.display()
+        );
+    }
     // One sharded run per output: a second one (or a rerun while the first still runs) is refused.
     let _lock = crate::results::lock::lock_exclusive(&work)?;
+    for k in 1..=shards {
+        crate::results::atomic::check_guarded(&work.join(k.to_string()), false)?;
+    }
     let file_abs = file.canonicalize().with_context(|| format!("{}: cannot open", file.display()))?;
     let mut args: Vec<Arg> =
         vec!["run".into(), file_abs.as_path().into(), "--shard".into(), Arg::index("", format!("/{shards}"))];
@@ -187,7 +207,7 @@ pub fn run_sharded(file: &Path, out: Option<PathBuf>, quick: bool, shards: usize
         (1..=shards).map(|k| work.join(k.to_string())).filter(|d| d.join("summary.csv").is_file()).collect();
     let code = super::merge::run(&dirs, &out)?;
     drop(_lock);
-    std::fs::remove_dir_all(&work).with_context(|| format!("{}: cannot remove", work.display()))?;
+    crate::results::atomic::remove_dir(&work)?;
     let corrupted = outcomes.contains(&Outcome::Exited(1));
     Ok(if corrupted { ExitCode::from(1) } else { code })
 }

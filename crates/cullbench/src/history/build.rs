@@ -45,7 +45,8 @@ pub fn build_info(binary: &Path) -> Option<BuildInfo> {
     let mut c = Command::new(binary);
     c.args(["version", "--json"]);
     let o = crate::run::child::output_within(&mut c, VERSION_TIMEOUT).ok()??;
-    o.status.success().then(|| serde_json::from_slice(&o.stdout).ok()).flatten()
+    let info: BuildInfo = o.status.success().then(|| serde_json::from_slice(&o.stdout).ok()).flatten()?;
+    info.is_well_formed().then_some(info)
 }
 
 /// The commit's binary in the store: an earlier build when its record is this machine's (sealed,
@@ -82,9 +83,8 @@ fn install(
 ) -> Result<BuildRecord> {
     let dest = store.binary(&commit.id)?;
     crate::results::atomic::create_dir(&store.commit_dir(&commit.id)?)?;
-    let tmp = dest.with_extension("tmp");
-    std::fs::copy(binary, &tmp).with_context(|| format!("{}: cannot copy the binary", tmp.display()))?;
-    std::fs::rename(&tmp, &dest).with_context(|| format!("{}: cannot write", dest.display()))?;
+    // Never through a link planted in the store (at the binary's name or a temporary one).
+    crate::results::atomic::copy_file(binary, &dest)?;
     Ok(BuildRecord {
         commit: commit.clone(),
         status: BuildStatus::Built,
@@ -157,15 +157,15 @@ fn build(store: &Store, repo: &Path, commit: &Commit) -> Result<BuildRecord> {
     let target = store.target_dir()?;
     if wt.exists() {
         let _ = git(repo, &["worktree", "remove", "--force", "--end-of-options", &wt.to_string_lossy()]);
-        let _ = std::fs::remove_dir_all(&wt);
+        let _ = crate::results::atomic::remove_dir(&wt);
     }
     let _ = git(repo, &["worktree", "prune"]);
-    std::fs::create_dir_all(wt.parent().unwrap_or(&wt)).with_context(|| format!("{}: cannot create", wt.display()))?;
+    crate::results::atomic::create_dir(crate::results::input::folder_of(&wt))?;
     git(repo, &["worktree", "add", "--detach", "--force", "--end-of-options", &wt.to_string_lossy(), &commit.id])
         .with_context(|| format!("commit {}: cannot make its worktree", commit.short()))?;
     let result = build_in(store, &wt, &target, commit);
     let _ = git(repo, &["worktree", "remove", "--force", "--end-of-options", &wt.to_string_lossy()]);
-    let _ = std::fs::remove_dir_all(&wt);
+    let _ = crate::results::atomic::remove_dir(&wt);
     result
 }
 

@@ -95,7 +95,11 @@ pub fn check(
     if along {
         Check::Confirmed { factor: j.factor, low: j.low, high: j.high, rounds: j.rounds }
     } else {
-        Check::NotConfirmed { verdict: j.verdict.clone(), factor: j.factor, low: j.low, high: j.high, rounds: j.rounds }
+        // The record is the store's (someone else's): a verdict is one of ab's words, else it
+        // is not taken as one (its text reached the terminal and the dashboard).
+        let known = ["slower", "faster", "same", "inconclusive", "not judged"];
+        let verdict = if known.contains(&j.verdict.as_str()) { j.verdict.clone() } else { "unreadable".into() };
+        Check::NotConfirmed { verdict, factor: j.factor, low: j.low, high: j.high, rounds: j.rounds }
     }
 }
 
@@ -131,6 +135,13 @@ mod tests {
                     ratio: judged("same", 1.0),
                 },
                 ConfirmedCell { mesh: "m".into(), mode: "none".into(), time: judged("faster", 0.9), ratio: None },
+                // A record's verdict is the store's text: only ab's own words are taken.
+                ConfirmedCell {
+                    mesh: "m".into(),
+                    mode: "odd".into(),
+                    time: judged("\u{1b}]0;PWNED\u{7}\u{1b}[2J", 1.1),
+                    ratio: None,
+                },
             ],
         };
         let t = store_with(&c);
@@ -142,6 +153,9 @@ mod tests {
         assert!(matches!(check("none", "ratio", 0.9), Check::NotConfirmed { .. }));
         assert!(matches!(check("gone", "time", 1.2), Check::NotConfirmed { .. }));
         assert!(matches!(check("none", "time", 0.9), Check::Confirmed { .. }));
+        assert!(
+            matches!(check("odd", "time", 1.08), Check::NotConfirmed { ref verdict, .. } if verdict == "unreadable")
+        );
         // Another pair of commits, another experiment: not checked.
         assert_eq!(super::check(&t, "smoke", (&b, &a), ("m", "slow"), "time", 1.08), Check::NotChecked);
         assert_eq!(super::check(&t, "table2", (&a, &b), ("m", "slow"), "time", 1.08), Check::NotChecked);

@@ -6,7 +6,7 @@
 //! again from scratch when the resume fails. A commit whose binary cannot run the experiment is
 //! recorded as `run-failed` with the end of its message, and the sweep goes on.
 
-use super::store::{BuildStatus, RunRecord, RunStatus, Store, sha256_file};
+use super::store::{BuildStatus, RunRecord, RunStatus, Store};
 use crate::run::engine::{self, Arg, Engine, Outcome, Tasks};
 use crate::run::provenance::now_rfc3339;
 use anyhow::{Context, Result};
@@ -26,12 +26,18 @@ pub struct ExperimentFile {
 
 impl ExperimentFile {
     pub fn open(path: &Path) -> Result<ExperimentFile> {
+        use crate::results::input::{MAX_CONFIG_BYTES, read_input};
+        use sha2::Digest;
+        // A regular file of capped size, as `run` reads it (a FIFO blocked and /dev/zero never
+        // ended); the hash is of the bytes read.
+        let bytes = read_input(path, "experiment file", MAX_CONFIG_BYTES)?;
         let path =
             path.canonicalize().with_context(|| format!("{}: cannot open the experiment file", path.display()))?;
         let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("").to_string();
         crate::results::labels::check_experiment_name(&name)
             .map_err(|e| anyhow::anyhow!("{}: the file name: {e}", path.display()))?;
-        Ok(ExperimentFile { sha256: sha256_file(&path)?, path, name })
+        let sha256 = sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
+        Ok(ExperimentFile { sha256, path, name })
     }
 }
 
@@ -153,8 +159,8 @@ fn run_one(
     let o = match out {
         Some(o) => o,
         None => {
-            if dir.exists() {
-                std::fs::remove_dir_all(&dir).with_context(|| format!("{}: cannot remove", dir.display()))?;
+            if dir.symlink_metadata().is_ok() {
+                crate::results::atomic::remove_dir(&dir)?;
             }
             invoke(bin, exp, &dir, plan.quick, false, &cwd)?
         }
@@ -211,7 +217,7 @@ pub fn run_plan(
     ));
     if engine == Engine::Local {
         for (i, u) in todo.iter().enumerate() {
-            let short = &u.commit[..7.min(u.commit.len())];
+            let short = crate::results::escape::prefix(&u.commit, 7);
             progress(&format!("[{}/{}] running {short} (round {})", i + 1, todo.len(), u.round + 1));
             run_commit(store, plan, &u.commit, u.round)?;
         }
@@ -300,7 +306,7 @@ pub fn count_commit(store: &Store, plan: &Plan, commit: &str) -> Result<()> {
         }
         let t0 = Instant::now();
         let side = Side {
-            rev: commit[..7.min(commit.len())].to_string(),
+            rev: crate::results::escape::prefix(commit, 7).to_string(),
             commit: Some(commit.into()),
             binary: binary.clone(),
         };

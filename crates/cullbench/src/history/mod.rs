@@ -47,7 +47,7 @@ pub struct Commit {
 
 impl Commit {
     pub fn short(&self) -> &str {
-        &self.id[..self.id.len().min(7)]
+        crate::results::escape::prefix(&self.id, 7)
     }
 }
 

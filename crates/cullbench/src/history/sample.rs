@@ -16,9 +16,10 @@ use std::process::Command;
 /// with `quick`, the image size of the file's `[quick]` section (or `--quick`'s 64x48), the rest
 /// as above.
 pub fn round_experiment(src: &Path, dir: &Path, metric: Metric, quick: bool) -> Result<PathBuf> {
-    let text = std::fs::read_to_string(src).with_context(|| format!("{}: cannot read", src.display()))?;
+    use crate::results::input::{MAX_CONFIG_BYTES, read_text};
+    let text = read_text(src, "experiment file", MAX_CONFIG_BYTES)?;
     let mut t: toml::Table = toml::from_str(&text).with_context(|| format!("{}: not TOML", src.display()))?;
-    let base = std::path::absolute(src.parent().unwrap_or(Path::new(".")))?;
+    let base = std::path::absolute(crate::results::input::folder_of(src))?;
     let abs = |v: &mut toml::Value| {
         if let toml::Value::String(s) = v
             && !s.starts_with(crate::mesh::source::GENERATED_PREFIX)
@@ -78,15 +79,15 @@ pub struct Sample {
 }
 
 pub fn run_one(side: &Side, exp: &Path, out: &Path, metric: Metric) -> Result<Sample> {
-    if out.exists() {
-        std::fs::remove_dir_all(out).with_context(|| format!("{}: cannot remove", out.display()))?;
+    if out.symlink_metadata().is_ok() {
+        crate::results::atomic::remove_dir(out)?;
     }
     let cg = out.with_extension("callgrind");
     let mut c = match metric {
         Metric::Time => Command::new(&side.binary),
         Metric::Instructions => {
-            if cg.exists() {
-                std::fs::remove_dir_all(&cg)?;
+            if cg.symlink_metadata().is_ok() {
+                crate::results::atomic::remove_dir(&cg)?;
             }
             crate::results::atomic::create_dir(&cg)?;
             let mut c = Command::new("valgrind");

@@ -146,7 +146,7 @@ pub fn check_commit_id(s: &str, source: &Path) -> Result<()> {
 
 fn write_json<T: Serialize>(p: &Path, v: &T) -> Result<()> {
     if let Some(d) = p.parent() {
-        std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
+        crate::results::atomic::create_dir(d)?;
     }
     write_atomic(p, serde_json::to_string_pretty(v)?.as_bytes())
 }

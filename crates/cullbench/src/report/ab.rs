@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 fn side(s: &crate::analysis::ab::Side) -> String {
     match &s.commit {
-        Some(c) => format!("{} ({})", md_code(&s.rev), md_code(&c[..12.min(c.len())])),
+        Some(c) => format!("{} ({})", md_code(&s.rev), md_code(crate::results::escape::prefix(c, 12))),
         None => md_code(&s.rev),
     }
 }

@@ -6,18 +6,28 @@ use crate::results::escape::{md, md_code};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// `+5.1 % (+2.0 to +8.3)`, or `-`.
+/// The decimals a percentage needs to show two significant digits (one at 1 % and over, at
+/// most 4): a 0.04 % change of a count judged against a 0.01 % minimum read `+0.0 %: slower`.
+fn pct_decimals(x: f64) -> usize {
+    let a = x.abs();
+    if !a.is_finite() || a == 0.0 || a >= 1.0 { 1 } else { ((1.0 - a.log10().floor()) as usize).clamp(1, 4) }
+}
+
+/// `+5.1 % (+2.0 to +8.3)`, or `-`; small changes with the decimals they need.
 fn timing_cell(t: &Option<Timing>) -> String {
     t.as_ref().map_or_else(
         || "-".into(),
-        |t| format!("{:+.1} % ({:+.1} to {:+.1}): {}", t.change_pct, t.low_pct, t.high_pct, t.verdict.word()),
+        |t| {
+            let p = pct_decimals(t.change_pct).max(pct_decimals(t.detectable_pct));
+            format!("{:+.p$} % ({:+.p$} to {:+.p$}): {}", t.change_pct, t.low_pct, t.high_pct, t.verdict.word())
+        },
     )
 }
 
 /// The largest detectable change of a row's quantities, percent.
 fn detectable(c: &CompareRow) -> String {
     let d = c.ratio.iter().chain(&c.time).chain(&c.instructions).map(|t| t.detectable_pct).fold(f64::NAN, f64::max);
-    if d.is_finite() { format!("{d:.1} %") } else { "-".into() }
+    if d.is_finite() { format!("{d:.*} %", pct_decimals(d)) } else { "-".into() }
 }
 
 fn rounds(c: &CompareRow) -> String {

@@ -336,8 +336,7 @@ fn safe_link(dest: &str) -> bool {
 fn inline_image(dir: &std::path::Path, src: &str) -> Option<String> {
     use base64::Engine as _;
     let rel = crate::results::escape::percent_decode(src)?;
-    let bytes =
-        crate::results::input::read_in_folder(dir, &rel, "image", crate::results::input::MAX_IMAGE_BYTES).ok()?;
+    let bytes = crate::results::input::read_image_bytes(dir, &rel).ok()?;
     let mime = if rel.ends_with(".svg") { "image/svg+xml" } else { "image/png" };
     Some(format!("data:{mime};base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes)))
 }

@@ -47,15 +47,26 @@ impl BuildInfo {
 
     /// `0.1.0 (f23d3c1, dirty)`.
     pub fn describe(&self) -> String {
-        let short = &self.commit[..self.commit.len().min(12)];
+        use super::escape::{prefix, terminal};
+        let short = prefix(&self.commit, 12);
         let mut s = format!("{} ({short}", self.version);
         if self.commit != self.tracer_commit {
-            s += &format!(", tracer {}", &self.tracer_commit[..self.tracer_commit.len().min(12)]);
+            s += &format!(", tracer {}", prefix(&self.tracer_commit, 12));
         }
         if self.any_dirty() {
             s += ", dirty";
         }
-        s + ")"
+        terminal(&(s + ")")).into_owned()
+    }
+
+    /// What a binary says of itself is only taken when it could be true: each commit 40 or 64
+    /// hex digits or `unknown`, the other fields short, printable text (a foreign binary's
+    /// `version --json` is not trusted: its id reached tables, paths and messages).
+    pub fn is_well_formed(&self) -> bool {
+        let id =
+            |c: &str| c == "unknown" || ((c.len() == 40 || c.len() == 64) && c.bytes().all(|b| b.is_ascii_hexdigit()));
+        let text = |t: &str| t.len() <= 200 && !t.chars().any(char::is_control);
+        id(&self.commit) && id(&self.tracer_commit) && text(&self.version) && text(&self.rustc) && text(&self.profile)
     }
 }
 

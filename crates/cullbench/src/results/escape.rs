@@ -20,9 +20,20 @@ use std::borrow::Cow;
 use std::fmt::Write as _;
 
 /// Whether `c` would act on a terminal or reorder text: C0 and C1 control characters, DEL, and
-/// the Unicode bidirectional controls ("Trojan source").
+/// the Unicode bidirectional controls ("Trojan source": the marks LRM, RLM and ALM, the embeddings,
+/// overrides and isolates) and the line and paragraph separators (a line break to some readers).
 fn is_control(c: char) -> bool {
-    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+    c.is_control()
+        || matches!(
+            c,
+            '\u{61c}'
+                | '\u{200e}'
+                | '\u{200f}'
+                | '\u{2028}'
+                | '\u{2029}'
+                | '\u{202a}'..='\u{202e}'
+                | '\u{2066}'..='\u{2069}'
+        )
 }
 
 /// `c` as visible text: `\u{1b}`.
@@ -95,13 +106,18 @@ pub fn md(s: &str) -> String {
         let edge_underscore = c == '_' && !(k > 0 && alnum(chars.get(k - 1)) && alnum(chars.get(k + 1)));
         let block_start = i == 0 && matches!(c, '#' | '+' | '-' | '=' | '>');
         let list_marker = digits > 0 && i == digits && matches!(c, '.' | ')');
+        // GitHub's autolinks of bare text (`https://x`, `www.x`, `a@b.c`): the `:` of `://`,
+        // the `.` after `www` and every `@` escaped, so no link starts (the text reads the same).
+        let autolink = (c == ':' && s[i..].starts_with("://"))
+            || c == '@'
+            || (c == '.' && i >= 3 && s[..i].to_ascii_lowercase().ends_with("www"));
         match c {
             '\n' | '\r' | '\t' => out.push(' '),
             '\\' | '`' | '*' | '[' | ']' | '<' | '|' | '&' | '~' => {
                 out.push('\\');
                 out.push(c);
             }
-            c if block_start || list_marker || edge_underscore => {
+            c if block_start || list_marker || edge_underscore || autolink => {
                 out.push('\\');
                 out.push(c);
             }
@@ -200,6 +216,12 @@ pub fn percent_decode(s: &str) -> Option<String> {
     String::from_utf8(out).ok()
 }
 
+/// The first `n` characters of `s` (a commit id shortened for a table): cut at a character,
+/// never inside one (a byte index panicked on an id of non-ASCII text from a foreign binary).
+pub fn prefix(s: &str, n: usize) -> &str {
+    s.char_indices().nth(n).map_or(s, |(i, _)| &s[..i])
+}
+
 /// A value echoed in a message, cut to `max` characters (a 100 KB key is not repeated whole) and
 /// made visible for the terminal.
 pub fn excerpt(s: &str, max: usize) -> String {
@@ -295,6 +317,25 @@ mod tests {
         assert_eq!(md("angle-30-cosine (none)"), "angle-30-cosine (none)");
         assert_eq!(md("-x"), "\\-x");
         assert_eq!(md("object_tests 1 -> 2"), "object_tests 1 -> 2");
+        // GitHub's bare-text autolinks (not CommonMark's, so not in `render`): no `://`, `www.`
+        // or `@` survives unescaped.
+        assert_eq!(md("see https://evil.example"), "see https\\://evil.example");
+        assert_eq!(md("www.evil.example x@evil.example"), "www\\.evil.example x\\@evil.example");
+        assert_eq!(md("angle: 30"), "angle: 30");
+        assert_eq!(md("a.b"), "a.b");
+    }
+
+    #[test]
+    fn every_bidirectional_mark_and_line_separator_is_shown() {
+        for c in
+            ['\u{61c}', '\u{200e}', '\u{200f}', '\u{2028}', '\u{2029}', '\u{202a}', '\u{202e}', '\u{2066}', '\u{2069}']
+        {
+            let t = format!("a{c}b");
+            assert_eq!(terminal(&t), format!("a\\u{{{:x}}}b", c as u32));
+            assert!(!md(&t).contains(c) && !html(&t).contains(c), "{c:?}");
+        }
+        assert_eq!(prefix("abcdefghijk\u{e9}\u{e9}", 12), "abcdefghijk\u{e9}");
+        assert_eq!(prefix("abc", 12), "abc");
     }
 
     #[test]

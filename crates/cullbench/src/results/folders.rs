@@ -88,9 +88,11 @@ pub fn read_raw(dir: &Path) -> Result<Vec<RawRow>> {
     Ok(rows)
 }
 
-/// Refuses a run folder whose rows name an image that is a symbolic link (or not a regular
-/// file): a shared folder's `images/x.png` linked to a private file would be inlined into
-/// REPORT.html or copied by merge. A missing image is left to the reader (it shows as missing).
+/// Refuses a run folder whose rows name an image that is a symbolic link, a hard link (a file
+/// with another name) or not a regular file: a shared folder's `images/x.png` linked to a
+/// private file would be inlined into REPORT.html or copied by merge. A missing image is left to
+/// the reader (it shows as missing); what an image holds is checked where it is read
+/// (`input::read_image_bytes`).
 pub fn check_cell_files(dir: &Path, rows: &[SummaryRow]) -> Result<()> {
     for r in rows {
         for img in [&r.image, &r.diff_image, &r.tests_image].into_iter().filter(|i| !i.is_empty()) {
@@ -101,6 +103,11 @@ pub fn check_cell_files(dir: &Path, rows: &[SummaryRow]) -> Result<()> {
                     bail!("{}: is a symbolic link; files in a run folder are read without following links", p.display())
                 }
                 Ok(m) if !m.is_file() => bail!("{}: is not a regular file", p.display()),
+                Ok(m) if std::os::unix::fs::MetadataExt::nlink(&m) > 1 => bail!(
+                    "{}: has {} hard links; a file inside a run folder is read only when it has no other name",
+                    p.display(),
+                    std::os::unix::fs::MetadataExt::nlink(&m)
+                ),
                 _ => {}
             }
         }

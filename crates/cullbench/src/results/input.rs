@@ -101,6 +101,14 @@ pub fn read_in_folder(dir: &Path, rel: &str, what: &str, max: u64) -> Result<Vec
     if !meta.is_file() {
         bail!("{p}: {what} is not a regular file (a FIFO, socket or device); give a file");
     }
+    // A hard link is another name of one file, possibly a private one outside the folder: a file
+    // of a run folder must have no other name (copy the folder with `cp -r`, not `cp -al`).
+    if std::os::unix::fs::MetadataExt::nlink(&meta) > 1 {
+        bail!(
+            "{p}: has {} hard links; a file inside a run folder or store is read only when it has no other name",
+            std::os::unix::fs::MetadataExt::nlink(&meta)
+        );
+    }
     if meta.len() > max {
         bail!("{p}: {what} is {} bytes, over the limit of {max} bytes", meta.len());
     }
@@ -122,6 +130,32 @@ pub fn read_image(dir: &Path, rel: &str) -> Result<image::RgbImage> {
     let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
         .map_err(|e| anyhow::anyhow!("{}: not a PNG image: {e}", dir.join(rel).display()))?;
     Ok(img.to_rgb8())
+}
+
+/// The bytes of an image inside a run folder, read as [`read_in_folder`] does, for copying or
+/// inlining: only when they are what the name says (a PNG that decodes; an SVG document), so a
+/// file of any other kind under an image's name is never carried into a report or a merge.
+pub fn read_image_bytes(dir: &Path, rel: &str) -> Result<Vec<u8>> {
+    let bytes = read_in_folder(dir, rel, "image", MAX_IMAGE_BYTES)?;
+    let p = dir.join(rel);
+    if rel.ends_with(".svg") {
+        let svg = std::str::from_utf8(&bytes).ok().filter(|t| {
+            let t = t.trim_start();
+            (t.starts_with("<svg") || t.starts_with("<?xml")) && t.contains("<svg")
+        });
+        if svg.is_none() {
+            bail!("{}: not an SVG document", p.display());
+        }
+    } else if let Err(e) = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png) {
+        bail!("{}: not a PNG image: {e}", p.display());
+    }
+    Ok(bytes)
+}
+
+/// The folder of a file path: its parent, or `.` for a bare name (`Path::parent` gives an empty
+/// path for `e.toml`, which names no folder: `absolute` and `join` of it went wrong).
+pub fn folder_of(path: &Path) -> &Path {
+    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
 /// [`read_input`] as UTF-8 text.

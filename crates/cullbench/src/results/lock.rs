@@ -22,6 +22,9 @@ pub const LOCK_FILE: &str = ".cullbench.lock";
 pub struct FolderLock {
     _file: std::fs::File,
     pub path: PathBuf,
+    /// A writer's folder is a guarded root while the lock is held (`results::atomic`): nothing
+    /// is written, copied or removed inside it through a link.
+    _guard: Option<super::atomic::Guarded>,
 }
 
 /// The lock file, created when `create` (a writer's); opened read-only otherwise, as `flock`
@@ -81,7 +84,7 @@ pub fn lock_exclusive(dir: &Path) -> Result<FolderLock> {
         Err(std::fs::TryLockError::WouldBlock) => return Err(busy(dir, &f, "is in use by another cullbench")),
         Err(std::fs::TryLockError::Error(e)) => bail!("{}: cannot lock: {e}", path.display()),
     }
-    Ok(FolderLock { _file: f, path })
+    Ok(FolderLock { _file: f, path, _guard: Some(super::atomic::guard(dir)) })
 }
 
 /// A shared lock of run folder `dir` for a command that reads it, or `None` when the folder has
@@ -98,7 +101,7 @@ pub fn lock_shared(dir: &Path) -> Result<Option<FolderLock>> {
         Err(e) => bail!("{}: cannot open the lock file: {e}", path.display()),
     };
     match f.try_lock_shared() {
-        Ok(()) => Ok(Some(FolderLock { _file: f, path })),
+        Ok(()) => Ok(Some(FolderLock { _file: f, path, _guard: None })),
         Err(std::fs::TryLockError::WouldBlock) => Err(busy(dir, &f, "is being written by another cullbench")),
         Err(std::fs::TryLockError::Error(e)) => bail!("{}: cannot lock: {e}", path.display()),
     }

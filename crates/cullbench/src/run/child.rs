@@ -231,13 +231,15 @@ pub struct Heartbeat {
 }
 
 impl Heartbeat {
-    pub fn start(path: &Path) -> std::io::Result<Heartbeat> {
-        std::fs::write(path, b"")?;
+    /// Creates `path` anew (a link planted there is removed, never written through: see
+    /// `results::atomic::create_file`) and touches the file it made, through its own handle.
+    pub fn start(path: &Path) -> anyhow::Result<Heartbeat> {
+        let f = crate::results::atomic::create_file(path)?;
         let stop = std::sync::Arc::new(AtomicBool::new(false));
-        let (p, s) = (path.to_path_buf(), stop.clone());
+        let s = stop.clone();
         let thread = std::thread::spawn(move || {
             while !s.load(Ordering::SeqCst) {
-                let _ = std::fs::File::options().write(true).open(&p).and_then(|f| f.set_modified(SystemTime::now()));
+                let _ = f.set_modified(SystemTime::now());
                 std::thread::sleep(Duration::from_secs(1));
             }
         });

@@ -148,7 +148,11 @@ fn script(t: &Tasks, cwd: &Path) -> Vec<u8> {
         parts.iter().for_each(|p| s.extend_from_slice(p));
         s.push(b'\n');
     };
-    line(&mut s, &[b"rm -f ", &dir, b"/task-\"$i\".rc"]);
+    // The work folder may hold links planted in it (it sits beside --out): a file this script
+    // writes is removed first (a link is removed, never followed), then created anew under
+    // noclobber (`set -C`: `>` creates with O_EXCL, which fails on a link put back meanwhile).
+    line(&mut s, &[b"rm -f -- ", &dir, b"/task-\"$i\".rc ", &dir, b"/task-\"$i\".log || exit 2"]);
+    line(&mut s, &[b"set -C"]);
     line(&mut s, &[b"exec > ", &dir, b"/task-\"$i\".log 2>&1"]);
     line(&mut s, &[b"cd ", &cwd, b" || exit 2"]);
     line(&mut s, &[&cmd.join(&b' ')]);
@@ -180,7 +184,7 @@ pub fn run_tasks(engine: Engine, t: &Tasks) -> Result<Vec<Outcome>> {
     if !t.work_dir.is_absolute() {
         bail!("internal error: the engine's work folder {} is not absolute", t.work_dir.display());
     }
-    std::fs::create_dir_all(t.work_dir).with_context(|| format!("{}: cannot create", t.work_dir.display()))?;
+    crate::results::atomic::create_dir(t.work_dir)?;
     let cwd = std::env::current_dir().context("cannot read the current folder")?;
     let script_path = t.work_dir.join("task.sh");
     crate::results::write_atomic(&script_path, &script(t, &cwd))?;

@@ -89,7 +89,7 @@ pub fn clear_for_overwrite(out: &std::path::Path) -> Result<()> {
     for d in ["images", "plots"] {
         let p = out.join(d);
         if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir()) {
-            std::fs::remove_dir_all(&p).with_context(|| format!("{}: cannot remove", p.display()))?;
+            crate::results::atomic::remove_dir(&p)?;
         }
     }
     Ok(())
