@@ -160,7 +160,7 @@ pub struct HistoryConfirmArgs {
     #[arg(long)]
     pub store: PathBuf,
     /// The equivalence margin of each ab (0.02: 2 %).
-    #[arg(long, default_value_t = 0.02, value_parser = fraction)]
+    #[arg(long, default_value_t = 0.02, value_parser = probability)]
     pub margin: f64,
     /// Each ab adds rounds until every cell's 95 % interval is within plus or minus this.
     #[arg(long, default_value_t = 0.01, value_parser = probability)]
@@ -281,7 +281,7 @@ pub struct AbArgs {
     pub out: PathBuf,
     /// The equivalence margin: a change within it is "same" (default 0.02 for time, 0.001 for
     /// instructions).
-    #[arg(long, value_parser = fraction)]
+    #[arg(long, value_parser = probability)]
     pub margin: Option<f64>,
     /// Rounds are added until every cell's 95 % interval is within plus or minus this (0.01: 1 %).
     #[arg(long, default_value_t = 0.01, value_parser = probability)]

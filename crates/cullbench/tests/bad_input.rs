@@ -74,7 +74,7 @@ const SCENES: &[(&str, &[&str])] = &[
     ("camera_up_parallel.toml", &["camera up is parallel to the view direction"]),
     ("camera_up_zero.toml", &["camera.up must not be zero"]),
     ("center_two_numbers.toml", &["line 2, column 10", "expected an array of length 3"]),
-    ("epsilon_negative.toml", &["key `epsilon`", "-1 must be positive"]),
+    ("epsilon_negative.toml", &["key `epsilon`", "-1 must be in (0, 0.1]"]),
     ("light_nan.toml", &["key `lights[0].position[1]`", "not a finite number"]),
     ("light_negative.toml", &["light 0", "must be finite and >= 0"]),
     ("negative_radius.toml", &["sphere 0", "must be positive"]),

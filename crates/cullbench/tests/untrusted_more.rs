@@ -378,3 +378,121 @@ fn machine_readable_output_stays_machine_readable_and_numbers_are_numbers() {
         assert!(!d.join("ab2").exists(), "{opt} {v}: it ran");
     }
 }
+
+/// `cmd` killed after `limit` (a command that should be refused at once but blocks fails the
+/// test instead of stalling it).
+fn bounded_in(dir: &Path, args: &[&str], limit: Duration) -> Output {
+    let mut child = bin().current_dir(dir).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{args:?} did not finish within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn a_folder_inside_a_written_one_is_reached_only_through_real_folders() {
+    let d = tmpdir("nested");
+    // `reproduce` reads ./experiments first: two tiny tables.
+    std::fs::create_dir_all(d.join("experiments")).unwrap();
+    std::fs::write(d.join("octa.obj"), OCTAHEDRON).unwrap();
+    for t in ["table1", "table2"] {
+        std::fs::write(
+            d.join(format!("experiments/{t}.toml")),
+            "meshes = [\"../octa.obj\"]\nmodes = [{ mode = \"none\" }, { mode = \"distance\" }]\nwidth = 8\n\
+             height = 6\nrepetitions = 1\nwarmup = 0\nmin_sample_s = 0\n",
+        )
+        .unwrap();
+    }
+    let e = experiment(&d, "e", false, "");
+    let victim_run = d.join("victim");
+    ok_in(&d, &["run", s(&e), "--out", s(&victim_run)]);
+    std::fs::write(victim_run.join("notes.tmp123"), "precious").unwrap();
+    let before: Vec<_> = std::fs::read_dir(&victim_run).unwrap().flatten().map(|e| e.file_name()).collect();
+    for extra in [&["--overwrite"][..], &["--resume"], &[]] {
+        let rp = d.join(format!("rp{}", extra.len() + extra.first().map_or(0, |x| x.len())));
+        std::fs::create_dir_all(&rp).unwrap();
+        std::os::unix::fs::symlink(&victim_run, rp.join("table1")).unwrap();
+        let mut args = vec!["reproduce", "--out", s(&rp)];
+        args.extend(extra);
+        let o = run_in(&d, &args);
+        assert_eq!(o.status.code(), Some(2), "reproduce {extra:?} through a linked table1: {o:?}");
+        let after: Vec<_> = std::fs::read_dir(&victim_run).unwrap().flatten().map(|e| e.file_name()).collect();
+        assert_eq!(before, after, "reproduce {extra:?} removed or made files through the link");
+        assert_intact(&victim_run.join("notes.tmp123"));
+    }
+    // `--overwrite` removes a table only when it is one: a manifest that names the experiment
+    // `notes` does not take the user's notes.md with it.
+    let ow = d.join("ow");
+    ok_in(&d, &["merge", s(&victim_run), "--out", s(&ow)]);
+    let m = std::fs::read_to_string(ow.join("manifest.toml")).unwrap();
+    let m = m
+        .lines()
+        .map(|l| if l.starts_with("experiment = ") { "experiment = \"notes\"" } else { l })
+        .collect::<Vec<_>>();
+    std::fs::write(ow.join("manifest.toml"), m.join("\n") + "\n").unwrap();
+    let notes = victim(&ow, "notes.md");
+    ok_in(&d, &["run", s(&e), "--out", s(&ow), "--overwrite"]);
+    assert_intact(&notes);
+}
+
+#[test]
+fn nothing_in_a_shared_folder_blocks_a_reader() {
+    let d = tmpdir("fifo-lock");
+    let e = experiment(&d, "e", false, "");
+    let run = d.join("run");
+    ok_in(&d, &["run", s(&e), "--out", s(&run)]);
+    let fifo = d.join("fifo");
+    ok_in(&d, &["merge", s(&run), "--out", s(&fifo)]);
+    std::fs::remove_file(fifo.join(".cullbench.lock")).unwrap();
+    assert!(Command::new("mkfifo").arg(fifo.join(".cullbench.lock")).status().unwrap().success());
+    let limit = Duration::from_secs(20);
+    for args in [
+        vec!["compare", s(&run), s(&fifo)],
+        vec!["compare", s(&run), s(&fifo), "--format", "json"],
+        vec!["merge", s(&fifo), "--out", "m1"],
+        vec!["report", s(&fifo)],
+    ] {
+        let o = bounded_in(&d, &args, limit);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {o:?}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("lock"), "{args:?}: {o:?}");
+    }
+    // An abandoned partial merge whose lock is a FIFO does not stall the next merge either.
+    std::fs::create_dir_all(d.join("mp/.m.partial42")).unwrap();
+    assert!(Command::new("mkfifo").arg(d.join("mp/.m.partial42/.cullbench.lock")).status().unwrap().success());
+    let o = bounded_in(&d, &["merge", s(&run), "--out", "mp/m"], limit);
+    assert!(o.status.success(), "{o:?}");
+}
+
+#[test]
+fn scene_values_that_pass_as_numbers_but_break_rays_are_refused() {
+    let d = tmpdir("scene-values");
+    std::fs::write(d.join("octa.obj"), OCTAHEDRON).unwrap();
+    std::fs::write(d.join("eps.toml"), "epsilon = 3e38\n").unwrap();
+    std::fs::write(
+        d.join("ior.toml"),
+        "[[materials]]\nname = \"mesh\"\nambient = [0.1, 0.1, 0.1]\ndiffuse = [0.5, 0.5, 0.5]\n\
+         specular = [0.5, 0.5, 0.5]\nshininess = 10.0\nreflectivity = 0.0\ntransparency = 1.0\nior = 1e20\n",
+    )
+    .unwrap();
+    for (scene, key) in [("eps.toml", "epsilon"), ("ior.toml", "ior")] {
+        for mode in ["bvh", "none"] {
+            let args =
+                ["render", "--mesh", "octa.obj", "--scene", scene, "--mode", mode, "--width", "8", "--height", "6"];
+            let o = run_in(&d, &args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{scene} {mode}: {err}");
+            assert!(err.contains(scene) && err.contains(key), "{err}");
+        }
+    }
+    // A paper CSV that gives one cell twice is refused, naming both rows.
+    std::fs::write(d.join("paper.csv"), "mesh,triangles,mode,time_s\nOcta,8,none,1.0\nOcta,8,none,2.0\n").unwrap();
+    let e = experiment(&d, "p", false, "paper = \"paper.csv\"\n");
+    let err = expect_exit_2(&["run", s(&e), "--out", s(&d.join("p"))], &["paper.csv", "rows 2 and 3"]);
+    assert!(!d.join("p/summary.csv").exists(), "{err}");
+}

@@ -73,6 +73,13 @@ impl MeshFrame {
 /// default is 5; the committed experiments use 0 and 5.
 pub const MAX_DEPTH: u32 = 64;
 
+/// The largest index of refraction a material may have.
+pub const MAX_IOR: f32 = 100.0;
+
+/// The largest secondary-ray offset of a scene file, in frame units (the default is 1e-4: a
+/// larger one skips surfaces; one of 3e38 overflowed when scaled to the mesh).
+pub const MAX_EPSILON: f32 = 0.1;
+
 /// The camera's up vector must make at least this sine with the view direction (about 0.06°):
 /// closer to parallel, the image's right vector (their cross product, normalised) is mostly
 /// rounding error, and exactly parallel it is NaN and every pixel gets one colour.
@@ -216,8 +223,8 @@ impl Scene {
                 return Err(format!("plane {i}: normal is zero"));
             }
         }
-        if !(self.epsilon >= 0.0) {
-            return Err(format!("epsilon {} must be >= 0", self.epsilon));
+        if !(self.epsilon >= 0.0 && self.epsilon.is_finite()) {
+            return Err(format!("epsilon {} must be finite and >= 0", self.epsilon));
         }
         let colour_ok = |c: Vec3| c.is_finite() && c.min_element() >= 0.0;
         for (i, m) in self.materials.iter().enumerate() {
@@ -226,6 +233,13 @@ impl Scene {
             }
             if !(m.shininess >= 0.0 && m.shininess.is_finite()) {
                 return Err(format!("material {i}: shininess {} must be finite and >= 0", m.shininess));
+            }
+            if !((0.0..=1.0).contains(&m.reflectivity) && (0.0..=1.0).contains(&m.transparency)) {
+                return Err(format!("material {i}: reflectivity and transparency must be in [0, 1]"));
+            }
+            // Past 100 no material refracts (diamond: 2.4); 1e20 made every refracted ray NaN.
+            if !(m.ior > 0.0 && m.ior <= MAX_IOR) {
+                return Err(format!("material {i}: ior {} must be in (0, {MAX_IOR}]", m.ior));
             }
         }
         for (i, l) in self.lights.iter().enumerate() {

@@ -337,3 +337,35 @@ fn record_layout_gives_the_soa_answers_for_every_full_test() {
         assert!(hits > 200, "{name}: {hits} hits");
     }
 }
+
+/// A ray of NaNs or infinities (a refraction by an absurd index, an overflowed offset) hits
+/// nothing in any traversal, as brute force says of it; it overflowed the wide traversal's
+/// fixed stack.
+#[test]
+fn non_finite_rays_hit_nothing_in_every_traversal() {
+    let mesh = soup(2000, 7);
+    let tris = TriangleSoA::new(&mesh.positions, &mesh.indices);
+    let brute = BruteForce::new(&tris, NoCull);
+    let bvh = Bvh::build(&mesh.positions, &mesh.indices);
+    let (n, i) = (f32::NAN, f32::INFINITY);
+    let rays = [
+        Ray { origin: Vec3::new(n, n, n), dir: Vec3::new(n, n, n) },
+        Ray { origin: Vec3::ZERO, dir: Vec3::new(n, 0.0, 1.0) },
+        Ray { origin: Vec3::new(i, 0.0, 0.0), dir: Vec3::Z },
+    ];
+    for (k, ray) in rays.iter().enumerate() {
+        for t_max in [f32::INFINITY, f32::NAN, 10.0] {
+            assert!(brute.intersect(ray, 0.0, t_max, &mut NoStats).is_none(), "brute force, ray {k}");
+            let binary = BvhWith { bvh: &bvh, test: MollerTrumbore };
+            assert!(binary.intersect(ray, 0.0, t_max, &mut NoStats).is_none(), "binary, ray {k}");
+            assert!(!binary.occluded(ray, 0.0, t_max, &mut NoStats), "binary occluded, ray {k}");
+            let scalar = WideBvhWith::new(&bvh, MollerTrumbore, Scalar8).unwrap();
+            assert!(scalar.intersect(ray, 0.0, t_max, &mut NoStats).is_none(), "wide, ray {k}");
+            assert!(!scalar.occluded(ray, 0.0, t_max, &mut NoStats), "wide occluded, ray {k}");
+            if let Some(avx) = WideBvhWith::new(&bvh, MollerTrumbore, Avx2x8) {
+                assert!(avx.intersect(ray, 0.0, t_max, &mut NoStats).is_none(), "wide avx2, ray {k}");
+                assert!(!avx.occluded(ray, 0.0, t_max, &mut NoStats), "wide avx2 occluded, ray {k}");
+            }
+        }
+    }
+}

@@ -152,13 +152,7 @@ fn build_all(
                 _ => format!("does not build: {}", terminal(r.message.lines().last().unwrap_or(""))),
             }
         };
-        eprintln!(
-            "[{}/{}] {} {}: {what}",
-            i + 1,
-            commits.len(),
-            c.short(),
-            terminal(&c.subject.chars().take(60).collect::<String>())
-        );
+        eprintln!("[{}/{}] {} {}: {what}", i + 1, commits.len(), c.short(), terminal(&short_subject(&c.subject)));
     }
     Ok(measured)
 }
@@ -327,7 +321,7 @@ fn confirm(a: &HistoryConfirmArgs) -> Result<ExitCode> {
         );
         let t0 = std::time::Instant::now();
         let measured = super::ab::measure(side(&before)?, side(&after)?, std::slice::from_ref(exp), &out, &o, &|l| {
-            eprintln!("  {l}")
+            eprintln!("  {}", terminal(l))
         })?;
         let reference = |_: &str, mesh: &str, mode: &str| -> Option<String> {
             m.points
@@ -374,13 +368,9 @@ fn confirm(a: &HistoryConfirmArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A commit subject cut to 72 characters for a table or a line (`git log` has the rest).
+/// A commit subject cut to 72 characters for a table or a line.
 fn short_subject(s: &str) -> String {
-    let mut out: String = s.chars().take(72).collect();
-    if s.chars().count() > 72 {
-        out.push('…');
-    }
-    out
+    crate::results::escape::shorten(s, 72)
 }
 
 fn bisect(a: &HistoryBisectArgs) -> Result<ExitCode> {

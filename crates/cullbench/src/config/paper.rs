@@ -40,9 +40,17 @@ impl PaperFigures {
                     .parse::<f64>()
                     .with_context(|| format!("{}: row {}: `{k}` is not a number", path.display(), i + 2))
             };
+            let triangles = num("triangles")?;
+            if !((1.0..=1e12).contains(&triangles) && triangles.fract() == 0.0) {
+                bail!(
+                    "{}: row {}: `triangles` = {triangles} is not a whole number in [1, 1e12]",
+                    path.display(),
+                    i + 2
+                );
+            }
             let row = PaperRow {
                 mesh: get("mesh")?,
-                triangles: num("triangles")? as u64,
+                triangles: triangles as u64,
                 mode: get("mode")?,
                 angle_deg: rec.get("angle_deg").and_then(|s| s.trim().parse().ok()),
                 time_s: num("time_s")?,
@@ -57,6 +65,20 @@ impl PaperFigures {
             }
             if row.angle_deg.is_some_and(|a| !(a > 0.0 && a <= 180.0)) {
                 bail!("{}: row {}: `angle_deg` is outside (0, 180]", path.display(), i + 2);
+            }
+            // One figure a cell: a second row of the same mesh size, mode and angle would be
+            // chosen silently over the first (or the other way round).
+            let same =
+                |p: &PaperRow| p.triangles == row.triangles && p.mode == row.mode && p.angle_deg == row.angle_deg;
+            if let Some(k) = rows.iter().position(same) {
+                bail!(
+                    "{}: rows {} and {}: the same mesh size, mode and angle twice ({} triangles, mode {})",
+                    path.display(),
+                    k + 2,
+                    i + 2,
+                    row.triangles,
+                    crate::results::escape::excerpt(&row.mode, 40)
+                );
             }
             rows.push(row);
         }

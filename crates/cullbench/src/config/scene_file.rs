@@ -236,8 +236,8 @@ pub fn build(file: Option<&SceneFile>, origin: &str, min: Vec3, max: Vec3, width
     }
     if let Some(e) = f.epsilon {
         // Checked as written, before it is scaled to the mesh's frame.
-        if !(e > 0.0) {
-            bail!("{origin}: key `epsilon`: {e} must be positive");
+        if !(e > 0.0 && e <= tracer::scene::MAX_EPSILON) {
+            bail!("{origin}: key `epsilon`: {e} must be in (0, {}] (frame units)", tracer::scene::MAX_EPSILON);
         }
         scene.epsilon = e * len;
     }
@@ -306,8 +306,8 @@ fn apply_materials(f: &SceneFile, origin: &str, scene: &mut Scene) -> Result<Vec
             if !(0.0..=1.0).contains(&m.reflectivity) || !(0.0..=1.0).contains(&m.transparency) {
                 bail!("{origin}: material {:?}: reflectivity and transparency must be in [0, 1]", m.name);
             }
-            if !(m.ior > 0.0) {
-                bail!("{origin}: material {:?}: ior {} must be positive", m.name, m.ior);
+            if !(m.ior > 0.0 && m.ior <= tracer::scene::MAX_IOR) {
+                bail!("{origin}: material {:?}: ior {} must be in (0, {}]", m.name, m.ior, tracer::scene::MAX_IOR);
             }
             match names.iter().position(|n| *n == m.name) {
                 Some(i) => scene.materials[i] = mat,

@@ -348,7 +348,7 @@ impl Bisect<'_> {
                 skipped.push(commits[c].clone());
             }
             let Some((c, step)) = decided else { break };
-            let subject: String = commits[c].subject.chars().take(50).collect();
+            let subject = crate::results::escape::shorten(&commits[c].subject, 50);
             (self.log)(&format!(
                 "{} {subject}: x{:.4} of good, P(bad) = {:.3} after {} paired rounds",
                 commits[c].short(),

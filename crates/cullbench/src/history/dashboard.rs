@@ -22,11 +22,10 @@ pub fn describe_factor(f: f64) -> String {
 
 /// A commit's id and subject for a table cell: the subject cut at 90 characters, whole on hover.
 fn commit_cell(id: &str, subject: &str) -> Cell {
-    let cut: String = subject.chars().take(90).collect();
-    let more = if cut.len() < subject.len() { "..." } else { "" };
-    let short: String = id.chars().take(7).collect();
-    let code = if id.is_empty() { String::new() } else { format!("<code>{}</code> ", esc(&short)) };
-    Cell::Html(format!("{code}<span title=\"{}\">{}{more}</span>", esc(subject), esc(&cut)))
+    let cut = crate::results::escape::shorten(subject, 90);
+    let short = crate::results::escape::prefix(id, 7);
+    let code = if id.is_empty() { String::new() } else { format!("<code>{}</code> ", esc(short)) };
+    Cell::Html(format!("{code}<span title=\"{}\">{}</span>", esc(subject), esc(&cut)))
 }
 
 fn anchor(s: &Series) -> String {

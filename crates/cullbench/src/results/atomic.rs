@@ -200,6 +200,10 @@ pub fn remove_stale_temporaries(dir: &Path) {
 }
 
 fn remove_stale_in(dir: &Path) {
+    // Not through a link (a linked `images/` is refused by the command, but not before this).
+    if std::fs::symlink_metadata(dir).is_ok_and(|m| m.file_type().is_symlink()) || check_guarded(dir, false).is_err() {
+        return;
+    }
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();

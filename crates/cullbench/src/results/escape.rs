@@ -222,6 +222,16 @@ pub fn prefix(s: &str, n: usize) -> &str {
     s.char_indices().nth(n).map_or(s, |(i, _)| &s[..i])
 }
 
+/// A commit subject (or any one-line text) cut to `max` characters for a table or a progress
+/// line, with `…` when cut (`git log` has the rest). Not escaped: the sink's rule comes after.
+pub fn shorten(s: &str, max: usize) -> String {
+    let mut out: String = s.chars().take(max).collect();
+    if s.chars().nth(max).is_some() {
+        out.push('…');
+    }
+    out
+}
+
 /// A value echoed in a message, cut to `max` characters (a 100 KB key is not repeated whole) and
 /// made visible for the terminal.
 pub fn excerpt(s: &str, max: usize) -> String {

@@ -28,16 +28,21 @@ pub struct FolderLock {
 }
 
 /// The lock file, created when `create` (a writer's); opened read-only otherwise, as `flock`
-/// needs no write access (a reader of a read-only folder still gets its lock).
+/// needs no write access (a reader of a read-only folder still gets its lock). Never through a
+/// link, never blocking (a FIFO planted as the lock hung every reader), and only a regular file.
 fn open(path: &Path, create: bool) -> std::io::Result<std::fs::File> {
     use std::os::unix::fs::OpenOptionsExt;
-    std::fs::OpenOptions::new()
+    let f = std::fs::OpenOptions::new()
         .read(true)
         .write(create)
         .create(create)
         .truncate(false)
-        .custom_flags(libc::O_NOFOLLOW)
-        .open(path)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+        .open(path)?;
+    if !f.metadata()?.is_file() {
+        return Err(std::io::Error::other("is not a regular file (a FIFO, socket or device)"));
+    }
+    Ok(f)
 }
 
 /// Who holds the lock on `f`: the pid and command line of the process the kernel's lock table
@@ -69,6 +74,10 @@ fn busy(dir: &Path, f: &std::fs::File, what: &str) -> anyhow::Error {
 
 /// The exclusive lock of run folder `dir` (created if needed) for a command that writes it.
 pub fn lock_exclusive(dir: &Path) -> Result<FolderLock> {
+    // A folder inside another one this process writes (a reproduction's sub-run) is reached
+    // only through real folders: a linked `OUT/table1` is refused before anything in it is
+    // created, cleared or locked.
+    super::atomic::check_guarded(dir, false)?;
     std::fs::create_dir_all(dir)
         .map_err(|e| anyhow::anyhow!("{}: cannot create the output folder: {e}", dir.display()))?;
     let path = dir.join(LOCK_FILE);

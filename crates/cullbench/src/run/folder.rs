@@ -69,20 +69,41 @@ pub fn check_out(opts: &RunOptions) -> Result<()> {
     );
 }
 
+/// Whether `NAME.md` or `NAME_table.csv` in `out` is the paper-layout table a run of experiment
+/// `name` wrote (`report::tables`: a Markdown file headed `# NAME` holding a `| mode |` table, a
+/// CSV whose header starts `mode,`). The name comes from the folder's own manifest, someone
+/// else's text: a planted `experiment = "notes"` must not remove the user's `notes.md`.
+fn is_run_table(out: &std::path::Path, file: &str, name: &str) -> bool {
+    use crate::results::input::{MAX_TABLE_BYTES, read_in_folder};
+    let Ok(bytes) = read_in_folder(out, file, "table", MAX_TABLE_BYTES) else { return false };
+    let text = String::from_utf8_lossy(&bytes);
+    if file.ends_with(".csv") {
+        text.starts_with("mode,") && text.lines().next().is_some_and(|h| h.contains("_ratio_vs_ref"))
+    } else {
+        text.starts_with(&format!("# {}\n", crate::results::escape::md(name)))
+            && text.lines().any(|l| l.starts_with("| mode |"))
+    }
+}
+
 /// With `--overwrite`, the files of the run the folder held (if any) go before anything is
 /// written: its CSVs, manifest, reports and tables, `images/` and `plots/`, so no cell or render
-/// of the other run is left to mix with this one's. Files that no run writes are kept.
+/// of the other run is left to mix with this one's. Files that no run writes are kept (a
+/// table is removed only when it is one: [`is_run_table`]).
 pub fn clear_for_overwrite(out: &std::path::Path) -> Result<()> {
     let old = Manifest::read(out).ok().map(|m| m.experiment);
     let mut files: Vec<String> =
         ["summary.csv", "raw.csv", "manifest.toml", "REPORT.md", "REPORT.html", "claims.md"].map(String::from).to_vec();
     if let Some(name) = old {
-        files.push(format!("{name}.md"));
-        files.push(format!("{name}_table.csv"));
+        for f in [format!("{name}.md"), format!("{name}_table.csv")] {
+            if is_run_table(out, &f, &name) {
+                files.push(f);
+            }
+        }
     }
     for f in files {
         let p = out.join(f);
         if std::fs::symlink_metadata(&p).is_ok() {
+            crate::results::atomic::check_guarded(&p, true)?;
             std::fs::remove_file(&p).with_context(|| format!("{}: cannot remove", p.display()))?;
         }
     }

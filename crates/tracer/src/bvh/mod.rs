@@ -28,6 +28,15 @@ pub mod wide_traverse;
 use crate::triangle::{BLOCK, MtBlock, TriangleAoS};
 use glam::{Vec3, Vec3A};
 
+/// Whether a traversal can run on `ray`: finite origin and direction, a finite start, a
+/// distance that is a number. A ray of NaNs enters every box (each comparison with NaN fails
+/// the other way) and overflowed the fixed traversal stack; it hits nothing, as every
+/// brute-force test already says of it (one branch a ray, not a node).
+#[inline(always)]
+pub(crate) fn traceable(ray: &crate::ray::Ray, t_min: f32, t_max: f32) -> bool {
+    ray.origin.is_finite() && ray.dir.is_finite() && t_min.is_finite() && !t_max.is_nan()
+}
+
 /// A node: its box, and either two children (`count == 0`, children at `first` and `first + 1`)
 /// or `count` triangles from `first` in leaf order.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -105,6 +105,9 @@ impl MeshAccel for Bvh {
 
 impl<T: TriTest> MeshAccel for BvhWith<'_, T> {
     fn intersect<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> Option<TriHit> {
+        if !super::traceable(ray, t_min, t_max) {
+            return None;
+        }
         let bvh = self.bvh;
         let tr = T::prepare(ray.origin, ray.dir);
         let o = ray.origin;
@@ -166,6 +169,9 @@ impl<T: TriTest> MeshAccel for BvhWith<'_, T> {
     }
 
     fn occluded<S: Stats>(&self, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
+        if !super::traceable(ray, t_min, t_max) {
+            return false;
+        }
         let bvh = self.bvh;
         let tr = T::prepare(ray.origin, ray.dir);
         let o = ray.origin;

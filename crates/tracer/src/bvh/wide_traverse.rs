@@ -431,6 +431,9 @@ unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
     t_max: f32,
     stats: &mut S,
 ) -> Option<TriHit> {
+    if !super::traceable(ray, t_min, t_max) {
+        return None;
+    }
     let wide = &bvh.wide[..];
     let tr = T::prepare(ray.origin, ray.dir);
     let (o, d) = (ray.origin, ray.dir);
@@ -494,6 +497,9 @@ unsafe fn closest<I: WideIsa, T: TriTest, S: Stats>(
 /// Any hit: children in slot order, leaves tested as soon as their box is entered.
 #[inline(always)]
 unsafe fn any<I: WideIsa, T: TriTest, S: Stats>(bvh: &Bvh, ray: &Ray, t_min: f32, t_max: f32, stats: &mut S) -> bool {
+    if !super::traceable(ray, t_min, t_max) {
+        return false;
+    }
     let wide = &bvh.wide[..];
     let tr = T::prepare(ray.origin, ray.dir);
     let (o, d) = (ray.origin, ray.dir);
