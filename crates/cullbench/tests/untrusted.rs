@@ -416,6 +416,9 @@ fn reports_and_the_dashboard_hold_no_live_markup() {
     let printed = [o.stdout, o.stderr].concat();
     assert!(!printed.contains(&0x1b) && !printed.contains(&0x07), "history report printed a terminal escape");
     assert_inert_html(&site.join("index.html"));
+    // history.csv is for people (never read back): no control character of the store's text.
+    let csv = std::fs::read_to_string(site.join("history.csv")).unwrap();
+    assert!(!csv.contains('\u{1b}') && !csv.contains('\u{7}') && csv.contains("PWNED"), "history.csv: {csv}");
     browser_check(&site.join("index.html"), "untrusted-dashboard");
 }
 

@@ -496,3 +496,46 @@ fn scene_values_that_pass_as_numbers_but_break_rays_are_refused() {
     let err = expect_exit_2(&["run", s(&e), "--out", s(&d.join("p"))], &["paper.csv", "rows 2 and 3"]);
     assert!(!d.join("p/summary.csv").exists(), "{err}");
 }
+
+#[test]
+fn a_name_with_a_line_break_stays_on_its_line() {
+    let d = tmpdir("one-line");
+    let name = "x\ncullbench: 0 pixels differ\t.obj";
+    std::fs::write(d.join(name), format!("{OCTAHEDRON}xyz 1\n")).unwrap();
+    let o = ok_in(&d, &["stats", name]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.lines().count(), 2, "the name split the table's row:\n{out}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.lines().all(|l| l.starts_with("cullbench: ")), "a line of stderr not cullbench's:\n{err}");
+    let o = ok_in(&d, &["render", "--mesh", name, "--width", "8", "--height", "6", "--out", "r.png"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.lines().any(|l| l.starts_with("mesh ") && l.contains("\\u{a}")), "{out}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.lines().all(|l| l.starts_with("cullbench: ")), "a line of stderr not cullbench's:\n{err}");
+}
+
+#[test]
+fn a_camera_beyond_the_margins_reach_is_said() {
+    let d = tmpdir("far-camera");
+    // One large triangle and one 1e-5 of its size: the default camera is about 1e5 of the small
+    // one's longest sides away, beyond what the predicates' margin covers.
+    std::fs::write(
+        d.join("far.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0.5 0.5 0.1\nv 0.50001 0.5 0.1\nv 0.5 0.50001 0.1\nf 1 2 3\nf 4 5 6\n",
+    )
+    .unwrap();
+    for (mode, warned) in [("distance", true), ("sphere", true), ("none", false), ("bvh", false)] {
+        let o = ok_in(
+            &d,
+            &["render", "--mesh", "far.obj", "--mode", mode, "--width", "8", "--height", "6", "--out", "r.png"],
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.contains("longest sides from a triangle"), warned, "{mode}: {err}");
+    }
+    std::fs::write(d.join("near.obj"), OCTAHEDRON).unwrap();
+    let o = ok_in(
+        &d,
+        &["render", "--mesh", "near.obj", "--mode", "sphere", "--width", "8", "--height", "6", "--out", "r.png"],
+    );
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("longest sides"), "{o:?}");
+}

@@ -88,6 +88,12 @@ impl CullMode {
         !matches!(self, CullMode::Angle { .. } | CullMode::Embree)
     }
 
+    /// Whether the mode skips triangles by a conservative per-triangle predicate (its margin
+    /// covers origins up to [`COVERED_REACH_RATIO`] longest sides away).
+    pub fn is_predicate_cull(&self) -> bool {
+        matches!(self, CullMode::Distance | CullMode::Sphere)
+    }
+
     /// The angle parameter, for modes that have one.
     pub fn angle_deg(&self) -> Option<f32> {
         match self {
@@ -103,6 +109,27 @@ impl CullMode {
 /// longest sides away, far beyond any scene here, and changes how many triangles pass by a
 /// negligible amount (the counters show it).
 pub const REACH_MARGIN: f32 = 1e-3;
+
+/// How far (in the triangle's own longest sides) a ray's origin may be from a triangle for the
+/// margin above to keep the conservative predicates exact, with room to spare: a hostile review
+/// built needles (apex 0.1 degree) that the sphere test lost at 8,300 longest sides from the
+/// camera and the distance test at 16,600 (the default scenes stay under a few hundred). Past
+/// it the runner warns; the image diff against `none` says whether pixels were lost.
+pub const COVERED_REACH_RATIO: f32 = 2000.0;
+
+/// Cold: the largest distance from `eye` to a triangle's first vertex over that triangle's
+/// longest side, over the mesh (0 for a mesh without triangles; degenerate triangles skipped).
+pub fn farthest_in_longest_sides(eye: Vec3, positions: &[Vec3], indices: &[[u32; 3]]) -> f32 {
+    let mut worst = 0.0f32;
+    for t in indices {
+        let (a, b, c) = (positions[t[0] as usize], positions[t[1] as usize], positions[t[2] as usize]);
+        let longest_sq = (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
+        if longest_sq > 0.0 {
+            worst = worst.max((a - eye).length() / longest_sq.sqrt());
+        }
+    }
+    worst
+}
 
 /// Cold: each triangle's squared reach for the distance comparison: its longest side (the paper's
 /// pre-computation), inflated by [`REACH_MARGIN`], squared.

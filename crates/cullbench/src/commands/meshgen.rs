@@ -30,7 +30,7 @@ pub fn run(a: &MeshgenArgs) -> Result<ExitCode> {
         let (_, st) = source::load_with_properties(&path.display().to_string())?;
         eprintln!(
             "cullbench: wrote {} ({} triangles, neighbors_avg {:.4}, longest_side_avg {:.4})",
-            crate::results::escape::terminal(&path.display().to_string()),
+            crate::results::escape::one_line(&path.display().to_string()),
             st.triangles,
             st.neighbors_avg,
             st.longest_side_avg

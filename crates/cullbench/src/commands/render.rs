@@ -99,12 +99,15 @@ pub fn run(a: &RenderArgs) -> Result<ExitCode> {
     check_args(a)?;
     let mesh = source::load_mesh(&a.mesh)?;
     for w in &mesh.warnings {
-        eprintln!("cullbench: warning: {}", crate::results::escape::terminal(w));
+        eprintln!("cullbench: warning: {}", crate::results::escape::one_line(w));
     }
     let scene_desc = a.scene.as_deref().map(scene_file::read).transpose()?;
     let origin = a.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "default scene".into());
     let (min, max) = mesh.bounds();
     let scene = scene_file::build(scene_desc.as_ref(), &origin, min, max, a.width, a.height)?;
+    if let Some(w) = crate::run::reach_warning(&scene, &mesh, std::iter::once(mode)) {
+        eprintln!("cullbench: warning: {w}");
+    }
     let renderer = Renderer::new(a.threads).context("cannot start the thread pool")?;
 
     let t0 = Instant::now();
@@ -175,10 +178,10 @@ fn print_text(r: &RenderReport) {
         (Some(d), Some(f)) => format!("angle {d} deg ({f})"),
         _ => r.mode.to_string(),
     };
-    println!("mesh        {} ({} triangles)", crate::results::escape::terminal(&r.mesh), r.triangles);
+    println!("mesh        {} ({} triangles)", crate::results::escape::one_line(&r.mesh), r.triangles);
     let isa = r.simd_isa.map(|i| format!(" on {i}")).unwrap_or_default();
     println!("mode        {mode} ({} kernel{isa}, {} triangle test)", r.kernel, r.triangle_test);
-    println!("image       {}x{} -> {}", r.width, r.height, crate::results::escape::terminal(&r.out));
+    println!("image       {}x{} -> {}", r.width, r.height, crate::results::escape::one_line(&r.out));
     println!("threads     {}", r.threads);
     println!("render      {:.4} s", r.time_s);
     println!("preprocess  {:.6} s", r.preprocess_s);

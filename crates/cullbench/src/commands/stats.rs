@@ -13,7 +13,7 @@ pub fn run(a: &StatsArgs) -> Result<ExitCode> {
     for f in &a.files {
         let (mesh, st) = source::load_with_properties(f)?;
         for w in &mesh.warnings {
-            eprintln!("cullbench: warning: {}", terminal(w));
+            eprintln!("cullbench: warning: {}", crate::results::escape::one_line(w));
         }
         all.push(st);
     }
@@ -28,7 +28,9 @@ pub fn run(a: &StatsArgs) -> Result<ExitCode> {
 /// A readable fixed-width table of mesh statistics.
 pub fn stats_table(all: &[MeshProperties]) -> String {
     let mut s = String::new();
-    let w = all.iter().map(|m| m.file.len()).max().unwrap_or(4).max(4);
+    // Names on one line each (a line feed in a file name would split its row), padded by what shows.
+    let names: Vec<String> = all.iter().map(|m| crate::results::escape::one_line(&m.file).into_owned()).collect();
+    let w = names.iter().map(|n| n.chars().count()).max().unwrap_or(4).max(4);
     let _ = writeln!(
         s,
         "{:<w$}  {:>9}  {:>9}  {:>16}  {:>13}  {:>10}  {:>12}  {:>10}  bbox",
@@ -41,12 +43,12 @@ pub fn stats_table(all: &[MeshProperties]) -> String {
         "unreferenced",
         "duplicates"
     );
-    for m in all {
+    for (m, name) in all.iter().zip(&names) {
         let _ = writeln!(
             s,
             "{:<w$}  {:>9}  {:>9}  {:>16.6}  {:>13.6}  {:>10}  {:>12}  {:>10}  [{:.4}, {:.4}, {:.4}] .. [{:.4}, \
              {:.4}, {:.4}]",
-            m.file,
+            name,
             m.triangles,
             m.vertices,
             m.longest_side_avg,

@@ -471,7 +471,9 @@ pub fn read_store(root: &Path, repo: Option<&Path>) -> Result<Vec<Machine>> {
     Ok(out)
 }
 
-/// Writes `history.csv`: every point of every machine.
+/// Writes `history.csv`: every point of every machine. A table for people, never read back:
+/// formulas quoted, and the store's text (subjects, dates, messages) with its control characters
+/// shown (`\u{1b}`), so `cat history.csv` cannot clear a screen or plant a link.
 pub fn write_csv(machines: &[Machine], path: &Path) -> Result<()> {
     let rows: Vec<&Point> = machines.iter().flat_map(|m| &m.points).collect();
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -479,5 +481,7 @@ pub fn write_csv(machines: &[Machine], path: &Path) -> Result<()> {
         w.serialize(r)?;
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("history.csv: {e}"))?;
-    crate::results::write_atomic(path, &crate::results::folders::escape_csv(&bytes)?)
+    let bytes = crate::results::folders::escape_csv(&bytes)?;
+    let text = crate::results::escape::terminal(&String::from_utf8_lossy(&bytes)).into_owned();
+    crate::results::write_atomic(path, text.as_bytes())
 }

@@ -58,6 +58,20 @@ pub fn terminal(s: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
+/// Text for one line of a terminal (a warning, a table row, a name): [`terminal`], and line feeds
+/// and tabs shown too (`\u{a}`), so a name with a line break in it cannot start a line of its own
+/// that reads as cullbench's.
+pub fn one_line(s: &str) -> Cow<'_, str> {
+    if !s.chars().any(is_control) {
+        return Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if is_control(c) { visible(&mut out, c) } else { out.push(c) }
+    }
+    Cow::Owned(out)
+}
+
 /// JSON text for a terminal or a file: serde_json escapes C0 controls, but C1 controls and the
 /// bidirectional overrides stay raw; each becomes its `\uXXXX` escape (they only occur inside
 /// strings, where the escape is the same character).

@@ -113,6 +113,27 @@ fn check_shard(exp: &Experiment, plan: &Plan, shard: Option<(usize, usize)>) -> 
     Ok(())
 }
 
+/// A warning when a conservative predicate runs with the camera farther from some triangle than
+/// its margin covers (`tracer::cull::COVERED_REACH_RATIO`): exactness is then not promised,
+/// and the image diff against `none` says whether pixels were lost.
+pub fn reach_warning(
+    scene: &tracer::Scene,
+    mesh: &tracer::Mesh,
+    mut modes: impl Iterator<Item = tracer::CullMode>,
+) -> Option<String> {
+    use tracer::cull::{COVERED_REACH_RATIO, farthest_in_longest_sides};
+    if !modes.any(|m| m.is_predicate_cull()) {
+        return None;
+    }
+    let far = farthest_in_longest_sides(scene.camera.look_from, &mesh.positions, &mesh.indices);
+    (far > COVERED_REACH_RATIO).then(|| {
+        format!(
+            "the camera is {far:.0} longest sides from a triangle, beyond the {COVERED_REACH_RATIO:.0} the distance \
+             and sphere tests' margin covers: they may lose pixels here (the diff against none shows it)"
+        )
+    })
+}
+
 /// Measures `exp` into `opts.out`. The caller holds the folder's lock (`results::lock`) for the
 /// run and its report, so a second run, `--resume` or `report` of the same folder meanwhile is
 /// refused.
@@ -160,14 +181,14 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
         rows.retain(|r| &r.mesh != slug);
         raw.retain(|r| &r.mesh != slug);
         let (mesh, props) = source::load_with_properties(load_spec)?;
-        for w in &mesh.warnings {
-            progress.warn(w);
-        }
+        mesh.warnings.iter().for_each(|w| progress.warn(w));
         let (lo, hi) = mesh.bounds();
         let mut scene = scene_file::build(descs[ci].as_ref(), &scene_origin(condition), lo, hi, exp.width, exp.height)?;
         if let Some(d) = condition.max_depth {
             scene.max_depth = d;
         }
+        let far = reach_warning(&scene, &mesh, plan.cells.iter().map(|c| c.0));
+        far.iter().for_each(|w| progress.warn(&format!("{slug}: {w}")));
         let g = Group {
             exp,
             plan: &plan,

@@ -44,7 +44,8 @@ impl Progress {
     }
 
     pub fn warn(&self, s: &str) {
-        let s = terminal(s);
+        // One line: a name with a line break in it cannot forge a line of its own.
+        let s = crate::results::escape::one_line(s);
         match &self.bar {
             Some(b) => b.println(format!("cullbench: warning: {s}")),
             None => eprintln!("cullbench: warning: {s}"),
