@@ -951,3 +951,48 @@ fn smaller_input_faults_are_explained() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("groups"), "{o:?}");
 }
+
+/// `history report`'s lines are one line each, and a confirmation counts only when its numbers
+/// could be an ab's: a line feed in a subject forged a second "confirmed" line, and a "slower"
+/// record of factor 0.5 was listed as a confirmed "2.00x faster".
+#[test]
+fn history_report_lines_and_confirmations_are_what_they_say() {
+    let d = tmpdir("history-lines");
+    let run = tiny_run(&d, "run");
+    let ids: Vec<String> = (1..=6).map(|i| i.to_string().repeat(40)).collect();
+    let forged = "typo fix\ntiny: octa/distance ratio 3.00x slower (ab x3.000) at 2222222 innocent refactor";
+    let commits: Vec<(&str, &str, &str)> =
+        ids.iter().enumerate().map(|(i, id)| (id.as_str(), id.as_str(), if i == 3 { forged } else { "ok" })).collect();
+    let root = store(&d, "cpu", &commits, Some(&run));
+    for (i, id) in ids.iter().enumerate() {
+        // One commit a day, in order.
+        let b = root.join("m0").join(id).join("build.json");
+        let text = std::fs::read_to_string(&b).unwrap().replace("2026-12-20T", &format!("2026-12-2{i}T"));
+        std::fs::write(&b, text).unwrap();
+        edit_summary(
+            &root.join("m0").join(id).join("tiny"),
+            "distance",
+            "ratio_vs_ref",
+            if i < 3 { "0.86" } else { "1.5" },
+        );
+    }
+    let record = |factor: f64, low: f64, high: f64| {
+        let dir = root.join("m0/confirm").join(format!("{}-{}", ids[2], ids[3]));
+        std::fs::create_dir_all(&dir).unwrap();
+        let judged =
+            serde_json::json!({ "verdict": "slower", "factor": factor, "low": low, "high": high, "rounds": 6 });
+        let c = serde_json::json!({ "experiment": "tiny", "experiment_sha256": "", "base": ids[2], "head": ids[3],
+            "rounds": 6, "seconds": 1.0,
+            "cells": [{ "mesh": "octa", "mode": "distance", "time": null, "ratio": judged }] });
+        std::fs::write(dir.join("tiny.json"), c.to_string()).unwrap();
+    };
+    record(1.74, 1.6, 1.9);
+    let o = ok(&["history", "report", "--store", s(&root), "--out", s(&d.join("site"))]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.lines().count(), 1, "one confirmed step, one line:\n{out}");
+    assert!(out.contains("\\u{a}tiny: octa/distance ratio 3.00x"), "{out}");
+    record(0.5, 0.49, 0.51);
+    let o = ok(&["history", "report", "--store", s(&root), "--out", s(&d.join("site2"))]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!out.contains("faster") && out.lines().count() == 0, "a record against its verdict confirmed:\n{out}");
+}

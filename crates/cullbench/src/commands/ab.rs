@@ -13,7 +13,8 @@ use crate::analysis::compare::{changed_counters, png_pixels_differing};
 use crate::cli::AbArgs;
 use crate::history::execute::ExperimentFile;
 use crate::history::sample::{Sample, round_experiment, run_one};
-use crate::results::escape::terminal;
+// Every line printed here is one line (`one_line`: a line feed in a name cannot forge another).
+use crate::results::escape::one_line as terminal;
 use anyhow::{Context, Result, bail};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -208,7 +209,7 @@ pub fn run(a: &AbArgs) -> Result<ExitCode> {
     match a.format.as_str() {
         "md" => print!("{md}"),
         "json" => println!("{json}"),
-        _ => print!("{}", terminal(&String::from_utf8_lossy(&csv))),
+        _ => print!("{}", crate::results::escape::terminal(&String::from_utf8_lossy(&csv))),
     }
     eprintln!("cullbench ab: {}", crate::report::ab::tally(&report));
     Ok(if report.difference { ExitCode::from(1) } else { ExitCode::SUCCESS })

@@ -7,7 +7,9 @@ use crate::cli::{
 use crate::history::execute::{self, ExperimentFile, Plan};
 use crate::history::store::{BuildStatus, Store};
 use crate::history::{self, build};
-use crate::results::escape::{md, terminal};
+// Every line this file prints is one line: names, subjects and records of a store go through
+// `one_line` (a line feed in a subject printed a second, forged "confirmed change" line).
+use crate::results::escape::{md, one_line as terminal};
 use crate::run::engine::Engine;
 use crate::run::provenance;
 use anyhow::{Context, Result, bail};

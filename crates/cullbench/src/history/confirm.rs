@@ -91,6 +91,24 @@ pub fn check(
     };
     let j = if metric == "ratio" { cell.ratio.as_ref() } else { cell.time.as_ref() };
     let Some(j) = j else { return unjudged("not judged") };
+    // The record is the store's: its numbers count only when they could be an ab's (finite and
+    // positive, the factor inside its interval and on the verdict's side of 1, rounds within
+    // ab's cap); a "slower" record of factor 0.5 was listed as a confirmed "2.00x faster".
+    let sane = j.factor.is_finite()
+        && j.low.is_finite()
+        && j.high.is_finite()
+        && 0.0 < j.low
+        && j.low <= j.factor
+        && j.factor <= j.high
+        && (1..=1000).contains(&j.rounds)
+        && match j.verdict.as_str() {
+            "slower" => j.factor > 1.0,
+            "faster" => j.factor < 1.0,
+            _ => true,
+        };
+    if !sane {
+        return unjudged("unreadable");
+    }
     let along = (j.verdict == "slower" && factor > 1.0) || (j.verdict == "faster" && factor < 1.0);
     if along {
         Check::Confirmed { factor: j.factor, low: j.low, high: j.high, rounds: j.rounds }
@@ -136,6 +154,7 @@ mod tests {
                 },
                 ConfirmedCell { mesh: "m".into(), mode: "none".into(), time: judged("faster", 0.9), ratio: None },
                 // A record's verdict is the store's text: only ab's own words are taken.
+                ConfirmedCell { mesh: "m".into(), mode: "liar".into(), time: judged("slower", 0.5), ratio: None },
                 ConfirmedCell {
                     mesh: "m".into(),
                     mode: "odd".into(),
@@ -155,6 +174,10 @@ mod tests {
         assert!(matches!(check("none", "time", 0.9), Check::Confirmed { .. }));
         assert!(
             matches!(check("odd", "time", 1.08), Check::NotConfirmed { ref verdict, .. } if verdict == "unreadable")
+        );
+        // A "slower" record whose factor says faster: not a confirmation of anything.
+        assert!(
+            matches!(check("liar", "time", 1.08), Check::NotConfirmed { ref verdict, .. } if verdict == "unreadable")
         );
         // Another pair of commits, another experiment: not checked.
         assert_eq!(super::check(&t, "smoke", (&b, &a), ("m", "slow"), "time", 1.08), Check::NotChecked);
