@@ -32,21 +32,6 @@ fn ok(args: &[&str]) -> Output {
     o
 }
 
-/// `cullbench args` killed after `limit` (a hang fails the test instead of stalling it).
-fn bounded(args: &[&str], limit: Duration) -> Output {
-    let mut child = bin().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{args:?} did not finish within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
-}
-
 /// [`expect_exit_2`], killed after `limit` (a command that should be refused at once but runs
 /// instead fails the test without stalling it).
 fn refused_within(args: &[&str], words: &[&str], limit: Duration) -> String {

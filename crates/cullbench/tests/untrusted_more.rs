@@ -194,22 +194,9 @@ fn files_with_another_name_or_of_another_kind_are_not_read() {
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
     let b = s(&bin_path()).to_string();
     for file in [s(&fifo), "/dev/zero"] {
-        let t0 = Instant::now();
-        let mut child = bin()
-            .args(["ab", "--base", &b, "--head", &b, file, "--out", s(&d.join("fifo-ab"))])
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        while child.try_wait().unwrap().is_none() && t0.elapsed() < Duration::from_secs(20) {
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let done = child.try_wait().unwrap().is_some();
-        if !done {
-            let _ = child.kill();
-        }
-        let o = child.wait_with_output().unwrap();
-        assert!(done, "ab {file}: still reading after 20 s");
+        let out = d.join("fifo-ab");
+        let args = ["ab", "--base", &b, "--head", &b, file, "--out", s(&out)];
+        let o = bounded_in(&d, &args, Duration::from_secs(20));
         assert_eq!(o.status.code(), Some(2), "{file}: {}", String::from_utf8_lossy(&o.stderr));
         assert!(String::from_utf8_lossy(&o.stderr).contains("not a regular file"), "{o:?}");
     }
@@ -379,20 +366,10 @@ fn machine_readable_output_stays_machine_readable_and_numbers_are_numbers() {
     }
 }
 
-/// `cmd` killed after `limit` (a command that should be refused at once but blocks fails the
-/// test instead of stalling it).
+/// `cullbench args` in `dir`, killed after `limit` (a command that should be refused at once
+/// but blocks fails the test instead of stalling it).
 fn bounded_in(dir: &Path, args: &[&str], limit: Duration) -> Output {
-    let mut child = bin().current_dir(dir).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{args:?} did not finish within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    output_within(bin().current_dir(dir).args(args), limit)
 }
 
 #[test]

@@ -167,3 +167,27 @@ pub fn have_valgrind() -> bool {
     }
     have
 }
+
+/// The output of `cmd` (its stdout and stderr piped), killing it after `limit`: a command that
+/// hangs fails the test instead of stalling it.
+#[allow(dead_code)]
+pub fn output_within(cmd: &mut Command, limit: std::time::Duration) -> std::process::Output {
+    use std::process::Stdio;
+    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let t0 = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{cmd:?} did not finish within {limit:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// `cullbench args` killed after `limit` ([`output_within`]).
+#[allow(dead_code)]
+pub fn bounded(args: &[&str], limit: std::time::Duration) -> std::process::Output {
+    output_within(bin().args(args), limit)
+}
