@@ -125,11 +125,7 @@ pub fn read_record<T: for<'de> Deserialize<'de>>(p: &Path) -> Result<Option<T>> 
     Ok(Some(serde_json::from_slice(&bytes).with_context(|| format!("{}: malformed record", p.display()))?))
 }
 
-/// Whether `s` is a full git object id (40 hex digits, or 64 in a SHA-256 repository): what a
-/// store's folder names and records must hold before they reach a path or a git command.
-pub fn is_commit_id(s: &str) -> bool {
-    matches!(s.len(), 40 | 64) && s.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
-}
+pub use crate::results::build::is_commit_id;
 
 /// Refuses a commit id read from a store, a plan or a record that is not a full hex id.
 pub fn check_commit_id(s: &str, source: &Path) -> Result<()> {

@@ -5,6 +5,13 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Whether `s` is a full git object id (40 hex digits, or 64 in a SHA-256 repository): what a
+/// store's folder names and records, and a binary's account of itself, must hold before they
+/// reach a path, a table or a git command.
+pub fn is_commit_id(s: &str) -> bool {
+    matches!(s.len(), 40 | 64) && s.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Eq)]
 pub struct BuildInfo {
     pub version: String,
@@ -59,12 +66,11 @@ impl BuildInfo {
         terminal(&(s + ")")).into_owned()
     }
 
-    /// What a binary says of itself is only taken when it could be true: each commit 40 or 64
-    /// hex digits or `unknown`, the other fields short, printable text (a foreign binary's
+    /// What a binary says of itself is only taken when it could be true: each commit a full id
+    /// (`is_commit_id`) or `unknown`, the other fields short, printable text (a foreign binary's
     /// `version --json` is not trusted: its id reached tables, paths and messages).
     pub fn is_well_formed(&self) -> bool {
-        let id =
-            |c: &str| c == "unknown" || ((c.len() == 40 || c.len() == 64) && c.bytes().all(|b| b.is_ascii_hexdigit()));
+        let id = |c: &str| c == "unknown" || is_commit_id(c);
         let text = |t: &str| t.len() <= 200 && !t.chars().any(char::is_control);
         id(&self.commit) && id(&self.tracer_commit) && text(&self.version) && text(&self.rustc) && text(&self.profile)
     }

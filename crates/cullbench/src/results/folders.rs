@@ -103,11 +103,7 @@ pub fn check_cell_files(dir: &Path, rows: &[SummaryRow]) -> Result<()> {
                     bail!("{}: is a symbolic link; files in a run folder are read without following links", p.display())
                 }
                 Ok(m) if !m.is_file() => bail!("{}: is not a regular file", p.display()),
-                Ok(m) if std::os::unix::fs::MetadataExt::nlink(&m) > 1 => bail!(
-                    "{}: has {} hard links; a file inside a run folder is read only when it has no other name",
-                    p.display(),
-                    std::os::unix::fs::MetadataExt::nlink(&m)
-                ),
+                Ok(m) => super::input::refuse_other_names(&p, &m)?,
                 _ => {}
             }
         }

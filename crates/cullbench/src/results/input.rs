@@ -79,6 +79,20 @@ pub fn check_no_links(dir: &Path, rel: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a file with another name: a hard link can name a private file outside the folder, so
+/// a file of a run folder or store must have no other name (copy a folder with `cp -r`, not
+/// `cp -al`).
+pub fn refuse_other_names(path: &Path, meta: &std::fs::Metadata) -> Result<()> {
+    let n = std::os::unix::fs::MetadataExt::nlink(meta);
+    if n > 1 {
+        bail!(
+            "{}: has {n} hard links; a file inside a run folder or store is read only when it has no other name",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 /// A file inside a run folder (`summary.csv`, `images/x.png`): as [`read_input`], and no
 /// component of `rel` may be a symbolic link.
 pub fn read_in_folder(dir: &Path, rel: &str, what: &str, max: u64) -> Result<Vec<u8>> {
@@ -101,14 +115,7 @@ pub fn read_in_folder(dir: &Path, rel: &str, what: &str, max: u64) -> Result<Vec
     if !meta.is_file() {
         bail!("{p}: {what} is not a regular file (a FIFO, socket or device); give a file");
     }
-    // A hard link is another name of one file, possibly a private one outside the folder: a file
-    // of a run folder must have no other name (copy the folder with `cp -r`, not `cp -al`).
-    if std::os::unix::fs::MetadataExt::nlink(&meta) > 1 {
-        bail!(
-            "{p}: has {} hard links; a file inside a run folder or store is read only when it has no other name",
-            std::os::unix::fs::MetadataExt::nlink(&meta)
-        );
-    }
+    refuse_other_names(&path, &meta)?;
     if meta.len() > max {
         bail!("{p}: {what} is {} bytes, over the limit of {max} bytes", meta.len());
     }
