@@ -47,6 +47,8 @@ const EXPERIMENTS: &[(&str, &[&str])] = &[
     ("no_meshes.toml", &["key `meshes`", "at least one mesh"]),
     ("no_modes.toml", &["key `modes`", "at least one mode"]),
     ("not_utf8.toml", &["not UTF-8 text"]),
+    ("passes_huge.toml", &["key `passes`", "11 must be a whole number from 1 to 10"]),
+    ("passes_zero.toml", &["key `passes`", "0 must be a whole number from 1 to 10"]),
     ("quick_repetitions_huge.toml", &["key `quick.repetitions`", "20000 must be in [1, 10000]"]),
     ("quick_width_zero.toml", &["key `quick.width`", "at least 1x1"]),
     ("repetitions_huge.toml", &["key `repetitions`", "4294967296 must be in [1, 10000]"]),

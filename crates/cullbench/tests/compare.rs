@@ -72,6 +72,19 @@ fn raw_samples_decide_timing_verdicts_and_classes() {
     assert!(out.contains("not judged (--no-timing)") && out.contains("judged 0 of 3 cells"), "{out}");
     let (code, _) = compare(&a, &slow, &["--no-timing", "--require-judged"]);
     assert_eq!(code, Some(1));
+    // A run that kept the fastest of two passes a round measured another quantity: its times
+    // are not judged against a run of one pass (the fastest of two reads faster by itself).
+    let two = d.join("two-passes");
+    assert!(bin().arg("merge").arg(&a).arg("--out").arg(&two).status().unwrap().success());
+    let p = two.join("raw.csv");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let (head, rows) = text.split_once('\n').unwrap();
+    assert!(head.ends_with(",passes"), "{head}");
+    let rows: String = rows.lines().map(|l| format!("{},2\n", l.strip_suffix(",1").unwrap())).collect();
+    std::fs::write(&p, format!("{head}\n{rows}")).unwrap();
+    let (code, out) = compare(&a, &two, &["--require-judged"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("timed with 1 and 2 passes a round") && out.contains("judged 0 of 3 cells"), "{out}");
 }
 
 #[test]

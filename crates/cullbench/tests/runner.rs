@@ -175,6 +175,30 @@ fn smoke_experiment_end_to_end() {
 }
 
 /// A two-mesh experiment small enough for tests.
+#[test]
+fn passes_keep_one_sample_per_slot_and_round_and_say_so() {
+    let dir = tmpdir("passes");
+    let text = format!(
+        "meshes = [\"{}\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}]\n\
+         width = 16\nheight = 12\nrepetitions = 3\nwarmup = 0\nmin_sample_s = 0\npasses = 3\n",
+        repo().join("meshes/dolphin.obj").display()
+    );
+    let exp = dir.join("passes.toml");
+    std::fs::write(&exp, text).unwrap();
+    let out = dir.join("out");
+    run(&["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let raw = read_rows(&out.join("raw.csv"));
+    // 2 cells, the control and the yardstick, 3 rounds: each slot's fastest pass, not every pass.
+    assert_eq!(raw.len(), 4 * 3, "{raw:?}");
+    assert!(raw.iter().all(|r| r["passes"] == "3" && r["iterations"] == "1"), "{raw:?}");
+    for rep in 0..3 {
+        let mut pos: Vec<u32> =
+            raw.iter().filter(|r| r["repetition"] == rep.to_string()).map(|r| r["position"].parse().unwrap()).collect();
+        pos.sort();
+        assert_eq!(pos, [0, 1, 2, 3], "round {rep}");
+    }
+}
+
 fn two_mesh_experiment(dir: &Path) -> PathBuf {
     let m = repo().join("meshes");
     let text = format!(

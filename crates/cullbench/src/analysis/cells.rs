@@ -202,6 +202,7 @@ mod tests {
             time_s: t,
             iterations: 3,
             load_cores: load,
+            passes: 1,
         }
     }
 

@@ -317,6 +317,13 @@ fn pair_stats(ca: &Cell, cb: &Cell, raw: (&RawIndex, &RawIndex)) -> Result<Stats
     let (xa, xb) = (raw.0.get(da).map_or(&[][..], Vec::as_slice), raw.1.get(db).map_or(&[][..], Vec::as_slice));
     let a = cell_stats(xa, &ra.mesh, &ra.mode, &ra.reference).ok_or("no raw samples in the baseline")?;
     let b = cell_stats(xb, &rb.mesh, &rb.mode, &rb.reference).ok_or("no raw samples in the new run")?;
+    // The fastest of two passes is not a sample of one: another quantity, not a change of this.
+    let passes = |x: &[RawRow], mesh: &str| x.iter().filter(|r| r.mesh == mesh).map(|r| r.passes).max();
+    if let (Some(pa), Some(pb)) = (passes(xa, &ra.mesh), passes(xb, &rb.mesh))
+        && pa != pb
+    {
+        return Err(format!("timed with {pa} and {pb} passes a round (the fastest kept): another quantity"));
+    }
     if a.rounds < 2 || b.rounds < 2 {
         return Err(format!("{} and {} rounds: a run needs 2 or more to show its spread", a.rounds, b.rounds));
     }

@@ -5,7 +5,7 @@
 use crate::mesh::source;
 use crate::results::input::{MAX_CONFIG_BYTES, read_input};
 use crate::results::labels::{self, MODE_NAMES, mode_label};
-use crate::results::limits::{MAX_IMAGE_SIDE, MAX_REPETITIONS, MAX_THREADS, MAX_WARMUP, MIN_ANGLE_DEG};
+use crate::results::limits::{MAX_IMAGE_SIDE, MAX_PASSES, MAX_REPETITIONS, MAX_THREADS, MAX_WARMUP, MIN_ANGLE_DEG};
 use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -75,6 +75,12 @@ pub struct ExperimentFile {
     /// Each timed sample repeats its render until it lasts at least this long, seconds (default
     /// 0.05; 0: one render per sample): raw.csv records the iterations, `time_s` is per render.
     pub min_sample_s: Option<f64>,
+    /// Timed passes per round (default 1): a round times every cell, the control and the
+    /// yardstick `passes` times, interleaved, and keeps each one's fastest pass as its sample
+    /// (raw.csv records `passes`). On a machine whose noise is stolen time (the render is slowed,
+    /// never sped up), the fastest of a few passes is the render's own time far more often than
+    /// any one pass; see docs/comparing-runs.md.
+    pub passes: Option<u32>,
     /// CSV of the paper's figures (relative to this file's folder) to show beside ours.
     pub paper: Option<String>,
     /// Brute-force kernels to run every mode with: `scalar` (the paper's algorithm) and/or `simd`.
@@ -195,6 +201,8 @@ pub struct Experiment {
     pub threads: usize,
     /// The shortest timed sample, seconds (`min_sample_s`).
     pub min_sample_s: f64,
+    /// Timed passes per round, the fastest kept (`passes`, 1..=[`MAX_PASSES`]).
+    pub passes: u32,
     pub paper: Option<PathBuf>,
     /// At least one (see [`Condition`]).
     pub conditions: Vec<Condition>,
@@ -271,6 +279,10 @@ impl Experiment {
         if !(0.0..=MAX_MIN_SAMPLE_S).contains(&min_sample_s) {
             bail!("{p}: key `min_sample_s`: {min_sample_s} must be in [0, {MAX_MIN_SAMPLE_S}] seconds");
         }
+        let passes = f.passes.unwrap_or(1);
+        if !(1..=MAX_PASSES).contains(&passes) {
+            bail!("{p}: key `passes`: {passes} must be a whole number from 1 to {MAX_PASSES}");
+        }
         Ok(Experiment {
             name,
             description: f.description,
@@ -290,6 +302,7 @@ impl Experiment {
             precision,
             threads: f.threads,
             min_sample_s,
+            passes,
             paper,
             conditions,
         })

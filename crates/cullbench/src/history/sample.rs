@@ -64,6 +64,8 @@ pub fn round_experiment(src: &Path, dir: &Path, metric: Metric, quick: bool) -> 
         t.insert("threads".into(), toml::Value::Integer(1));
         t.insert("warmup".into(), toml::Value::Integer(0));
         t.insert("min_sample_s".into(), toml::Value::Float(0.0));
+        // One pass (the default, and a key older builds do not know): instructions do not vary.
+        t.remove("passes");
     }
     let name = src.file_name().context("an experiment file has a name")?;
     let out = dir.join(name);

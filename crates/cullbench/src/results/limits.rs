@@ -12,6 +12,8 @@ pub const MAX_THREADS: usize = 1024;
 pub const MAX_REPETITIONS: i64 = 10_000;
 /// Most warm-up renders per cell.
 pub const MAX_WARMUP: i64 = 1_000;
+/// Timed passes a round may take per cell (an experiment's `passes`).
+pub const MAX_PASSES: u32 = 10;
 /// Renders shorter than this are dominated by timer and scheduling noise that the A/A control (a
 /// long render) does not show: the run warns about them and `compare` does not judge their times.
 pub const MIN_RELIABLE_SAMPLE_S: f64 = 0.010;

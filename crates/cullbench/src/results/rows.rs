@@ -29,6 +29,10 @@ pub struct RawRow {
     /// in runs made before it was measured, or where `/proc/stat` cannot be read.
     #[serde(default)]
     pub load_cores: Option<f64>,
+    /// Timed passes of the round this sample is the fastest of (the experiment's `passes`; runs
+    /// made before passes: 1).
+    #[serde(default = "one")]
+    pub passes: u32,
 }
 
 fn one() -> u32 {
@@ -427,6 +431,9 @@ impl RawRow {
         check_time("time_s", self.time_s)?;
         if self.iterations == 0 {
             return Err("`iterations` = 0: a sample has at least one render".into());
+        }
+        if !(1..=super::limits::MAX_PASSES).contains(&self.passes) {
+            return Err(format!("`passes` = {} is not a number of passes", self.passes));
         }
         match self.load_cores {
             Some(l) if !(l.is_finite() && (0.0..=1e6).contains(&l)) => Err(format!("`load_cores` = {l} is not a load")),

@@ -2,6 +2,9 @@
 //! machine): pre-processing and one counting render per cell, warm-up renders of every cell, then
 //! rounds that render every cell once (none, distance, none, distance, ...), the order rotated by
 //! one each round so no cell always runs first. Every sample is kept. Nothing is written here.
+//! With `passes = P`, a round times that order P times over and keeps each slot's fastest pass
+//! as its sample: noise that only slows a render (another process, a host taking the core) is
+//! dropped unless it hits all P passes, at P times the round's cost.
 //!
 //! Each round also renders the first reference a second time as the *control* cell
 //! (`none-control`): an A/A pair whose ratio must include 1; its interval is the run's noise floor.
@@ -177,10 +180,43 @@ fn warm_up(g: &Group, preps: &Preps, frame: &mut Frame, yard: &mut Yardstick) ->
     (iters, yard_iters)
 }
 
+/// One timed pass of a slot: `n` renders (or yardstick runs), seconds per render. A cell's
+/// render is checked against its counting render.
+fn time_slot(
+    g: &Group,
+    slot: Slot,
+    n: u32,
+    preps: &Preps,
+    counted: &[Frame],
+    frame: &mut Frame,
+    yard: &mut Yardstick,
+) -> Result<f64> {
+    let t0 = Instant::now();
+    match slot {
+        Slot::Yardstick => {
+            for _ in 0..n {
+                yard.time(g.renderer);
+            }
+        }
+        Slot::Cell(_) | Slot::Control => {
+            let k = if let Slot::Cell(k) = slot { k } else { 0 };
+            for _ in 0..n {
+                g.renderer.render_into(g.scene, g.mesh, &preps[k].0, frame);
+            }
+            if frame.rgb != counted[k].rgb {
+                let label = if slot == Slot::Control { "control" } else { g.plan.labels[k].as_str() };
+                bail!("internal error: {} {label}: a timed render differs from the counting render", g.slug);
+            }
+        }
+    }
+    Ok(t0.elapsed().as_secs_f64() / n as f64)
+}
+
 /// Warm-up, the iteration count of each cell (its samples last at least `min_sample_s`), then
 /// the interleaved, rotated timed rounds: every cell, the control and the yardstick once per
-/// round, the order rotated by one each round; the round's load (other processes' CPU) recorded
-/// on its rows. Each timed render is checked against the cell's counting render.
+/// round (each the fastest of the experiment's `passes`), the order rotated by one each round;
+/// the round's load (other processes' CPU) recorded on its rows. Each timed render is checked
+/// against the cell's counting render.
 pub fn measure(g: &Group) -> Result<Measured> {
     let (exp, plan, slug) = (g.exp, g.plan, g.slug);
     let (preps, counted) = prepare_and_count(g)?;
@@ -220,32 +256,27 @@ pub fn measure(g: &Group) -> Result<Measured> {
         g.progress.msg(format!("{slug}: repetition {}/{}", rep + 1, exp.repetitions.max(rep + 1)));
         let meter = LoadMeter::start();
         let first_row = raw.len();
-        for pos in 0..slots.len() {
+        // Each pass times every slot in the round's order; a slot keeps its fastest pass.
+        let mut best = vec![f64::INFINITY; slots.len()];
+        let slot_at = |pos: usize| {
             let slot = slots[(pos + rep as usize) % slots.len()];
             let (label, n) = match slot {
                 Slot::Cell(k) => (plan.labels[k].as_str(), iters[k]),
                 Slot::Control => (control_name.as_str(), iters[0]),
                 Slot::Yardstick => (YARDSTICK, yard_iters),
             };
-            g.progress.detail(format!("{slug} {label}: repetition {}", rep + 1));
-            let t0 = Instant::now();
-            match slot {
-                Slot::Yardstick => {
-                    for _ in 0..n {
-                        yard.time(g.renderer);
-                    }
-                }
-                Slot::Cell(_) | Slot::Control => {
-                    let k = if let Slot::Cell(k) = slot { k } else { 0 };
-                    for _ in 0..n {
-                        g.renderer.render_into(g.scene, g.mesh, &preps[k].0, &mut frame);
-                    }
-                    if frame.rgb != counted[k].rgb {
-                        bail!("internal error: {slug} {label}: the timed render differs from the counting render");
-                    }
-                }
+            (slot, label, n)
+        };
+        for pass in 0..exp.passes {
+            for (pos, b) in best.iter_mut().enumerate() {
+                let (slot, label, n) = slot_at(pos);
+                let of = if exp.passes > 1 { format!(", pass {}/{}", pass + 1, exp.passes) } else { String::new() };
+                g.progress.detail(format!("{slug} {label}: repetition {}{of}", rep + 1));
+                *b = b.min(time_slot(g, slot, n, &preps, &counted, &mut frame, &mut yard)?);
             }
-            let dt = t0.elapsed().as_secs_f64() / n as f64;
+        }
+        for (pos, &dt) in best.iter().enumerate() {
+            let (slot, label, n) = slot_at(pos);
             match slot {
                 Slot::Cell(k) => samples[k].push(dt),
                 Slot::Control => control.push(dt),
@@ -264,6 +295,7 @@ pub fn measure(g: &Group) -> Result<Measured> {
                 time_s: dt,
                 iterations: n,
                 load_cores: None,
+                passes: exp.passes,
             });
             if slot != Slot::Yardstick {
                 g.progress.inc();

@@ -72,6 +72,7 @@ fn run_with(
                     time_s: t,
                     iterations: 1,
                     load_cores: Some(load(rep)),
+                    passes: 1,
                 })
             };
             // The machine's speed this round moves every render and the yardstick alike.
