@@ -174,7 +174,6 @@ fn smoke_experiment_end_to_end() {
     }
 }
 
-/// A two-mesh experiment small enough for tests.
 #[test]
 fn passes_keep_one_sample_per_slot_and_round_and_say_so() {
     let dir = tmpdir("passes");
@@ -199,6 +198,7 @@ fn passes_keep_one_sample_per_slot_and_round_and_say_so() {
     }
 }
 
+/// A two-mesh experiment small enough for tests.
 fn two_mesh_experiment(dir: &Path) -> PathBuf {
     let m = repo().join("meshes");
     let text = format!(

@@ -52,21 +52,23 @@ pub struct CellStats {
     pub load_max: Option<f64>,
     /// Renders per sample (the largest over its samples).
     pub iterations: u32,
+    /// Timed passes a round each sample is the fastest of (the largest over its samples).
+    pub passes: u32,
 }
 
-/// The per-round values of `mode` on `mesh`: round -> (time, load, iterations).
-type Rounds = BTreeMap<u32, (f64, Option<f64>, u32)>;
+/// The per-round values of `mode` on `mesh`: round -> (time, load, iterations, passes).
+type Rounds = BTreeMap<u32, (f64, Option<f64>, u32, u32)>;
 
 fn by_round(raw: &[RawRow], mesh: &str, mode: &str) -> Rounds {
     raw.iter()
         .filter(|r| r.mesh == mesh && r.mode == mode && r.time_s > 0.0)
-        .map(|r| (r.repetition, (r.time_s, r.load_cores, r.iterations)))
+        .map(|r| (r.repetition, (r.time_s, r.load_cores, r.iterations, r.passes)))
         .collect()
 }
 
 /// `ln(a / b)` of the rounds both have, among `keep`.
 fn paired(a: &Rounds, b: &Rounds, keep: &dyn Fn(u32) -> bool) -> Vec<f64> {
-    a.iter().filter(|(k, _)| keep(**k)).filter_map(|(k, (t, _, _))| b.get(k).map(|(r, _, _)| (t / r).ln())).collect()
+    a.iter().filter(|(k, _)| keep(**k)).filter_map(|(k, (t, ..))| b.get(k).map(|(r, ..)| (t / r).ln())).collect()
 }
 
 /// The estimates of cell `mode` on `mesh` (its reference `reference`) from a run's raw rows;
@@ -99,6 +101,7 @@ pub fn cell_stats(raw: &[RawRow], mesh: &str, mode: &str, reference: &str) -> Op
         busy_left_out,
         load_max: loads.iter().copied().reduce(f64::max),
         iterations: cell.values().map(|v| v.2).max().unwrap_or(1),
+        passes: cell.values().map(|v| v.3).max().unwrap_or(1),
         times,
     })
 }

@@ -318,10 +318,8 @@ fn pair_stats(ca: &Cell, cb: &Cell, raw: (&RawIndex, &RawIndex)) -> Result<Stats
     let a = cell_stats(xa, &ra.mesh, &ra.mode, &ra.reference).ok_or("no raw samples in the baseline")?;
     let b = cell_stats(xb, &rb.mesh, &rb.mode, &rb.reference).ok_or("no raw samples in the new run")?;
     // The fastest of two passes is not a sample of one: another quantity, not a change of this.
-    let passes = |x: &[RawRow], mesh: &str| x.iter().filter(|r| r.mesh == mesh).map(|r| r.passes).max();
-    if let (Some(pa), Some(pb)) = (passes(xa, &ra.mesh), passes(xb, &rb.mesh))
-        && pa != pb
-    {
+    if a.passes != b.passes {
+        let (pa, pb) = (a.passes, b.passes);
         return Err(format!("timed with {pa} and {pb} passes a round (the fastest kept): another quantity"));
     }
     if a.rounds < 2 || b.rounds < 2 {

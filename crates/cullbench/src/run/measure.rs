@@ -180,8 +180,8 @@ fn warm_up(g: &Group, preps: &Preps, frame: &mut Frame, yard: &mut Yardstick) ->
     (iters, yard_iters)
 }
 
-/// One timed pass of a slot: `n` renders (or yardstick runs), seconds per render. A cell's
-/// render is checked against its counting render.
+/// One timed pass of a slot: `n` renders (or yardstick runs), seconds per render, and whether
+/// a cell's last render gave its counting render's image (the yardstick's: true).
 fn time_slot(
     g: &Group,
     slot: Slot,
@@ -190,26 +190,24 @@ fn time_slot(
     counted: &[Frame],
     frame: &mut Frame,
     yard: &mut Yardstick,
-) -> Result<f64> {
+) -> (f64, bool) {
     let t0 = Instant::now();
-    match slot {
+    let same = match slot {
         Slot::Yardstick => {
             for _ in 0..n {
                 yard.time(g.renderer);
             }
+            true
         }
         Slot::Cell(_) | Slot::Control => {
             let k = if let Slot::Cell(k) = slot { k } else { 0 };
             for _ in 0..n {
                 g.renderer.render_into(g.scene, g.mesh, &preps[k].0, frame);
             }
-            if frame.rgb != counted[k].rgb {
-                let label = if slot == Slot::Control { "control" } else { g.plan.labels[k].as_str() };
-                bail!("internal error: {} {label}: a timed render differs from the counting render", g.slug);
-            }
+            frame.rgb == counted[k].rgb
         }
-    }
-    Ok(t0.elapsed().as_secs_f64() / n as f64)
+    };
+    (t0.elapsed().as_secs_f64() / n as f64, same)
 }
 
 /// Warm-up, the iteration count of each cell (its samples last at least `min_sample_s`), then
@@ -272,7 +270,11 @@ pub fn measure(g: &Group) -> Result<Measured> {
                 let (slot, label, n) = slot_at(pos);
                 let of = if exp.passes > 1 { format!(", pass {}/{}", pass + 1, exp.passes) } else { String::new() };
                 g.progress.detail(format!("{slug} {label}: repetition {}{of}", rep + 1));
-                *b = b.min(time_slot(g, slot, n, &preps, &counted, &mut frame, &mut yard)?);
+                let (dt, same) = time_slot(g, slot, n, &preps, &counted, &mut frame, &mut yard);
+                if !same {
+                    bail!("internal error: {slug} {label}: the timed render differs from the counting render");
+                }
+                *b = b.min(dt);
             }
         }
         for (pos, &dt) in best.iter().enumerate() {
