@@ -6,7 +6,8 @@ raw samples scaled by FACTOR, compared against run BASE.
 
 For each FACTOR: one copy per timed cell of NEW (every cell but the A/A yardstick) with only
 that cell's raw samples scaled, then one copy with every cell scaled (a slowdown of shared code).
-A cell is caught when compare's JSON calls it `slower`. Prints one Markdown row per factor:
+A cell is caught when compare's JSON calls it `slower`; the all-cells row also gives each
+experiment's shared-change verdict. Prints one Markdown row per factor:
 cells caught one at a time, and cells caught (and compare's exit code) when all are scaled. Also
 prints the A/A line (NEW against BASE unchanged). The copies are made by `cullbench merge`, in a
 temporary folder removed at the end. CULLBENCH names the binary (default
@@ -41,7 +42,9 @@ def compare(base, new):
     o = subprocess.run([CULLBENCH, "compare", str(base), str(new), "--format", "json"], capture_output=True, text=True)
     if o.returncode not in (0, 1):
         sys.exit(f"injection-rates: compare failed ({o.returncode}): {o.stderr.strip()[-400:]}")
-    return o.returncode, {(c["mesh"], c["mode"]): c["verdict"] for c in json.loads(o.stdout)["cells"]}
+    j = json.loads(o.stdout)
+    shared = "; ".join(f'{c["experiment"]} {c["verdict"] or "not judged"}' for c in j.get("shared", []))
+    return o.returncode, {(c["mesh"], c["mode"]): c["verdict"] for c in j["cells"]}, shared
 
 
 def copy(new, to):
@@ -54,12 +57,13 @@ def main():
     if len(sys.argv) < 4:
         sys.exit(__doc__)
     base, new, factors = Path(sys.argv[1]), Path(sys.argv[2]), [float(f) for f in sys.argv[3:]]
-    code, aa = compare(base, new)
+    code, aa, shared = compare(base, new)
     cells = [c for c in sorted(aa) if c[1] != "yardstick"]
     called = sum(v in ("slower", "faster") for v in aa.values())
-    print(f"A/A {new.name} against {base.name}: exit {code}, {called} of {len(cells)} cells slower or faster\n")
-    print("| factor | one cell at a time: caught | every cell scaled: caught | exit |")
-    print("|---|---|---|---|")
+    print(f"A/A {new.name} against {base.name}: exit {code}, {called} of {len(cells)} cells slower or faster, shared "
+          f"change: {shared or '-'}\n")
+    print("| factor | one cell at a time: caught | every cell scaled: caught | shared change | exit |")
+    print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for f in factors:
             caught = 0
@@ -71,9 +75,9 @@ def main():
             d = Path(tmp) / f"all-{f}"
             copy(new, d)
             scale(d, lambda m, o: True, f)
-            code, v = compare(base, d)
+            code, v, shared = compare(base, d)
             every = sum(x == "slower" for x in v.values())
-            print(f"| x{f:g} | {caught} of {len(cells)} | {every} of {len(cells)} | {code} |")
+            print(f"| x{f:g} | {caught} of {len(cells)} | {every} of {len(cells)} | {shared or '-'} | {code} |")
 
 
 if __name__ == "__main__":

@@ -130,6 +130,43 @@ fn a_reference_a_shared_and_a_short_render_slowdown_exit_1() {
 }
 
 #[test]
+fn an_experiments_shared_change_is_printed_and_a_slower_one_exits_1() {
+    let _serial = timing_lock();
+    // Three meshes (a shared change needs three groups timed apart); every render 50 % slower in a
+    // copy of the run, so every cell's shift is the same and the plumbing, not the noise, is tested
+    // (analysis/compare/tests.rs measures what the test sees on noisy runs).
+    let d = tmpdir("shared");
+    let exp = d.join("t.toml");
+    let meshes: Vec<String> =
+        ["dolphin", "teapot", "apel"].iter().map(|m| format!("{:?}", repo().join(format!("meshes/{m}.obj")))).collect();
+    std::fs::write(
+        &exp,
+        format!(
+            "meshes = [{}]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}]\nwidth = 32\nheight = 24\n\
+             repetitions = 3\nwarmup = 0\nmin_sample_s = 0.005\n",
+            meshes.join(", ")
+        ),
+    )
+    .unwrap();
+    let a = d.join("a");
+    assert!(bin().arg("run").arg(&exp).arg("--out").arg(&a).status().unwrap().success());
+    let b = slowed_copy(&d, &a, "all", &|_| true, 1.5);
+    let o = bin().arg("compare").arg(&a).arg(&b).args(["--format", "json"]).output().unwrap();
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let s = &v["shared"][0];
+    assert_eq!(
+        (s["experiment"].as_str(), s["meshes"].as_u64(), s["verdict"].as_str()),
+        (Some("t"), Some(3), Some("slower"))
+    );
+    assert!(s["change_pct"].as_f64().is_some_and(|p| (p - 50.0).abs() < 0.01), "{s}");
+    assert!(err.contains("shared change: t: +") && err.contains("over 3 meshes (6 cells): slower"), "{err}");
+    let (_, md) = compare(&a, &b, &[]);
+    assert!(md.contains("**Shared change**") && md.contains("- t: +"), "{md}");
+}
+
+#[test]
 fn compare_reports_each_kind_of_change() {
     let _serial = timing_lock();
     let d = tmpdir("kinds");

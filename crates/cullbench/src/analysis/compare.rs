@@ -17,6 +17,10 @@
 //!   smallest change the comparison could detect at power 0.8), or `not judged (why)`: never an
 //!   unexplained "ok". A cell whose rounds ran on a busy machine (another process's load) in
 //!   more than a third of either run's rounds is inconclusive whatever its numbers.
+//! - **Shared change** per experiment (`shared`): the mean over its meshes of each mesh's median
+//!   absolute-time shift, judged with the spread between meshes; a slowdown of code every cell
+//!   runs shows there at a few percent where no single cell can. Cells whose own time was
+//!   inconclusive and whose interval holds it take its verdict.
 //! - Times are judged only between runs of one machine fingerprint. A baseline cell missing from
 //!   the new run is a difference; cells only in the new run are listed, not judged.
 
@@ -28,6 +32,8 @@ use crate::results::manifest::Fingerprint;
 use crate::results::rows::{BY_KIND, COUNTER_NAMES, SummaryRow, named_counters};
 use crate::results::{Manifest, RawRow};
 use anyhow::Result;
+pub use shared::SharedChange;
+use shared::{CellShift, shared_changes};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -170,6 +176,8 @@ pub struct CompareRow {
     pub time: Option<Timing>,
     /// The instruction count (`--metric instructions`; `None` otherwise or without counts).
     pub instructions: Option<Timing>,
+    /// The experiment's shared change, percent, when the time verdict rests on it (`shared`).
+    pub shared_pct: Option<f64>,
 }
 
 impl CompareRow {
@@ -189,6 +197,7 @@ impl CompareRow {
             ratio: None,
             time: None,
             instructions: None,
+            shared_pct: None,
         }
     }
 
@@ -216,7 +225,10 @@ impl CompareRow {
                         let d = [r, t].iter().flat_map(|x| x.iter()).map(|x| x.detectable_pct).fold(0.0, f64::max);
                         format!("inconclusive (could detect {d:.1} %)")
                     }
-                    (v, _) => v.to_string(),
+                    (v, _) => match self.shared_pct {
+                        Some(p) => format!("{v} (with its experiment's shared change, {p:+.1} %)"),
+                        None => v.to_string(),
+                    },
                 }
             }
         };
@@ -505,10 +517,7 @@ fn timing_tests(pair: usize, ra: &SummaryRow, s: &Stats, row: &mut CompareRow) -
     tests
 }
 
-/// Compares two lists of cells; `raw` holds both sides' raw samples when times are to be
-/// judged (`None`: `why_not` says why not); `image_diff` counts the pixels two images (each a
-/// run folder and a path inside it) differ in. Returns the rows in the baseline's order, then
-/// the new run's cells the baseline lacks.
+/// [`compare_all`]'s rows.
 pub fn compare_cells(
     a: &[Cell],
     b: &[Cell],
@@ -516,6 +525,51 @@ pub fn compare_cells(
     opts: &Options,
     image_diff: impl Fn((&Path, &str), (&Path, &str)) -> Option<u64>,
 ) -> Vec<CompareRow> {
+    compare_all(a, b, raw, opts, image_diff).0
+}
+
+/// Each experiment's shared change from the judged time tests, and the verdicts of the cells
+/// that take it (`shared`).
+fn apply_shared(rows: &mut [CompareRow], tests: &[Test], opts: &Options) -> Vec<SharedChange> {
+    let cells: Vec<CellShift> = tests
+        .iter()
+        .filter(|t| t.time)
+        .map(|t| CellShift {
+            experiment: &rows[t.pair].experiment,
+            mesh: &rows[t.pair].mesh,
+            d: t.b.estimate - t.a.estimate,
+            busy: rows[t.pair].time.as_ref().is_some_and(|x| !x.caveat.is_empty()),
+        })
+        .collect();
+    let shared = shared_changes(&cells, opts.fdr, opts.min_effect.ln_1p());
+    for s in &shared {
+        let Some(v @ (Verdict::Slower | Verdict::Faster)) = s.verdict else { continue };
+        for row in rows.iter_mut().filter(|r| r.experiment == s.experiment) {
+            let Some(t) = row.time.as_mut() else { continue };
+            if t.verdict == Verdict::Inconclusive
+                && t.caveat.is_empty()
+                && (t.low_pct..=t.high_pct).contains(&s.change_pct)
+            {
+                t.verdict = v;
+                row.shared_pct = Some(s.change_pct);
+            }
+        }
+    }
+    shared
+}
+
+/// Compares two lists of cells; `raw` holds both sides' raw samples when times are to be
+/// judged (`None`: `why_not` says why not); `image_diff` counts the pixels two images (each a
+/// run folder and a path inside it) differ in. Returns the rows in the baseline's order, then
+/// the new run's cells the baseline lacks, and each experiment's shared change (`shared`; none
+/// when times are not judged or instructions are).
+pub fn compare_all(
+    a: &[Cell],
+    b: &[Cell],
+    raw: Result<(&RawIndex, &RawIndex), String>,
+    opts: &Options,
+    image_diff: impl Fn((&Path, &str), (&Path, &str)) -> Option<u64>,
+) -> (Vec<CompareRow>, Vec<SharedChange>) {
     let rows_of = |v: &[Cell]| v.iter().map(|(r, _)| r.clone()).collect::<Vec<_>>();
     let key = cell_key(&rows_of(a), &rows_of(b));
     let mut rows = Vec::new();
@@ -553,6 +607,7 @@ pub fn compare_cells(
             if t.time { row.time = Some(timing) } else { row.ratio = Some(timing) }
         }
     }
+    let shared = if opts.timing && !opts.instructions { apply_shared(&mut rows, &tests, opts) } else { Vec::new() };
     for row in &mut rows {
         let ts: Vec<&Timing> = row.ratio.iter().chain(row.time.iter()).chain(row.instructions.iter()).collect();
         if ts.is_empty() {
@@ -576,7 +631,7 @@ pub fn compare_cells(
             rows.push(r);
         }
     }
-    rows
+    (rows, shared)
 }
 
 /// Pixels that differ between two PNGs, each a run folder and a path inside it, read without
@@ -590,7 +645,9 @@ pub fn png_pixels_differing(a: (&Path, &str), b: (&Path, &str)) -> Option<u64> {
 /// What `compare` found, with what its timing verdicts rest on.
 pub struct CompareReport {
     pub rows: Vec<CompareRow>,
-    /// Any difference (exit 1).
+    /// Each experiment's shared change (`shared`).
+    pub shared: Vec<SharedChange>,
+    /// Any difference or a slower shared change (exit 1).
     pub bad: bool,
     /// Why times were not judged at all (`None`: they were, cell by cell).
     pub timing_not_judged: Option<String>,
@@ -688,11 +745,12 @@ pub fn compare_dirs_report(base: &Path, new: &Path, opts: &Options) -> Result<Co
         None => Ok((&raw_a, &raw_b)),
         Some(why) => Err(why.clone()),
     };
-    let rows = compare_cells(&a, &b, raw, opts, png_pixels_differing);
+    let (rows, shared) = compare_all(&a, &b, raw, opts, png_pixels_differing);
     Ok(CompareReport {
         notes: notes(base, new, &rows)?,
-        bad: rows.iter().any(CompareRow::is_difference),
+        bad: rows.iter().any(CompareRow::is_difference) || shared.iter().any(|s| s.verdict == Some(Verdict::Slower)),
         rows,
+        shared,
         timing_not_judged,
         options: *opts,
         fingerprints: (id(&fa), id(&fb)),
@@ -705,5 +763,6 @@ pub fn compare_dirs(base: &Path, new: &Path, opts: &Options) -> Result<(Vec<Comp
     Ok((r.rows, r.bad))
 }
 
+mod shared;
 #[cfg(test)]
 mod tests;

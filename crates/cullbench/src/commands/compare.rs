@@ -1,8 +1,8 @@
 //! `cullbench compare BASELINE NEW`: two run folders cell by cell (see `analysis::compare`).
 //!
 //! Exit code: 0 nothing changed in the work and nothing is slower; 1 a counter or an image
-//! changed, a cell is slower beyond the minimum effect, a baseline cell is missing from the new
-//! run, or (with `--require-judged`) a cell's time was not judged; 2 error.
+//! changed, a cell or an experiment's shared change is slower beyond the minimum effect, a
+//! baseline cell is missing from the new run, or (with `--require-judged`) a cell's time was not judged; 2 error.
 
 use crate::analysis::compare::{Options, compare_dirs_report};
 use crate::report::compare::{csv, json, markdown};
@@ -50,6 +50,9 @@ pub fn run(base: &Path, new: &Path, ask: &Ask) -> Result<ExitCode> {
                 eprintln!("cullbench: note: {}", crate::results::escape::terminal(n));
             }
         }
+    }
+    for c in &r.shared {
+        eprintln!("cullbench: shared change: {}", crate::results::escape::terminal(&c.describe()));
     }
     eprintln!("cullbench: {}", r.tally());
     let unjudged = ask.require_judged && r.rows.iter().any(|c| !c.judged());

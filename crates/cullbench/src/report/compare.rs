@@ -98,6 +98,18 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path) -> String {
             md(&c.counters_changed)
         );
     }
+    if !r.shared.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n**Shared change** (the typical cell's time against the yardstick: the mean over an experiment's \
+             meshes of each mesh's median cell shift, with a t interval from the spread between meshes; judged at \
+             the same rate and minimum effect; a cell marked *with its experiment's shared change* takes this \
+             verdict):\n"
+        );
+        for c in &r.shared {
+            let _ = writeln!(s, "- {}", md(&c.describe()));
+        }
+    }
     let _ = writeln!(s, "\n{}.", r.tally());
     s
 }
@@ -172,6 +184,7 @@ pub fn json(r: &CompareReport, base: &Path, new: &Path) -> serde_json::Value {
         "judged": r.rows.iter().filter(|c| c.judged()).count(),
         "summary": r.tally(),
         "notes": r.notes,
+        "shared": r.shared,
         "cells": r.rows,
     })
 }

@@ -239,3 +239,86 @@ fn rates() {
         }
     }
 }
+
+/// Every timed render of `run` (not the yardstick) scaled by `f`: a change of shared code.
+fn scaled(run: &(Vec<Cell>, RawIndex), f: f64, pick: &dyn Fn(&str, &str) -> bool) -> (Vec<Cell>, RawIndex) {
+    let mut b = run.clone();
+    for r in b.1.values_mut().flatten() {
+        if r.mode != crate::results::labels::YARDSTICK && pick(&r.mesh, &r.mode) {
+            r.time_s *= f;
+        }
+    }
+    b
+}
+
+fn compare_shared(a: &(Vec<Cell>, RawIndex), b: &(Vec<Cell>, RawIndex)) -> (Vec<CompareRow>, Vec<SharedChange>) {
+    compare_all(&a.0, &b.0, Ok((&a.1, &b.1)), &Options::default(), |_, _| Some(0))
+}
+
+#[test]
+fn a_shared_slowdown_no_cell_can_show_is_seen_by_the_experiment() {
+    // 4 % a round (this machine on a noisy day) and 8 rounds: no single cell sees 5 %, the
+    // experiment's meshes together do, and every cell whose interval holds it says so.
+    let noisy = |seed| run_with(seed, 0.04, 8, &same, &idle);
+    let (mut seen, mut cells_alone) = (0, 0);
+    for seed in 0..10u64 {
+        let (a, b) = (noisy(100 + 2 * seed), noisy(101 + 2 * seed));
+        let (rows, shared) = compare_shared(&a, &scaled(&b, 1.05, &|_, _| true));
+        assert_eq!(shared.len(), 1, "one experiment");
+        let s = &shared[0];
+        assert_eq!((s.meshes, s.cells), (5, 25), "{s:?}");
+        if s.verdict == Some(Verdict::Slower) {
+            seen += 1;
+            let flagged = rows.iter().filter(|r| r.verdict == "slower").count();
+            assert!(flagged >= 20, "seed {seed}: {flagged} of 25 cells take the shared verdict");
+            let r = rows.iter().find(|r| r.shared_pct.is_some()).expect("a cell takes the shared verdict");
+            assert!(r.describe().contains("with its experiment's shared change, +"), "{}", r.describe());
+        }
+        // The same runs without the shared test: each cell on its own.
+        cells_alone += rows.iter().filter(|r| r.verdict == "slower" && r.shared_pct.is_none()).count();
+    }
+    assert!(seen >= 9, "the shared 5 % seen in {seen} of 10 pairs");
+    assert!(cells_alone <= 25, "cells alone caught {cells_alone} of 250: the test is not needed here");
+}
+
+#[test]
+fn same_code_and_one_changed_cell_raise_no_shared_change() {
+    let (mut called, mut judged) = (0, 0);
+    for seed in 0..100u64 {
+        let sigma = [0.007, 0.02, 0.04][seed as usize % 3];
+        let a = run_with(300 + 2 * seed, sigma, 8, &same, &idle);
+        let b = run_with(301 + 2 * seed, sigma, 8, &same, &idle);
+        let (rows, shared) = compare_shared(&a, &b);
+        judged += usize::from(shared[0].verdict.is_some());
+        called += usize::from(matches!(shared[0].verdict, Some(Verdict::Slower | Verdict::Faster)));
+        assert!(rows.iter().all(|r| r.shared_pct.is_none()), "seed {seed}");
+        // One cell 30 % slower: the mesh medians hardly move.
+        let (rows, shared) = compare_shared(&a, &scaled(&a, 1.3, &|m, mode| m == "m1" && mode == "distance"));
+        assert_ne!(shared[0].verdict, Some(Verdict::Slower), "seed {seed}: {:?}", shared[0]);
+        assert!(rows.iter().all(|r| r.shared_pct.is_none()), "seed {seed}");
+    }
+    assert_eq!((called, judged), (0, 100), "A/A shared changes called, of judged");
+}
+
+#[test]
+fn a_shared_change_needs_three_idle_meshes() {
+    let a = run(41, 8, &same, &idle);
+    // Two meshes only: not judged, saying why.
+    let two = |r: &(Vec<Cell>, RawIndex)| {
+        let mut r = r.clone();
+        r.0.retain(|(c, _)| c.mesh == "m0" || c.mesh == "m1");
+        r
+    };
+    let (_, shared) = compare_shared(&two(&a), &two(&scaled(&a, 1.2, &|_, _| true)));
+    assert_eq!(shared[0].verdict, None);
+    assert!(shared[0].not_judged.contains("2 meshes") && shared[0].describe().contains("not judged"), "{shared:?}");
+    // Three of five meshes busy in every round of the new run: left out, and too few remain.
+    let busy = run(42, 8, &same, &|_| 1.0);
+    let mut b = scaled(&a, 1.2, &|_, _| true);
+    for r in b.1.values_mut().flatten().filter(|r| ["m0", "m1", "m2"].contains(&r.mesh.as_str())) {
+        r.load_cores = busy.1.values().next().unwrap()[0].load_cores;
+    }
+    let (_, shared) = compare_shared(&a, &b);
+    assert_eq!(shared[0].verdict, None, "{shared:?}");
+    assert!(shared[0].not_judged.contains("3 of 5 meshes ran beside another"), "{}", shared[0].not_judged);
+}
