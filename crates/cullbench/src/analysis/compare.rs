@@ -8,10 +8,11 @@
 //!   included, so a slowdown of `none` or of code every mode shares is seen). For each, the shift
 //!   between the runs' medians with a variance that adds the between-run noise `tau`, estimated
 //!   from the comparison's own cells (`estimate::between_run_tau`, per kernel family, floored at
-//!   what this machine measured), and for absolute times half the yardstick's own move (the
-//!   machine's speed changed by that much, and the yardstick corrects for an unknown part of
-//!   it). The p-values of all tests of the comparison are adjusted together (Benjamini-Hochberg,
-//!   false discovery rate [`ALPHA`]).
+//!   what this machine measured: 0.4 % for ratios, 1 % for SIMD cells' ratios, 0.5 % for
+//!   times), and for absolute times half the yardstick's own move (the machine's speed changed
+//!   by that much, and the yardstick corrects for an unknown part of it). The p-values of all
+//!   tests of the comparison are adjusted together (Benjamini-Hochberg, false discovery rate
+//!   [`ALPHA`]).
 //! - **Verdict** per cell: `slower` / `faster` (significant and beyond the minimum effect),
 //!   `same` (the interval inside plus or minus the minimum effect), `inconclusive` (with the
 //!   smallest change the comparison could detect at power 0.8), or `not judged (why)`: never an
@@ -25,7 +26,7 @@
 //!   the new run is a difference; cells only in the new run are listed, not judged.
 
 use super::cells::{CellStats, TAU_FLOOR_TIME, cell_stats};
-use super::estimate::{Location, Shift, TAU_FLOOR, Verdict, between_run_tau, detectable, judge, shift};
+use super::estimate::{Location, Shift, TAU_FLOOR, TAU_FLOOR_SIMD, Verdict, between_run_tau, detectable, judge, shift};
 use super::significance::benjamini_hochberg;
 use crate::results::folders::{load_cells, read_raw, run_folders};
 use crate::results::manifest::Fingerprint;
@@ -372,7 +373,11 @@ fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
         };
         let fam = of(true);
         let cells = if fam.len() >= 4 { fam } else { of(false) };
-        let floor = if t.time { TAU_FLOOR_TIME } else { TAU_FLOOR };
+        let floor = match (t.time, t.family.as_str()) {
+            (true, _) => TAU_FLOOR_TIME,
+            (false, "simd") => TAU_FLOOR_SIMD,
+            (false, _) => TAU_FLOOR,
+        };
         taus.insert(key, between_run_tau(&cells).max(floor));
     }
     let shifts: Vec<Shift> = tests

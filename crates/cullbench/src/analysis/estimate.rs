@@ -169,6 +169,18 @@ pub fn shift(a: &Location, b: &Location, tau: f64, scale_floor: f64) -> Shift {
 /// copy of itself) is not credited with less noise than a run has.
 pub const TAU_FLOOR: f64 = 0.004;
 
+/// The between-run floor of a SIMD cell's ratio: 1 %. The SIMD kernel's ratios move between runs
+/// by more than their rounds show: the issue measured 1-3 % (a paired-estimate SD up to 3.0 %)
+/// with rounds agreeing to 0.3-0.6 %; on this machine (seven default table2 runs, 2026-12-24)
+/// `dolphin`/`distance-simd` read 0.462 to 0.483 over the runs with rounds agreeing to 0.5 % in
+/// two of them, and an A/A pair of those two called it 4.5 % slower under [`TAU_FLOOR`]; ten fresh
+/// processes of that cell alone moved by an SD of 0.6 %. The comparison's own estimate of the
+/// family's spread cannot see it when the family's other cells are noisy within their rounds (it
+/// subtracts their rounds' variance). Used by `compare` only: a run's own detectable change (and
+/// `precision`) is about its rounds. Times keep [`crate::analysis::cells::TAU_FLOOR_TIME`]: their
+/// rounds spread far more (the yardstick's noise is in them), and no A/A pair called one.
+pub const TAU_FLOOR_SIMD: f64 = 0.01;
+
 /// The between-run SD `tau` of a comparison's cells: from each cell's shift `d` and its rounds'
 /// variance `w = se_a^2 + se_b^2`, the robust variance of the shifts around their median
 /// (`(1.4826 MAD)^2`) less the median `w`, halved (two runs), at least [`TAU_FLOOR`]. With fewer

@@ -322,3 +322,25 @@ fn a_shared_change_needs_three_idle_meshes() {
     assert_eq!(shared[0].verdict, None, "{shared:?}");
     assert!(shared[0].not_judged.contains("3 of 5 meshes ran beside another"), "{}", shared[0].not_judged);
 }
+
+#[test]
+fn a_simd_cells_level_may_move_between_runs_a_scalar_cells_may_not() {
+    // Rounds that agree to 0.3 % and one cell's level higher in the new run: 4 % is within what a
+    // SIMD cell's ratio moves between runs of one build (`TAU_FLOOR_SIMD`; an A/A pair of this
+    // machine showed 4.5 %), 6 % of a scalar cell and 8 % of a SIMD one are changes.
+    // A copy of the run with the cell's samples scaled: the other cells agree exactly, so the
+    // comparison's own estimate of the between-run spread is at its floor.
+    let a = run_with(51, 0.003, 8, &same, &idle);
+    let b = a.clone();
+    // The ratio's verdict (the time's floor is the same for every kernel).
+    let verdict = |mode: &str, f: f64| {
+        let rows = compare(&a, &scaled(&b, f, &|m, x| m == "m1" && x == mode));
+        rows.iter().find(|r| r.mesh == "m1" && r.mode == mode).unwrap().ratio.clone().unwrap()
+    };
+    let simd = verdict("distance-simd", 1.045);
+    assert_eq!(simd.verdict, Verdict::Inconclusive, "{simd:?}");
+    assert!(simd.detectable_pct > 4.0, "{simd:?}");
+    // Past the floor's reach both are slower.
+    assert_eq!(verdict("distance", 1.06).verdict, Verdict::Slower, "{:?}", verdict("distance", 1.06));
+    assert_eq!(verdict("distance-simd", 1.08).verdict, Verdict::Slower, "{:?}", verdict("distance-simd", 1.08));
+}
