@@ -167,6 +167,77 @@ fn an_experiments_shared_change_is_printed_and_a_slower_one_exits_1() {
 }
 
 #[test]
+fn a_copy_without_renders_compares_images_by_their_digests() {
+    let _serial = timing_lock();
+    // results/ keeps no renders: summary.csv's image_sha256 stands in for them.
+    let d = tmpdir("digests");
+    let exp = d.join("t.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "meshes = [{:?}]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}]\nwidth = 16\nheight = 12\n\
+             repetitions = 2\nwarmup = 0\nmin_sample_s = 0.001\n",
+            repo().join("meshes/dolphin.obj")
+        ),
+    )
+    .unwrap();
+    let a = d.join("a");
+    // From the experiment's folder: `report --renders` finds the file by the path the run recorded.
+    assert!(bin().current_dir(&d).args(["run", "t.toml", "--out", "a"]).status().unwrap().success());
+    let lean = |name: &str| {
+        let c = d.join(name);
+        assert!(bin().arg("merge").arg(&a).arg("--out").arg(&c).status().unwrap().success());
+        std::fs::remove_dir_all(c.join("images")).unwrap();
+        c
+    };
+    let digests = |dir: &Path| -> Vec<String> {
+        let mut r = csv::Reader::from_path(dir.join("summary.csv")).unwrap();
+        let i = r.headers().unwrap().iter().position(|h| h == "image_sha256").unwrap();
+        r.records().map(|x| x.unwrap()[i].to_string()).collect()
+    };
+    assert!(digests(&a).iter().all(|h| h.len() == 64), "{:?}", digests(&a));
+    let b = lean("b");
+    let (code, out) = compare(&a, &b, &["--no-timing"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(!out.contains("IMAGE") && out.contains("| 0 |"), "{out}");
+    // Another digest: the image changed.
+    let set = |dir: &Path, f: &dyn Fn(usize) -> String| {
+        let p = dir.join("summary.csv");
+        let mut r = csv::Reader::from_path(&p).unwrap();
+        let h = r.headers().unwrap().clone();
+        let i = h.iter().position(|c| c == "image_sha256").unwrap();
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&h).unwrap();
+        for (k, rec) in r.records().enumerate() {
+            let mut v: Vec<String> = rec.unwrap().iter().map(str::to_string).collect();
+            v[i] = f(k).replace('*', &v[i]);
+            w.write_record(&v).unwrap();
+        }
+        std::fs::write(&p, w.into_inner().unwrap()).unwrap();
+    };
+    let c = lean("c");
+    set(&c, &|k| if k == 1 { "0".repeat(64) } else { "*".into() });
+    let (code, out) = compare(&a, &c, &["--no-timing"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("| dolphin | distance | IMAGE CHANGED"), "{out}");
+    // A copy made before digests: unreadable, and the note says how to draw them again; then
+    // `report --renders` does, and records the digests.
+    let old = lean("old");
+    set(&old, &|_| String::new());
+    let (code, out) = compare(&a, &old, &["--no-timing"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("IMAGE UNREADABLE") && out.contains("report --renders"), "{out}");
+    assert!(bin().current_dir(&d).args(["report", "old", "--renders"]).status().unwrap().success());
+    assert_eq!(digests(&old), digests(&a));
+    assert_eq!(compare(&a, &old, &["--no-timing"]).0, Some(0));
+    // A digest that is not one is refused, naming the column.
+    set(&old, &|_| "x; rm -rf".into());
+    let o = bin().arg("compare").arg(&a).arg(&old).arg("--no-timing").output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("image_sha256"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
 fn compare_reports_each_kind_of_change() {
     let _serial = timing_lock();
     let d = tmpdir("kinds");

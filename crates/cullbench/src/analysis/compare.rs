@@ -439,7 +439,9 @@ fn combine(ts: &[&Timing]) -> Verdict {
 }
 
 /// The work part of a pair's row: comparability, counters, image.
-fn work_row(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>) -> CompareRow {
+/// `img` is the PNGs' pixel diff (`None`: either unreadable), `digests` each side's
+/// `image_sha256` (from its PNG where summary.csv has none; empty when neither).
+fn work_row(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>, digests: (&str, &str)) -> CompareRow {
     let mut row = CompareRow::new(ra);
     row.ratio_baseline = Some(ra.ratio_vs_ref);
     row.ratio_new = Some(rb.ratio_vs_ref);
@@ -485,9 +487,13 @@ fn work_row(ra: &SummaryRow, rb: &SummaryRow, img: Option<u64>) -> CompareRow {
         row.differences.push("counters changed".into());
     }
     row.image_pixels_differing = img;
+    // Without a readable PNG on both sides (a copy that keeps no renders), the renders' digests.
+    let (ha, hb) = digests;
     match img {
         Some(0) => {}
         Some(_) => row.differences.push("image changed".into()),
+        None if !ha.is_empty() && ha == hb => row.image_pixels_differing = Some(0),
+        None if !ha.is_empty() && !hb.is_empty() => row.differences.push("image changed".into()),
         None => row.differences.push("image unreadable".into()),
     }
     if !(ra.is_reference() || ra.ratio_vs_ref.is_finite() && rb.ratio_vs_ref.is_finite()) {
@@ -589,7 +595,13 @@ pub fn compare_all(
             continue;
         };
         let ((ra, da), (rb, db)) = (ca, cb);
-        let mut row = work_row(ra, rb, image_diff((da, &ra.image), (db, &rb.image)));
+        let img = image_diff((da, &ra.image), (db, &rb.image));
+        let digest = |r: &SummaryRow, d: &Path| match (img, r.image_sha256.is_empty()) {
+            (None, true) => png_digest(d, &r.image),
+            _ => r.image_sha256.clone(),
+        };
+        let (ha, hb) = (digest(ra, da), digest(rb, db));
+        let mut row = work_row(ra, rb, img, (&ha, &hb));
         if opts.instructions && opts.timing {
             judge_row_counts(&mut row, ra, rb, opts.min_effect);
             rows.push(row);
@@ -645,6 +657,12 @@ pub fn png_pixels_differing(a: (&Path, &str), b: (&Path, &str)) -> Option<u64> {
     use crate::results::input::read_image;
     let (x, y) = (read_image(a.0, a.1).ok()?, read_image(b.0, b.1).ok()?);
     (x.dimensions() == y.dimensions()).then(|| x.pixels().zip(y.pixels()).filter(|(p, q)| p != q).count() as u64)
+}
+
+/// The digest of a PNG inside a run folder (`image_diff::digest`), read without following links;
+/// empty if it cannot be read.
+fn png_digest(dir: &Path, rel: &str) -> String {
+    crate::results::input::read_image(dir, rel).map(|i| super::image_diff::digest(&i)).unwrap_or_default()
 }
 
 /// What `compare` found, with what its timing verdicts rest on.
@@ -709,6 +727,14 @@ fn notes(base: &Path, new: &Path, rows: &[CompareRow]) -> Result<Vec<String>> {
         out.push(format!(
             "the experiment files differ between the runs (same names, {}, other contents): cells are paired by name",
             names(&ea)
+        ));
+    }
+    let unreadable = rows.iter().filter(|r| r.differences.iter().any(|d| d == "image unreadable")).count();
+    if unreadable > 0 {
+        out.push(format!(
+            "{unreadable} cells' images could not be read, and summary.csv holds no digest of them on both sides (a \
+             copy that keeps no renders, made before digests): `cullbench report --renders FOLDER` draws them again \
+             and records their digests"
         ));
     }
     let only_new = rows.iter().filter(|r| r.not_judged.starts_with("new cell")).count();

@@ -24,6 +24,17 @@ pub fn to_image(f: &Frame) -> RgbImage {
     RgbImage::from_raw(f.width, f.height, f.rgb.clone()).expect("frame buffer matches its size")
 }
 
+/// The SHA-256 of an image's size and RGB pixels, as 64 lowercase hex digits: equal exactly
+/// when the two images are (summary.csv's `image_sha256`).
+pub fn digest(img: &RgbImage) -> String {
+    use sha2::Digest;
+    let mut h = sha2::Sha256::new();
+    h.update(img.width().to_le_bytes());
+    h.update(img.height().to_le_bytes());
+    h.update(img.as_raw());
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
 pub fn diff(reference: &Frame, cell: &Frame) -> Result<ImageDiff> {
     anyhow::ensure!(
         reference.width == cell.width && reference.height == cell.height,

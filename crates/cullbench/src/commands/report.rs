@@ -42,6 +42,23 @@ fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
     Ok((m, rows, description))
 }
 
+/// Each row's `image_sha256` that is empty (a run made before it), from its render where `dir`
+/// has it (an unreadable image is left for `compare` to report); summary.csv is written again
+/// when any was filled. A copy of the folder without its renders then still compares images.
+fn fill_digests(dir: &Path, rows: &mut [SummaryRow]) -> Result<()> {
+    let mut filled = false;
+    for r in rows.iter_mut().filter(|r| r.image_sha256.is_empty()) {
+        if let Ok(img) = crate::results::input::read_image(dir, &r.image) {
+            r.image_sha256 = crate::analysis::image_diff::digest(&img);
+            filled = true;
+        }
+    }
+    if filled {
+        crate::results::write_csv(&dir.join("summary.csv"), rows)?;
+    }
+    Ok(())
+}
+
 /// `--renders`: the images `dir` lacks, drawn again (`run::renders`).
 fn remake(dir: &Path, m: &Manifest, rows: &[SummaryRow]) -> Result<()> {
     let n = crate::run::renders::remake(dir, m, rows)?;
@@ -60,10 +77,11 @@ pub fn run(dir: &Path, renders: bool) -> Result<ExitCode> {
     crate::results::atomic::check_output_folders(dir)?;
     if dir.join(crate::results::manifest::FILE).is_file() {
         let _lock = lock_exclusive(dir)?;
-        let (m, rows, description) = load(dir)?;
+        let (m, mut rows, description) = load(dir)?;
         if renders {
             remake(dir, &m, &rows)?;
         }
+        fill_digests(dir, &mut rows)?;
         report::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
         eprintln!(
             "cullbench: rewrote {}",
@@ -77,10 +95,11 @@ pub fn run(dir: &Path, renders: bool) -> Result<ExitCode> {
     let mut _readers = Vec::new();
     for s in subs {
         _readers.push(lock_exclusive(&s)?);
-        let (m, rows, description) = load(&s)?;
+        let (m, mut rows, description) = load(&s)?;
         if renders {
             remake(&s, &m, &rows)?;
         }
+        fill_digests(&s, &mut rows)?;
         let prefix = format!("{}/", s.file_name().and_then(|x| x.to_str()).unwrap_or(""));
         data.push((m, rows, description, prefix));
     }

@@ -178,6 +178,11 @@ pub struct SummaryRow {
     /// Renders per timed sample (the sample lasts at least the experiment's `min_sample_s`).
     #[serde(default)]
     pub iterations: Option<u32>,
+    /// The SHA-256 of the render's RGB pixels (`analysis::image_diff::digest`, 64 hex digits), so
+    /// a copy of the run that keeps no renders (results/) still compares images exactly; empty
+    /// in runs made before it (`report` fills it from the PNG where the folder has it).
+    #[serde(default)]
+    pub image_sha256: String,
 }
 
 /// The work counters a cell records: one list, from which the conversions to and from the tracer's
@@ -408,6 +413,15 @@ impl SummaryRow {
         }
         if !(0.0..=1.0).contains(&self.pixels_differing_fraction) {
             return Err(format!("`pixels_differing_fraction` = {} is not in [0, 1]", self.pixels_differing_fraction));
+        }
+        if !(self.image_sha256.is_empty()
+            || self.image_sha256.len() == 64
+                && self.image_sha256.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f')))
+        {
+            return Err(format!(
+                "`image_sha256` = {:?} is not 64 lowercase hex digits",
+                crate::results::escape::excerpt(&self.image_sha256, 70)
+            ));
         }
         if self.mesh.is_empty() || self.mode.is_empty() {
             return Err("`mesh` and `mode` must not be empty".into());

@@ -138,6 +138,7 @@ pub fn summarise(
             diff_image,
             tests_image,
             warnings: warnings.join("; "),
+            image_sha256: image_diff::digest(&image_diff::to_image(f)),
             ..SummaryRow::default()
         };
         row.set_counters(&c);
