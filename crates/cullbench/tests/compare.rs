@@ -220,6 +220,13 @@ fn a_copy_without_renders_compares_images_by_their_digests() {
     let (code, out) = compare(&a, &c, &["--no-timing"]);
     assert_eq!(code, Some(1), "{out}");
     assert!(out.contains("| dolphin | distance | IMAGE CHANGED"), "{out}");
+    // A render that is not the one its digest names, against the lean copy: the PNG counts.
+    let e = d.join("e");
+    assert!(bin().arg("merge").arg(&a).arg("--out").arg(&e).status().unwrap().success());
+    image::RgbImage::new(16, 12).save(e.join("images/dolphin__distance.png")).unwrap();
+    let (code, out) = compare(&b, &e, &["--no-timing"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("IMAGE CHANGED, IMAGE AND ITS DIGEST IN SUMMARY.CSV DISAGREE"), "{out}");
     // A copy made before digests: unreadable, and the note says how to draw them again; then
     // `report --renders` does, and records the digests.
     let old = lean("old");

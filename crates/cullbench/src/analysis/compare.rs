@@ -314,6 +314,8 @@ struct Test {
     family: String,
     /// Extra variance (the yardstick's move, for times).
     extra_var: f64,
+    /// The mesh's yardstick move between the runs (a log, 0 without yardsticks; times only).
+    yard: f64,
     busy: (usize, usize),
 }
 
@@ -512,12 +514,13 @@ fn timing_tests(pair: usize, ra: &SummaryRow, s: &Stats, row: &mut CompareRow) -
     let busy = (unexcluded(&s.a), unexcluded(&s.b));
     let mut tests = Vec::new();
     if let (Some(x), Some(y)) = (s.a.ratio, s.b.ratio) {
-        tests.push(Test { pair, time: false, a: x, b: y, family: family(ra), extra_var: 0.0, busy });
+        tests.push(Test { pair, time: false, a: x, b: y, family: family(ra), extra_var: 0.0, yard: 0.0, busy });
     }
     match (s.a.vs_yardstick, s.b.vs_yardstick) {
         (Some(x), Some(y)) => {
             let extra_var = s.yard_shift.map_or(0.0, |d| (d / 2.0).powi(2));
-            tests.push(Test { pair, time: true, a: x, b: y, family: family(ra), extra_var, busy });
+            let yard = s.yard_shift.unwrap_or(0.0);
+            tests.push(Test { pair, time: true, a: x, b: y, family: family(ra), extra_var, yard, busy });
         }
         _ if ra.is_reference() => {
             row.not_judged =
@@ -549,16 +552,22 @@ fn apply_shared(rows: &mut [CompareRow], tests: &[Test], opts: &Options) -> Vec<
             experiment: &rows[t.pair].experiment,
             mesh: &rows[t.pair].mesh,
             d: t.b.estimate - t.a.estimate,
+            yard: t.yard,
             busy: rows[t.pair].time.as_ref().is_some_and(|x| !x.caveat.is_empty()),
         })
         .collect();
     let shared = shared_changes(&cells, opts.fdr, opts.min_effect.ln_1p());
     for s in &shared {
         let Some(v @ (Verdict::Slower | Verdict::Faster)) = s.verdict else { continue };
-        for row in rows.iter_mut().filter(|r| r.experiment == s.experiment) {
+        let against = if v == Verdict::Slower { Verdict::Faster } else { Verdict::Slower };
+        for row in rows.iter_mut().filter(|r| r.experiment == s.experiment && !s.left_out.contains(&r.mesh)) {
+            if row.ratio.as_ref().is_some_and(|r| r.verdict == against) {
+                continue;
+            }
             let Some(t) = row.time.as_mut() else { continue };
             if t.verdict == Verdict::Inconclusive
                 && t.caveat.is_empty()
+                && (t.change_pct > 0.0) == (s.change_pct > 0.0)
                 && (t.low_pct..=t.high_pct).contains(&s.change_pct)
             {
                 t.verdict = v;
@@ -596,12 +605,19 @@ pub fn compare_all(
         };
         let ((ra, da), (rb, db)) = (ca, cb);
         let img = image_diff((da, &ra.image), (db, &rb.image));
-        let digest = |r: &SummaryRow, d: &Path| match (img, r.image_sha256.is_empty()) {
-            (None, true) => png_digest(d, &r.image),
-            _ => r.image_sha256.clone(),
+        // Without a pixel diff: each side's PNG where it reads (its digest must be summary.csv's,
+        // when that has one), else summary.csv's digest.
+        let mut disagree = false;
+        let mut digest = |r: &SummaryRow, d: &Path| {
+            let png = if img.is_none() { png_digest(d, &r.image) } else { String::new() };
+            disagree |= !png.is_empty() && !r.image_sha256.is_empty() && png != r.image_sha256;
+            if png.is_empty() { r.image_sha256.clone() } else { png }
         };
         let (ha, hb) = (digest(ra, da), digest(rb, db));
         let mut row = work_row(ra, rb, img, (&ha, &hb));
+        if disagree {
+            row.differences.push("image and its digest in summary.csv disagree".into());
+        }
         if opts.instructions && opts.timing {
             judge_row_counts(&mut row, ra, rb, opts.min_effect);
             rows.push(row);

@@ -47,12 +47,12 @@ pub fn run(base: &Path, new: &Path, ask: &Ask) -> Result<ExitCode> {
             // A CSV holds rows only: its notes (different experiments, cells one side lacks)
             // go to stderr, as Markdown and JSON carry them in their text.
             for n in &r.notes {
-                eprintln!("cullbench: note: {}", crate::results::escape::terminal(n));
+                eprintln!("cullbench: note: {}", crate::results::escape::one_line(n));
             }
         }
     }
     for c in &r.shared {
-        eprintln!("cullbench: shared change: {}", crate::results::escape::terminal(&c.describe()));
+        eprintln!("cullbench: shared change: {}", crate::results::escape::one_line(&c.describe()));
     }
     eprintln!("cullbench: {}", r.tally());
     let unjudged = ask.require_judged && r.rows.iter().any(|c| !c.judged());

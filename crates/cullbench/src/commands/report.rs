@@ -59,11 +59,28 @@ fn fill_digests(dir: &Path, rows: &mut [SummaryRow]) -> Result<()> {
     Ok(())
 }
 
-/// `--renders`: the images `dir` lacks, drawn again (`run::renders`).
-fn remake(dir: &Path, m: &Manifest, rows: &[SummaryRow]) -> Result<()> {
+/// `--renders`: the images `dir` lacks, drawn again (`run::renders`), and their digests recorded
+/// only when this binary is the run's build by its own account (same commit for both crates, as
+/// dirty or clean as the run's): a build whose shading changed but not its counters would
+/// otherwise record its own images' digests as the run's.
+fn remake(dir: &Path, m: &Manifest, rows: &mut [SummaryRow]) -> Result<()> {
+    // The run's own images first, before any is drawn again.
+    fill_digests(dir, rows)?;
     let n = crate::run::renders::remake(dir, m, rows)?;
     if n > 0 {
-        eprintln!("cullbench: {}: drew {n} cells", crate::results::escape::terminal(&dir.display().to_string()));
+        let shown = crate::results::escape::one_line(&dir.display().to_string()).into_owned();
+        eprintln!("cullbench: {shown}: drew {n} cells");
+        let b = crate::results::build::BuildInfo::this();
+        if b.commit == m.commit && b.tracer_commit == m.commit && b.any_dirty() == m.dirty {
+            fill_digests(dir, rows)?;
+        } else {
+            eprintln!(
+                "cullbench: {shown}: the renders were drawn by another build ({}) than the run's ({}): their \
+                 digests are not recorded (compare diffs their pixels where they are kept)",
+                b.describe(),
+                crate::results::escape::one_line(&crate::results::escape::excerpt(&m.commit, 40))
+            );
+        }
     }
     Ok(())
 }
@@ -79,9 +96,10 @@ pub fn run(dir: &Path, renders: bool) -> Result<ExitCode> {
         let _lock = lock_exclusive(dir)?;
         let (m, mut rows, description) = load(dir)?;
         if renders {
-            remake(dir, &m, &rows)?;
+            remake(dir, &m, &mut rows)?;
+        } else {
+            fill_digests(dir, &mut rows)?;
         }
-        fill_digests(dir, &mut rows)?;
         report::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
         eprintln!(
             "cullbench: rewrote {}",
@@ -97,9 +115,10 @@ pub fn run(dir: &Path, renders: bool) -> Result<ExitCode> {
         _readers.push(lock_exclusive(&s)?);
         let (m, mut rows, description) = load(&s)?;
         if renders {
-            remake(&s, &m, &rows)?;
+            remake(&s, &m, &mut rows)?;
+        } else {
+            fill_digests(&s, &mut rows)?;
         }
-        fill_digests(&s, &mut rows)?;
         let prefix = format!("{}/", s.file_name().and_then(|x| x.to_str()).unwrap_or(""));
         data.push((m, rows, description, prefix));
     }

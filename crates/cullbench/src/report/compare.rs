@@ -135,6 +135,8 @@ struct CsvRow<'a> {
     instructions_change_pct: Option<f64>,
     instructions_verdict: Option<&'static str>,
     detectable_pct: Option<f64>,
+    /// The experiment's shared change when the time verdict rests on it.
+    shared_pct: Option<f64>,
     image_pixels_differing: Option<u64>,
     counters_changed: &'a str,
 }
@@ -163,6 +165,7 @@ pub fn csv(r: &CompareReport) -> anyhow::Result<Vec<u8>> {
             instructions_change_pct: c.instructions.as_ref().map(|t| t.change_pct),
             instructions_verdict: c.instructions.as_ref().map(|t| t.verdict.word()),
             detectable_pct: d,
+            shared_pct: c.shared_pct,
             image_pixels_differing: c.image_pixels_differing,
             counters_changed: &c.counters_changed,
         })?;

@@ -13,16 +13,28 @@
 //!
 //! So: per mesh, the median of its cells' shifts (one cell's own change barely moves it); over
 //! the meshes, their mean, with a Student-t interval from the spread between meshes (`G - 1`
-//! degrees of freedom; the spread at least [`TAU_FLOOR_TIME`], the between-run floor of one
-//! time). Meshes with a busy round that could not be left out are left out here too. Fewer than
-//! [`MIN_MESHES`] meshes: not judged (no spread to judge by). The p-values of a comparison's
-//! experiments are adjusted together (Bonferroni), at the comparison's false discovery rate, and
-//! the minimum effect applies as to any cell.
+//! degrees of freedom), and a run level common to the process that the spread between meshes
+//! cannot show (its standard error at least `sqrt 2` times [`TAU_FLOOR_TIME`], the floor of one
+//! time's between-run noise in each run, not divided by the meshes).
+//!
+//! It rests on the yardstick tracking the machine: between runs of one build on this machine
+//! the yardstick's own time moved by up to 7.4 % (the mean over a table's meshes), and the
+//! cells' times against it by at most 1.1 %, so its move is not added to the variance (half of
+//! it, as one cell's time test adds, left a 5 % shared change unseen in 6 of 10 idle pairs). A
+//! build that changes the yardstick's own speed (its code is fixed, its placement in the binary
+//! is not) would read as every cell changed the other way: the line prints the yardstick's move
+//! beside the change, and instruction counts (`ab --metric instructions`) tell the two apart. Meshes
+//! where a cell's busy rounds could not be left out are left out, and their cells do not take the
+//! verdict. Fewer than [`MIN_MESHES`] meshes (mesh and condition groups): not judged (no spread to
+//! judge by). The p-values of a comparison's experiments are adjusted together (Bonferroni), at
+//! the comparison's false discovery rate, a family of tests beside the cells' (so a comparison's
+//! chance of any false call is at most the sum of the two), and the minimum effect applies as to
+//! any cell; the detectable change printed is at least the minimum effect.
 //!
 //! When an experiment's shared change is slower (or faster), each of its cells whose own time
-//! was inconclusive, and whose interval holds the shared change, takes the shared verdict (its
-//! evidence agrees with the rest; on its own it could not tell). A cell whose interval excludes
-//! the shared change keeps its own verdict.
+//! was inconclusive, points the same way and has an interval holding the shared change, and
+//! whose ratio (if any) was not judged the other way, takes the shared verdict (its evidence
+//! agrees with the rest; on its own it could not tell). Any other cell keeps its own verdict.
 
 use crate::analysis::cells::TAU_FLOOR_TIME;
 use crate::analysis::estimate::{Shift, Verdict, judge};
@@ -37,6 +49,8 @@ pub struct CellShift<'a> {
     pub experiment: &'a str,
     pub mesh: &'a str,
     pub d: f64,
+    /// The mesh's yardstick move between the runs (a log; NaN without yardsticks).
+    pub yard: f64,
     /// Its rounds ran beside another process's load that could not be left out.
     pub busy: bool,
 }
@@ -57,10 +71,15 @@ pub struct SharedChange {
     pub p_adjusted: f64,
     /// The smallest shared change this comparison detects at power 0.8, percent.
     pub detectable_pct: f64,
+    /// The yardstick's own mean move over the meshes, percent (the machine's, or the build's).
+    pub yardstick_pct: f64,
     /// `None` when not judged.
     pub verdict: Option<Verdict>,
     /// Why not judged (empty when judged).
     pub not_judged: String,
+    /// The meshes left out (busy): their cells do not take the verdict.
+    #[serde(skip)]
+    pub left_out: Vec<String>,
 }
 
 impl SharedChange {
@@ -69,7 +88,8 @@ impl SharedChange {
         match self.verdict {
             None => format!("{}: not judged ({})", self.experiment, self.not_judged),
             Some(v) => format!(
-                "{}: {:+.1} % ({:+.1} to {:+.1}) over {} meshes ({} cells): {} (could detect {:.1} %)",
+                "{}: {:+.1} % ({:+.1} to {:+.1}) over {} meshes ({} cells): {} (could detect {:.1} %; the \
+                 yardstick itself {:+.1} %)",
                 self.experiment,
                 self.change_pct,
                 self.low_pct,
@@ -77,7 +97,8 @@ impl SharedChange {
                 self.meshes,
                 self.cells,
                 v.word(),
-                self.detectable_pct
+                self.detectable_pct,
+                self.yardstick_pct
             ),
         }
     }
@@ -107,36 +128,40 @@ pub fn shared_changes(cells: &[CellShift], fdr: f64, min_effect: f64) -> Vec<Sha
         c.p_adjusted = (s.p * judged as f64).min(1.0);
         c.verdict = Some(judge(s, c.p_adjusted, fdr, min_effect));
         let t = |q: f64| StudentsT::new(0.0, 1.0, s.df).map_or(f64::NAN, |t| t.inverse_cdf(q));
-        c.detectable_pct = pct((t(1.0 - alpha_one / 2.0) + t(0.8)) * s.sd);
+        c.detectable_pct = pct(((t(1.0 - alpha_one / 2.0) + t(0.8)) * s.sd).max(min_effect));
     }
     out.into_iter().map(|(c, _)| c).collect()
 }
 
 /// One experiment's estimate before the correction (its shift, or why none).
 fn one(cells: &[CellShift], experiment: &str) -> (SharedChange, Option<Shift>) {
-    let mut by_mesh: BTreeMap<&str, (Vec<f64>, bool)> = BTreeMap::new();
+    let mut by_mesh: BTreeMap<&str, (Vec<f64>, bool, f64)> = BTreeMap::new();
     for c in cells.iter().filter(|c| c.experiment == experiment) {
-        let e = by_mesh.entry(c.mesh).or_default();
+        let e = by_mesh.entry(c.mesh).or_insert((Vec::new(), false, f64::NAN));
         if c.d.is_finite() {
             e.0.push(c.d);
         }
         e.1 |= c.busy;
+        e.2 = c.yard;
     }
-    let busy = by_mesh.values().filter(|(_, b)| *b).count();
-    let usable: Vec<(&str, Vec<f64>)> =
-        by_mesh.into_iter().filter(|(_, (d, b))| !b && !d.is_empty()).map(|(m, (d, _))| (m, d)).collect();
+    let left_out: Vec<String> = by_mesh.iter().filter(|(_, e)| e.1).map(|(m, _)| m.to_string()).collect();
+    let busy = left_out.len();
+    let usable: Vec<(&str, Vec<f64>, f64)> =
+        by_mesh.into_iter().filter(|(_, (d, b, _))| !b && !d.is_empty()).map(|(m, (d, _, y))| (m, d, y)).collect();
     let mut c = SharedChange {
         experiment: experiment.to_string(),
         meshes: usable.len(),
-        cells: usable.iter().map(|(_, d)| d.len()).sum(),
+        cells: usable.iter().map(|(_, d, _)| d.len()).sum(),
         change_pct: f64::NAN,
         low_pct: f64::NAN,
         high_pct: f64::NAN,
         p: f64::NAN,
         p_adjusted: f64::NAN,
         detectable_pct: f64::NAN,
+        yardstick_pct: f64::NAN,
         verdict: None,
         not_judged: String::new(),
+        left_out,
     };
     let g = usable.len();
     if g < MIN_MESHES {
@@ -151,10 +176,13 @@ fn one(cells: &[CellShift], experiment: &str) -> (SharedChange, Option<Shift>) {
         );
         return (c, None);
     }
-    let levels: Vec<f64> = usable.into_iter().map(|(_, mut d)| median(&mut d)).collect();
+    let yards: Vec<f64> = usable.iter().map(|u| u.2).filter(|y| y.is_finite()).collect();
+    let yard = if yards.is_empty() { 0.0 } else { yards.iter().sum::<f64>() / yards.len() as f64 };
+    let levels: Vec<f64> = usable.into_iter().map(|(_, mut d, _)| median(&mut d)).collect();
     let mean = levels.iter().sum::<f64>() / g as f64;
     let sd = (levels.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (g - 1) as f64).sqrt();
-    let se = sd.max(TAU_FLOOR_TIME) / (g as f64).sqrt();
+    c.yardstick_pct = 100.0 * yard.exp_m1();
+    let se = (sd / (g as f64).sqrt()).max(std::f64::consts::SQRT_2 * TAU_FLOOR_TIME);
     let df = (g - 1) as f64;
     let t = StudentsT::new(0.0, 1.0, df).expect("df >= 2");
     let half = t.inverse_cdf(0.975) * se;

@@ -301,6 +301,23 @@ fn same_code_and_one_changed_cell_raise_no_shared_change() {
 }
 
 #[test]
+fn the_shared_change_shows_the_yardsticks_own_move() {
+    // The yardstick alone 4 % faster in the new run (what a build that moved the yardstick's code
+    // would do): every cell reads about 4 % slower against it, and the line says the yardstick
+    // itself moved by as much, so a reader can tell it from the renders (shared.rs says why the
+    // move is not in the variance).
+    let a = run(500, 8, &same, &idle);
+    let mut b = a.clone();
+    for r in b.1.values_mut().flatten().filter(|r| r.mode == crate::results::labels::YARDSTICK) {
+        r.time_s *= 0.96;
+    }
+    let (_, shared) = compare_shared(&a, &b);
+    let s = &shared[0];
+    assert!((s.yardstick_pct + 4.0).abs() < 0.01 && (s.change_pct - 100.0 * (1.0 / 0.96 - 1.0)).abs() < 0.01, "{s:?}");
+    assert!(s.describe().contains("the yardstick itself -4.0 %"), "{}", s.describe());
+}
+
+#[test]
 fn a_shared_change_needs_three_idle_meshes() {
     let a = run(41, 8, &same, &idle);
     // Two meshes only: not judged, saying why.
