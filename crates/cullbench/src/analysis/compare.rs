@@ -20,13 +20,14 @@
 //!   more than a third of either run's rounds is inconclusive whatever its numbers.
 //! - **Shared change** per experiment (`shared`): the mean over its meshes of each mesh's median
 //!   absolute-time shift, judged with the spread between meshes; a slowdown of code every cell
-//!   runs shows there at a few percent where no single cell can. Cells whose own time was
-//!   inconclusive and whose interval holds it take its verdict.
+//!   runs shows there at a few percent where no single cell can. Cells whose own evidence agrees
+//!   with it take its verdict (the rule: `compare/shared.rs`).
 //! - Times are judged only between runs of one machine fingerprint. A baseline cell missing from
 //!   the new run is a difference; cells only in the new run are listed, not judged.
 
 use super::cells::{CellStats, TAU_FLOOR_TIME, cell_stats};
 use super::estimate::{Location, Shift, TAU_FLOOR, TAU_FLOOR_SIMD, Verdict, between_run_tau, detectable, judge, shift};
+use super::image_diff::png_digest;
 use super::significance::benjamini_hochberg;
 use crate::results::folders::{load_cells, read_raw, run_folders};
 use crate::results::manifest::Fingerprint;
@@ -609,7 +610,7 @@ pub fn compare_all(
         // when that has one), else summary.csv's digest.
         let mut disagree = false;
         let mut digest = |r: &SummaryRow, d: &Path| {
-            let png = if img.is_none() { png_digest(d, &r.image) } else { String::new() };
+            let png = if img.is_none() { png_digest(d, &r.image).unwrap_or_default() } else { String::new() };
             disagree |= !png.is_empty() && !r.image_sha256.is_empty() && png != r.image_sha256;
             if png.is_empty() { r.image_sha256.clone() } else { png }
         };
@@ -673,12 +674,6 @@ pub fn png_pixels_differing(a: (&Path, &str), b: (&Path, &str)) -> Option<u64> {
     use crate::results::input::read_image;
     let (x, y) = (read_image(a.0, a.1).ok()?, read_image(b.0, b.1).ok()?);
     (x.dimensions() == y.dimensions()).then(|| x.pixels().zip(y.pixels()).filter(|(p, q)| p != q).count() as u64)
-}
-
-/// The digest of a PNG inside a run folder (`image_diff::digest`), read without following links;
-/// empty if it cannot be read.
-fn png_digest(dir: &Path, rel: &str) -> String {
-    crate::results::input::read_image(dir, rel).map(|i| super::image_diff::digest(&i)).unwrap_or_default()
 }
 
 /// What `compare` found, with what its timing verdicts rest on.
@@ -750,7 +745,7 @@ fn notes(base: &Path, new: &Path, rows: &[CompareRow]) -> Result<Vec<String>> {
         out.push(format!(
             "{unreadable} cells' images could not be read, and summary.csv holds no digest of them on both sides (a \
              copy that keeps no renders, made before digests): `cullbench report --renders FOLDER` draws them again \
-             and records their digests"
+             and, run with the folder's own build, records their digests"
         ));
     }
     let only_new = rows.iter().filter(|r| r.not_judged.starts_with("new cell")).count();

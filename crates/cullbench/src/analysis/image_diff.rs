@@ -35,6 +35,12 @@ pub fn digest(img: &RgbImage) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The [`digest`] of a PNG inside a run folder, read without following links
+/// (`results::input::read_image`); `None` if it cannot be read.
+pub fn png_digest(dir: &std::path::Path, rel: &str) -> Option<String> {
+    crate::results::input::read_image(dir, rel).ok().map(|i| digest(&i))
+}
+
 pub fn diff(reference: &Frame, cell: &Frame) -> Result<ImageDiff> {
     anyhow::ensure!(
         reference.width == cell.width && reference.height == cell.height,

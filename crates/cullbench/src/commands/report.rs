@@ -48,8 +48,8 @@ fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
 fn fill_digests(dir: &Path, rows: &mut [SummaryRow]) -> Result<()> {
     let mut filled = false;
     for r in rows.iter_mut().filter(|r| r.image_sha256.is_empty()) {
-        if let Ok(img) = crate::results::input::read_image(dir, &r.image) {
-            r.image_sha256 = crate::analysis::image_diff::digest(&img);
+        if let Some(h) = crate::analysis::image_diff::png_digest(dir, &r.image) {
+            r.image_sha256 = h;
             filled = true;
         }
     }
