@@ -26,7 +26,9 @@
 //!   the new run is a difference; cells only in the new run are listed, not judged.
 
 use super::cells::{CellStats, TAU_FLOOR_TIME, cell_stats};
-use super::estimate::{Location, Shift, TAU_FLOOR, TAU_FLOOR_SIMD, Verdict, between_run_tau, detectable, judge, shift};
+use super::estimate::{
+    Location, Shift, TAU_FLOOR, TAU_FLOOR_SIMD, Verdict, between_run_tau, detectable, judge, rounds_to_detect, shift,
+};
 use super::image_diff::png_digest;
 use super::significance::benjamini_hochberg;
 use crate::results::folders::{load_cells, read_raw, run_folders};
@@ -123,6 +125,7 @@ fn judge_counts(a: u64, b: u64, min_effect: f64) -> Timing {
         p,
         p_adjusted: p,
         detectable_pct: 100.0 * min_effect,
+        rounds_to_detect: Some(1),
         verdict,
         caveat: String::new(),
         rounds_baseline: 1,
@@ -144,6 +147,10 @@ pub struct Timing {
     pub p_adjusted: f64,
     /// The smallest change this comparison detects at power 0.8, percent.
     pub detectable_pct: f64,
+    /// The rounds each run would need for this comparison to detect the minimum effect
+    /// (`estimate::rounds_to_detect`; `None`: the between-run noise alone is wider, so no number
+    /// of rounds would).
+    pub rounds_to_detect: Option<u32>,
     pub verdict: Verdict,
     /// Why the verdict is inconclusive whatever the numbers (a busy machine), or empty.
     pub caveat: String,
@@ -383,15 +390,15 @@ fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
         };
         taus.insert(key, between_run_tau(&cells).max(floor));
     }
-    let shifts: Vec<Shift> = tests
-        .iter()
-        .map(|t| {
-            let tau = taus[&(t.time, t.family.clone())];
-            let tau = (tau * tau + t.extra_var / 2.0).sqrt();
-            let f = if t.time { ft } else { fr };
-            shift(&t.a, &t.b, tau, f.0.max(f.1))
-        })
-        .collect();
+    let tau_of = |t: &Test| {
+        let tau = taus[&(t.time, t.family.clone())];
+        (tau * tau + t.extra_var / 2.0).sqrt()
+    };
+    let f_of = |t: &Test| {
+        let f = if t.time { ft } else { fr };
+        f.0.max(f.1)
+    };
+    let shifts: Vec<Shift> = tests.iter().map(|t| shift(&t.a, &t.b, tau_of(t), f_of(t))).collect();
     let adjusted = benjamini_hochberg(&shifts.iter().map(|s| s.p).collect::<Vec<_>>());
     let min = opts.min_effect.ln_1p();
     let alpha_one = opts.fdr / tests.len().max(1) as f64;
@@ -416,6 +423,7 @@ fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
                 p: s.p,
                 p_adjusted: q,
                 detectable_pct: pct(detectable(s.sd, alpha_one)),
+                rounds_to_detect: rounds_to_detect(&t.a, &t.b, tau_of(t), f_of(t), min, alpha_one),
                 verdict,
                 caveat,
                 rounds_baseline: t.a.n,
@@ -709,6 +717,53 @@ impl CompareReport {
             self.rows.len() - judged,
             self.rows.iter().filter(|r| !r.differences.is_empty()).count()
         )
+    }
+}
+
+impl CompareReport {
+    /// What it would take to see the minimum effect in the judged cells that could not: for each,
+    /// the fewest rounds a run with which one of its timed quantities would detect it
+    /// (`Timing::rounds_to_detect`), or none when between-run noise alone is wider in all of them.
+    /// `None` when every judged cell could already detect it, or nothing was timed.
+    pub fn rounds_hint(&self) -> Option<String> {
+        let min_pct = 100.0 * self.options.min_effect;
+        let mut need: Vec<u32> = Vec::new();
+        let mut out_of_reach = 0;
+        for row in self.rows.iter().filter(|r| r.judged() && r.instructions.is_none()) {
+            let ts: Vec<&Timing> = row.ratio.iter().chain(&row.time).filter(|t| t.caveat.is_empty()).collect();
+            if ts.is_empty() || ts.iter().any(|t| t.detectable_pct <= min_pct) {
+                continue;
+            }
+            match ts.iter().filter_map(|t| t.rounds_to_detect).min() {
+                Some(n) => need.push(n),
+                None => out_of_reach += 1,
+            }
+        }
+        if need.is_empty() && out_of_reach == 0 {
+            return None;
+        }
+        need.sort_unstable();
+        let mut s = format!(
+            "to detect {min_pct:.prec$} % in the {} judged cells that could not: ",
+            need.len() + out_of_reach,
+            prec = if (min_pct - min_pct.round()).abs() < 1e-9 { 0 } else { 1 }
+        );
+        if let (Some(lo), Some(hi)) = (need.first(), need.last()) {
+            let more = if *hi >= super::estimate::MAX_ROUNDS_TO_DETECT { "more than " } else { "" };
+            s += &format!(
+                "{} of them with {lo} to {more}{hi} rounds a run (median {}), from these runs' spread",
+                need.len(),
+                need[need.len() / 2]
+            );
+        }
+        if out_of_reach > 0 {
+            s += &format!(
+                "{}{out_of_reach} with no number of rounds: between two runs they move by more than that alone \
+                 (`cullbench ab` pairs the builds process by process)",
+                if need.is_empty() { "" } else { "; " }
+            );
+        }
+        Some(s)
     }
 }
 

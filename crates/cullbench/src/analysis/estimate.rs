@@ -209,6 +209,35 @@ pub fn detectable(sd: f64, alpha: f64) -> f64 {
     (z.inverse_cdf(1.0 - alpha / 2.0) + z.inverse_cdf(0.8)) * sd
 }
 
+/// The rounds each of two runs like `a` and `b` would need for a shift of `effect` (a log) to be
+/// detected at power 0.8 and level `alpha` ([`detectable`] of [`shift`]'s SD): each side's
+/// per-round variance is its standard error squared times its rounds (scale at least
+/// `scale_floor`), and `2 tau^2`, the between-run part, does not shrink with rounds. `None` when
+/// that part alone is wider than `effect` allows: no number of rounds in the same two processes
+/// sees it (pair the builds process by process instead, `cullbench ab`). At least 3, at most
+/// [`MAX_ROUNDS_TO_DETECT`].
+pub fn rounds_to_detect(
+    a: &Location,
+    b: &Location,
+    tau: f64,
+    scale_floor: f64,
+    effect: f64,
+    alpha: f64,
+) -> Option<u32> {
+    let per_round = |l: &Location| l.se(scale_floor).powi(2) * l.n.max(1) as f64;
+    let z = Normal::standard();
+    let k = z.inverse_cdf(1.0 - alpha / 2.0) + z.inverse_cdf(0.8);
+    let room = (effect / k).powi(2) - 2.0 * tau * tau;
+    if !(room > 0.0) {
+        return None;
+    }
+    let n = ((per_round(a) + per_round(b)) / room).ceil();
+    Some(if n.is_finite() { (n as u32).clamp(3, MAX_ROUNDS_TO_DETECT) } else { MAX_ROUNDS_TO_DETECT })
+}
+
+/// The most rounds [`rounds_to_detect`] states (beyond it, "more than").
+pub const MAX_ROUNDS_TO_DETECT: u32 = 10_000;
+
 /// A cell's timing verdict between two runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -347,5 +376,21 @@ mod tests {
         // Not significant and wide: inconclusive, never "ok".
         assert_eq!(judge(&s(0.03, 0.05), 0.5, 0.01, min), Verdict::Inconclusive);
         assert!((detectable(0.01, 0.05) - 0.01 * (1.959964 + 0.841621)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn rounds_to_detect_is_the_fewest_rounds_whose_shift_detects_the_effect() {
+        let at = |n: usize| Location { estimate: 0.0, low: 0.0, high: 0.0, confidence: 0.95, n, scale: 0.02 };
+        let (tau, alpha, effect) = (0.004, 0.001, 0.05f64.ln_1p());
+        let n = rounds_to_detect(&at(5), &at(8), tau, 0.0, effect, alpha).unwrap() as usize;
+        let sees = |n: usize| detectable(shift(&at(n), &at(n), tau, 0.0).sd, alpha) <= effect;
+        assert!(sees(n) && !sees(n - 1), "{n} rounds");
+        // The answer is the rounds' spread, not how many rounds the two runs had.
+        assert_eq!(rounds_to_detect(&at(30), &at(3), tau, 0.0, effect, alpha), Some(n as u32));
+        // A between-run SD whose two runs' share alone exceeds the effect: no number of rounds.
+        assert_eq!(rounds_to_detect(&at(5), &at(5), 0.01, 0.0, effect, alpha), None);
+        // Quiet rounds need no more than 3.
+        let quiet = Location { scale: 1e-5, ..at(5) };
+        assert_eq!(rounds_to_detect(&quiet, &quiet, tau, 0.0, effect, alpha), Some(3));
     }
 }

@@ -55,6 +55,9 @@ pub fn run(base: &Path, new: &Path, ask: &Ask) -> Result<ExitCode> {
         eprintln!("cullbench: shared change: {}", crate::results::escape::one_line(&c.describe()));
     }
     eprintln!("cullbench: {}", r.tally());
+    if let Some(h) = r.rounds_hint() {
+        eprintln!("cullbench: {}", crate::results::escape::one_line(&h));
+    }
     let unjudged = ask.require_judged && r.rows.iter().any(|c| !c.judged());
     Ok(if r.bad || unjudged { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }

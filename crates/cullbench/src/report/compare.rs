@@ -111,6 +111,9 @@ pub fn markdown(r: &CompareReport, base: &Path, new: &Path) -> String {
         }
     }
     let _ = writeln!(s, "\n{}.", r.tally());
+    if let Some(h) = r.rounds_hint() {
+        let _ = writeln!(s, "\n{}.", md(&h));
+    }
     s
 }
 
@@ -186,6 +189,7 @@ pub fn json(r: &CompareReport, base: &Path, new: &Path) -> serde_json::Value {
         "difference": r.bad,
         "judged": r.rows.iter().filter(|c| c.judged()).count(),
         "summary": r.tally(),
+        "rounds_hint": r.rounds_hint(),
         "notes": r.notes,
         "shared": r.shared,
         "cells": r.rows,

@@ -9,9 +9,10 @@
 //! Each round also renders the first reference a second time as the *control* cell
 //! (`none-control`): an A/A pair whose ratio must include 1; its interval is the run's noise floor.
 //! The number of rounds is the experiment's `repetitions`, or, with `precision`, as many as it
-//! takes every cell's (and the control's) 95 % ratio interval to get within +-precision of its
-//! ratio, up to `max_repetitions` and the mesh's share of `time_budget_s` (Kalibera and Jones:
-//! size the repetitions from the measured variance).
+//! takes every judged quantity (each cell's ratio, the control's, each cell's time against the
+//! yardstick) to be detectable at +-precision against an equal run, up to `max_repetitions` and
+//! the mesh's share of `time_budget_s` (Kalibera and Jones: size the repetitions from the
+//! measured variance).
 
 use super::plan::Plan;
 use super::progress::Progress;
@@ -61,20 +62,30 @@ pub fn control_label(reference: &str) -> String {
     format!("{reference}-control")
 }
 
-/// Whether every cell (and the control) would be told apart from an equal run by a change of
-/// `target` or more (`analysis::cells::detectable_change` of its ratio, at the level of one
-/// test of a comparison of the whole run): the `precision` of an experiment.
-fn precise_enough(g: &Group, samples: &[Vec<f64>], control: &[f64], target: f64) -> bool {
-    use crate::analysis::cells::{alpha_one, detectable_change};
+/// Whether every quantity a comparison judges would be told apart from an equal run by a change
+/// of `target` or more (`analysis::cells::detectable_change`, at `alpha`, the level of one test
+/// of a comparison of the whole run): each cell's ratio to its reference (`ref_of[k] == k` for a
+/// reference), the control's, and every cell's time against the yardstick (reference cells are
+/// judged by it). The `precision` of an experiment. Without yardstick samples (a run cut short
+/// before any round) only the ratios count.
+fn precise_enough(
+    ref_of: &[usize],
+    samples: &[Vec<f64>],
+    control: &[f64],
+    yardstick: &[f64],
+    alpha: f64,
+    target: f64,
+) -> bool {
+    use crate::analysis::cells::{TAU_FLOOR_TIME, detectable_change};
     use crate::analysis::estimate::{TAU_FLOOR, locate};
-    let p = g.plan;
-    let alpha = alpha_one(p.cells.len() * g.exp.groups().len());
-    let ok = |reference: &[f64], cell: &[f64]| {
+    let ok = |reference: &[f64], cell: &[f64], tau: f64| {
         let logs: Vec<f64> = cell.iter().zip(reference).map(|(c, r)| (c / r).ln()).collect();
-        locate(&logs).is_some_and(|l| l.n >= 3 && detectable_change(&l, TAU_FLOOR, alpha) <= target)
+        locate(&logs).is_some_and(|l| l.n >= 3 && detectable_change(&l, tau, alpha) <= target)
     };
-    (0..p.cells.len()).filter(|&k| p.ref_of[k] != k).all(|k| ok(&samples[p.ref_of[k]], &samples[k]))
-        && ok(&samples[0], control)
+    let ratios =
+        (0..samples.len()).filter(|&k| ref_of[k] != k).all(|k| ok(&samples[ref_of[k]], &samples[k], TAU_FLOOR))
+            && ok(&samples[0], control, TAU_FLOOR);
+    ratios && (yardstick.is_empty() || samples.iter().all(|s| ok(yardstick, s, TAU_FLOOR_TIME)))
 }
 
 /// A cell's pre-processing times in seconds: the first preparation (cold: fresh pages, the
@@ -245,7 +256,8 @@ pub fn measure(g: &Group) -> Result<Measured> {
     while rep < max_reps {
         if rep >= exp.repetitions {
             let Some(p) = exp.precision else { break };
-            if precise_enough(g, &samples, &control, p.target)
+            let alpha = crate::analysis::cells::alpha_one(plan.cells.len() * exp.groups().len());
+            if precise_enough(&plan.ref_of, &samples, &control, &yardstick, alpha, p.target)
                 || budget_s.is_some_and(|b| t_start.elapsed().as_secs_f64() > b)
             {
                 break;
@@ -310,4 +322,48 @@ pub fn measure(g: &Group) -> Result<Measured> {
         rep += 1;
     }
     Ok(Measured { preps, counted, samples, control, yardstick, raw })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::precise_enough;
+    use crate::analysis::cells::alpha_one;
+    use tracer::rng::SplitMix64;
+
+    /// `n` rounds of a reference (cell 0) and a cell at half its time, both following one
+    /// per-round machine speed (the noise ratios cancel), with `cell_noise` of their own; and a
+    /// yardstick with `yard_noise` of its own on top of the machine's speed.
+    fn rounds(n: usize, cell_noise: f64, yard_noise: f64) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+        let mut rng = SplitMix64::new(7);
+        let mut u = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let (mut samples, mut control, mut yard) = (vec![Vec::new(), Vec::new()], Vec::new(), Vec::new());
+        for _ in 0..n {
+            let speed = 1.0 + 0.1 * u();
+            samples[0].push(speed * (1.0 + cell_noise * u()));
+            samples[1].push(0.5 * speed * (1.0 + cell_noise * u()));
+            control.push(speed * (1.0 + cell_noise * u()));
+            yard.push(0.2 * speed * (1.0 + yard_noise * u()));
+        }
+        (samples, control, yard)
+    }
+
+    #[test]
+    fn precision_asks_for_more_rounds_while_any_judged_quantity_is_wide() {
+        let alpha = alpha_one(35);
+        let ref_of = [0, 0];
+        // Quiet ratios and a quiet yardstick: 8 rounds see 5 %.
+        let (s, c, y) = rounds(8, 0.004, 0.004);
+        assert!(precise_enough(&ref_of, &s, &c, &y, alpha, 0.05));
+        // Quiet ratios, but the times against the yardstick move by 12 % a round: a reference
+        // cell is judged by its time, so 8 rounds are not enough (ratios alone said they were).
+        let (s, c, y) = rounds(8, 0.004, 0.24);
+        assert!(!precise_enough(&ref_of, &s, &c, &y, alpha, 0.05));
+        assert!(precise_enough(&ref_of, &s, &c, &[], alpha, 0.05), "without a yardstick the ratios decide");
+        // A wide ratio.
+        let (s, c, y) = rounds(8, 0.24, 0.004);
+        assert!(!precise_enough(&ref_of, &s, &c, &y, alpha, 0.05));
+        // Two rounds never are.
+        let (s, c, y) = rounds(2, 0.0, 0.0);
+        assert!(!precise_enough(&ref_of, &s, &c, &y, alpha, 0.05));
+    }
 }

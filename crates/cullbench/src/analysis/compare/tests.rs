@@ -50,12 +50,24 @@ fn run_with(
     scale: &dyn Fn(&str, &str) -> f64,
     load: &dyn Fn(u32) -> f64,
 ) -> (Vec<Cell>, RawIndex) {
+    run_at_level(seed, sigma, 0.005, rounds, scale, load)
+}
+
+/// [`run_with`] with a run level of SD `level` (each cell's, drawn once a run).
+fn run_at_level(
+    seed: u64,
+    sigma: f64,
+    level: f64,
+    rounds: u32,
+    scale: &dyn Fn(&str, &str) -> f64,
+    load: &dyn Fn(u32) -> f64,
+) -> (Vec<Cell>, RawIndex) {
     let mut rng = SplitMix64::new(seed);
     let dir = PathBuf::from(format!("run-{seed}"));
     let (mut cells, mut raw) = (Vec::new(), Vec::new());
     for m in 0..5 {
         let mesh = format!("m{m}");
-        let levels: Vec<f64> = CELLS.iter().map(|_| 0.005 * normal(&mut rng)).collect();
+        let levels: Vec<f64> = CELLS.iter().map(|_| level * normal(&mut rng)).collect();
         for rep in 0..rounds {
             let machine = 0.03 * normal(&mut rng);
             let mut push = |mode: &str, t: f64| {
@@ -360,4 +372,57 @@ fn a_simd_cells_level_may_move_between_runs_a_scalar_cells_may_not() {
     // Past the floor's reach both are slower.
     assert_eq!(verdict("distance", 1.06).verdict, Verdict::Slower, "{:?}", verdict("distance", 1.06));
     assert_eq!(verdict("distance-simd", 1.08).verdict, Verdict::Slower, "{:?}", verdict("distance-simd", 1.08));
+}
+
+#[test]
+fn the_rounds_a_comparison_asks_for_agree_with_what_it_detects() {
+    // Two noisy runs (2 % a round) of 8 rounds, judged at a minimum effect of 5 %: a quantity
+    // detects 5 % exactly when the rounds it asks for are at most the 8 it has, and one that asks
+    // for none (no number of rounds) detects it with none. A SIMD ratio is never in reach: its
+    // between-run floor (1 % a run) alone is wider than 5 % allows at this level. (The count
+    // takes the between-run SD from this pair's spread between cells, itself an estimate: a
+    // pair of longer runs may find it wider, so the count is a guide, not a promise.)
+    let run = |seed: u64| run_at_level(seed, 0.02, 0.001, 8, &same, &idle);
+    let (a, b) = (run(1), run(2));
+    let judged = |min_effect: f64| {
+        let opts = Options { min_effect, ..Options::default() };
+        let rows = compare_cells(&a.0, &b.0, Ok((&a.1, &b.1)), &opts, |_, _| Some(0));
+        let report = CompareReport {
+            rows: rows.clone(),
+            shared: Vec::new(),
+            bad: false,
+            timing_not_judged: None,
+            options: opts,
+            fingerprints: Default::default(),
+            notes: Vec::new(),
+        };
+        (rows, report.rounds_hint())
+    };
+    let (rows, hint) = judged(0.05);
+    let (mut reach, mut out) = (0, 0);
+    for r in &rows {
+        for (t, is_ratio) in r.ratio.iter().map(|t| (t, true)).chain(r.time.iter().map(|t| (t, false))) {
+            let sees = t.detectable_pct <= 5.0 + 1e-9;
+            match t.rounds_to_detect {
+                Some(n) => {
+                    assert_eq!(n <= 8, sees, "{} {}: asks {n} rounds, {t:?}", r.mesh, r.mode);
+                    reach += 1;
+                }
+                None => {
+                    assert!(!sees, "{} {}: {t:?}", r.mesh, r.mode);
+                    out += 1;
+                }
+            }
+            if is_ratio && r.mode.ends_with("-simd") {
+                assert_eq!(t.rounds_to_detect, None, "{} {}", r.mesh, r.mode);
+            }
+        }
+    }
+    assert!(reach > 0 && out > 0, "{reach} in reach, {out} not");
+    let hint = hint.expect("cells that cannot see 5 %");
+    assert!(hint.starts_with("to detect 5 % in the ") && hint.contains("with no number of rounds"), "{hint}");
+    // At 2 %, the between-run floors alone (0.4 % for a ratio, 0.5 % for a time, each run's)
+    // are wider than the effect allows: no number of rounds.
+    let (rows, _) = judged(0.02);
+    assert!(rows.iter().flat_map(|r| r.ratio.iter().chain(&r.time)).all(|t| t.rounds_to_detect.is_none()));
 }
