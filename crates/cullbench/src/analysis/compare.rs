@@ -45,7 +45,7 @@ use std::path::{Path, PathBuf};
 /// and time of every cell, adjusted together): 2 %. Simulated 25-cell tables of 5 rounds with the
 /// noise of an idle machine (0.7 % a round; `compare/tests.rs`, `rates`): A/A comparisons with
 /// any cell called slower or faster, 1 in 200 (5 %: 2 in 200, 1 %: 1 in 200); one cell made 5 %
-/// slower, caught 478 times in 500 (5 %: 490, 1 %: 464). At 2 % noise a round only 15 % are:
+/// slower, caught 468 times in 500 (5 %: 485, 1 %: 455). At 2 % noise a round only 14 % are:
 /// then rounds, not the test's level, are what is missing, and the detectable effect says so.
 pub const ALPHA: f64 = super::cells::FDR;
 
@@ -320,8 +320,6 @@ struct Test {
     a: Location,
     b: Location,
     family: String,
-    /// Extra variance (the yardstick's move, for times).
-    extra_var: f64,
     /// The mesh's yardstick move between the runs (a log, 0 without yardsticks; times only).
     yard: f64,
     busy: (usize, usize),
@@ -390,10 +388,12 @@ fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
         };
         taus.insert(key, between_run_tau(&cells).max(floor));
     }
-    let tau_of = |t: &Test| {
-        let tau = taus[&(t.time, t.family.clone())];
-        (tau * tau + t.extra_var / 2.0).sqrt()
-    };
+    // The yardstick's own move between the runs is not in a time's variance: over the 15 pairs
+    // of six idle table2 runs of one build (525 cells), a cell's time against the yardstick moved
+    // with a slope of 0.03 on the yardstick's move (correlation 0.06; its absolute time: 0.95),
+    // its SD 1.7 % where the yardstick moved under 1 % and 2.2 % where it moved over 4 %. Counting
+    // half the move (as this did until 2026-12-24) hid real changes and called no A/A cell fewer.
+    let tau_of = |t: &Test| taus[&(t.time, t.family.clone())];
     let f_of = |t: &Test| {
         let f = if t.time { ft } else { fr };
         f.0.max(f.1)
@@ -523,13 +523,12 @@ fn timing_tests(pair: usize, ra: &SummaryRow, s: &Stats, row: &mut CompareRow) -
     let busy = (unexcluded(&s.a), unexcluded(&s.b));
     let mut tests = Vec::new();
     if let (Some(x), Some(y)) = (s.a.ratio, s.b.ratio) {
-        tests.push(Test { pair, time: false, a: x, b: y, family: family(ra), extra_var: 0.0, yard: 0.0, busy });
+        tests.push(Test { pair, time: false, a: x, b: y, family: family(ra), yard: 0.0, busy });
     }
     match (s.a.vs_yardstick, s.b.vs_yardstick) {
         (Some(x), Some(y)) => {
-            let extra_var = s.yard_shift.map_or(0.0, |d| (d / 2.0).powi(2));
             let yard = s.yard_shift.unwrap_or(0.0);
-            tests.push(Test { pair, time: true, a: x, b: y, family: family(ra), extra_var, yard, busy });
+            tests.push(Test { pair, time: true, a: x, b: y, family: family(ra), yard, busy });
         }
         _ if ra.is_reference() => {
             row.not_judged =

@@ -119,7 +119,10 @@ fn same(_: &str, _: &str) -> f64 {
 }
 
 #[test]
-fn a_a_comparisons_call_nothing_slower_or_faster() {
+fn a_a_comparisons_stay_within_the_false_discovery_rate() {
+    // With no change anywhere, the false discovery rate (2 %) bounds the chance that a comparison
+    // calls any cell: at most 2 of 100 pairs may.
+    let mut calling = Vec::new();
     for seed in 0..100u64 {
         let sigma = if seed % 2 == 0 { 0.007 } else { 0.02 };
         let rows =
@@ -129,9 +132,13 @@ fn a_a_comparisons_call_nothing_slower_or_faster() {
             .filter(|r| r.verdict == "slower" || r.verdict == "faster")
             .map(|r| format!("{} {} {:?} {:?}", r.mesh, r.mode, r.ratio, r.time))
             .collect();
-        assert!(called.is_empty(), "seed {seed}: {called:?}");
+        if !called.is_empty() {
+            calling.push(format!("seed {seed}: {called:?}"));
+        }
         assert!(rows.iter().all(|r| r.judged()), "seed {seed}: every cell judged");
     }
+    assert!(calling.len() <= 2, "{} of 100 pairs call a cell: {calling:?}", calling.len());
+    eprintln!("{} of 100 A/A pairs call a cell", calling.len());
 }
 
 #[test]
@@ -420,9 +427,11 @@ fn the_rounds_a_comparison_asks_for_agree_with_what_it_detects() {
     }
     assert!(reach > 0 && out > 0, "{reach} in reach, {out} not");
     let hint = hint.expect("cells that cannot see 5 %");
-    assert!(hint.starts_with("to detect 5 % in the ") && hint.contains("with no number of rounds"), "{hint}");
+    assert!(hint.starts_with("to detect 5 % in the ") && hint.contains("rounds a run (median"), "{hint}");
     // At 2 %, the between-run floors alone (0.4 % for a ratio, 0.5 % for a time, each run's)
     // are wider than the effect allows: no number of rounds.
-    let (rows, _) = judged(0.02);
+    let (rows, hint) = judged(0.02);
     assert!(rows.iter().flat_map(|r| r.ratio.iter().chain(&r.time)).all(|t| t.rounds_to_detect.is_none()));
+    let hint = hint.expect("cells that cannot see 2 %");
+    assert!(hint.contains("with no number of rounds") && !hint.contains("rounds a run"), "{hint}");
 }
