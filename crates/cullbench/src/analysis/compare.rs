@@ -717,9 +717,7 @@ impl CompareReport {
             self.rows.iter().filter(|r| !r.differences.is_empty()).count()
         )
     }
-}
 
-impl CompareReport {
     /// What it would take to see the minimum effect in the judged cells that could not: for each,
     /// the fewest rounds a run with which one of its timed quantities would detect it
     /// (`Timing::rounds_to_detect`), or none when between-run noise alone is wider in all of them.
