@@ -9,8 +9,7 @@
 //!   between the runs' medians with a variance that adds the between-run noise `tau`, estimated
 //!   from the comparison's own cells (`estimate::between_run_tau`, per kernel family, floored at
 //!   what this machine measured: 0.4 % for ratios, 1 % for SIMD cells' ratios, 0.5 % for
-//!   times), and for absolute times half the yardstick's own move (the machine's speed changed
-//!   by that much, and the yardstick corrects for an unknown part of it). The p-values of all
+//!   times); the yardstick's own move is not in it (see `judge_tests`). The p-values of all
 //!   tests of the comparison are adjusted together (Benjamini-Hochberg, false discovery rate
 //!   [`ALPHA`]).
 //! - **Verdict** per cell: `slower` / `faster` (significant and beyond the minimum effect),
@@ -740,23 +739,29 @@ impl CompareReport {
             return None;
         }
         need.sort_unstable();
+        // 3 %, 2.5 %, 1.25 %: as many decimals as the effect has, up to 2.
+        let effect = format!("{min_pct:.2}");
+        let effect = effect.trim_end_matches('0').trim_end_matches('.');
         let mut s = format!(
-            "to detect {min_pct:.prec$} % in the {} judged cells that could not: ",
-            need.len() + out_of_reach,
-            prec = if (min_pct - min_pct.round()).abs() < 1e-9 { 0 } else { 1 }
+            "to detect {effect} % in the {} judged cells whose tests could not (busy ones left aside): ",
+            need.len() + out_of_reach
         );
         if let (Some(lo), Some(hi)) = (need.first(), need.last()) {
-            let more = if *hi >= super::estimate::MAX_ROUNDS_TO_DETECT { "more than " } else { "" };
+            let cap = |n: u32| {
+                if n >= super::estimate::MAX_ROUNDS_TO_DETECT { format!("{n} or more") } else { n.to_string() }
+            };
             s += &format!(
-                "{} of them with {lo} to {more}{hi} rounds a run (median {}), from these runs' spread",
+                "{} of them with {} to {} rounds a run (median {}), from these runs' spread",
                 need.len(),
-                need[need.len() / 2]
+                cap(*lo),
+                cap(*hi),
+                cap(need[(need.len() - 1) / 2])
             );
         }
         if out_of_reach > 0 {
             s += &format!(
-                "{}{out_of_reach} with no number of rounds: between two runs they move by more than that alone \
-                 (`cullbench ab` pairs the builds process by process)",
+                "{}{out_of_reach} with no number of rounds: their between-run noise alone is too wide to detect it \
+                 at this comparison's level (cullbench ab pairs the builds process by process)",
                 if need.is_empty() { "" } else { "; " }
             );
         }

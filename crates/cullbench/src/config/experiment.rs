@@ -61,8 +61,10 @@ pub struct ExperimentFile {
     #[serde(default = "d_warmup")]
     pub warmup: i64,
     /// Repetitions sized from the measured variance: rounds are added (after `repetitions`, the
-    /// minimum) until every cell's 95 % ratio interval is within +-`precision` of its ratio
-    /// (0.03: +-3 %), `max_repetitions` are done, or `time_budget_s` is spent. Ignored with --quick.
+    /// minimum) until every cell's ratio, the control's and every cell's time against the
+    /// yardstick would show a change of `precision` (0.05: 5 %) against an equal run
+    /// (`run::measure`), `max_repetitions` are done, or `time_budget_s` is spent. Ignored with
+    /// --quick.
     pub precision: Option<f64>,
     /// With `precision`: the most rounds (default 50).
     pub max_repetitions: Option<i64>,
@@ -139,7 +141,7 @@ fn parse_precision(path: &Path, f: &ExperimentFile, repetitions: i64, quick: boo
         return Ok(None);
     };
     if !(target > 0.0 && target < 1.0) {
-        bail!("{p}: key `precision`: {target} must be in (0, 1) (0.03 is +-3 %)");
+        bail!("{p}: key `precision`: {target} must be in (0, 1) (0.05 is 5 %)");
     }
     let max = f.max_repetitions.unwrap_or(50);
     if !(repetitions.max(3)..=MAX_REPETITIONS).contains(&max) {

@@ -88,6 +88,25 @@ fn precise_enough(
     ratios && (yardstick.is_empty() || samples.iter().all(|s| ok(yardstick, s, TAU_FLOOR_TIME)))
 }
 
+/// A warning when `precision` asks for less than any number of rounds can give: a time's
+/// detectable change cannot go below its between-run floor's (`TAU_FLOOR_TIME` in each run) at
+/// the run's level, so such a run goes on to `max_repetitions` or its time budget.
+pub fn unreachable_precision(exp: &Experiment, plan: &Plan) -> Option<String> {
+    use crate::analysis::cells::{TAU_FLOOR_TIME, alpha_one};
+    let target = exp.precision?.target;
+    let alpha = alpha_one(plan.cells.len() * exp.groups().len());
+    let least = crate::analysis::estimate::detectable(std::f64::consts::SQRT_2 * TAU_FLOOR_TIME, alpha).exp_m1();
+    (target < least).then(|| {
+        format!(
+            "{}: key `precision` = {target}: no number of rounds reaches it for times against the yardstick (at \
+             least {:.1} % with {} cells); rounds are added until `max_repetitions` or `time_budget_s`",
+            exp.file.display(),
+            100.0 * least,
+            plan.cells.len() * exp.groups().len()
+        )
+    })
+}
+
 /// A cell's pre-processing times in seconds: the first preparation (cold: fresh pages, the
 /// thread pool waking) and the median of `repetitions` more, each built, timed and then dropped
 /// (warm, as Embree's anchor times its builds: the median of repeated builds, the release not
@@ -365,5 +384,29 @@ mod tests {
         // Two rounds never are.
         let (s, c, y) = rounds(2, 0.0, 0.0);
         assert!(!precise_enough(&ref_of, &s, &c, &y, alpha, 0.05));
+    }
+}
+
+#[cfg(test)]
+mod precision_floor {
+    use super::unreachable_precision;
+    use crate::config::experiment::Experiment;
+    use crate::run::plan::Plan;
+    use std::path::Path;
+
+    #[test]
+    fn a_precision_below_the_time_floor_is_warned_about() {
+        let exp = |precision: f64| {
+            let text = format!(
+                "meshes = [\"generated:sphere:200\"]\nmodes = [{{ mode = \"none\" }}, {{ mode = \"distance\" }}]\n\
+                 reference = \"none\"\nprecision = {precision}\n"
+            );
+            Experiment::parse(Path::new("experiments/p.toml"), text.as_bytes(), false).unwrap()
+        };
+        let e = exp(0.05);
+        assert_eq!(unreachable_precision(&e, &Plan::new(&e)), None);
+        let e = exp(0.02);
+        let w = unreachable_precision(&e, &Plan::new(&e)).expect("2 % is below what times can reach");
+        assert!(w.contains("no number of rounds reaches it") && w.contains("2 cells"), "{w}");
     }
 }

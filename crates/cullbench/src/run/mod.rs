@@ -134,6 +134,17 @@ pub fn reach_warning(
     })
 }
 
+/// What the run warns about before it times anything: a debug build, a `precision` no number of
+/// rounds reaches.
+fn start_warnings(exp: &Experiment, plan: &Plan, progress: &Progress) {
+    if cfg!(debug_assertions) {
+        progress.warn("debug build: timings are meaningless; build with --release");
+    }
+    if let Some(w) = measure::unreachable_precision(exp, plan) {
+        progress.warn(&w);
+    }
+}
+
 /// Measures `exp` into `opts.out`. The caller holds the folder's lock (`results::lock`) for the
 /// run and its report, so a second run, `--resume` or `report` of the same folder meanwhile is
 /// refused.
@@ -166,9 +177,7 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
     let per_mesh =
         plan.cells.len() as u64 * (1 + exp.warmup) as u64 + (plan.cells.len() as u64 + 1) * exp.repetitions as u64;
     let progress = Progress::new(per_mesh * todo.len() as u64);
-    if cfg!(debug_assertions) {
-        progress.warn("debug build: timings are meaningless; build with --release");
-    }
+    start_warnings(exp, &plan, &progress);
 
     let groups = exp.groups();
     for &gi in &todo {

@@ -389,9 +389,9 @@ fn the_rounds_a_comparison_asks_for_agree_with_what_it_detects() {
     // between-run floor (1 % a run) alone is wider than 5 % allows at this level. (The count
     // takes the between-run SD from this pair's spread between cells, itself an estimate: a
     // pair of longer runs may find it wider, so the count is a guide, not a promise.)
-    let run = |seed: u64| run_at_level(seed, 0.02, 0.001, 8, &same, &idle);
-    let (a, b) = (run(1), run(2));
-    let judged = |min_effect: f64| {
+    let run = |seed: u64, sigma: f64| run_at_level(seed, sigma, 0.001, 8, &same, &idle);
+    let judged = |min_effect: f64, sigma: f64| {
+        let (a, b) = (run(1, sigma), run(2, sigma));
         let opts = Options { min_effect, ..Options::default() };
         let rows = compare_cells(&a.0, &b.0, Ok((&a.1, &b.1)), &opts, |_, _| Some(0));
         let report = CompareReport {
@@ -405,32 +405,41 @@ fn the_rounds_a_comparison_asks_for_agree_with_what_it_detects() {
         };
         (rows, report.rounds_hint())
     };
-    let (rows, hint) = judged(0.05);
-    let (mut reach, mut out) = (0, 0);
-    for r in &rows {
-        for (t, is_ratio) in r.ratio.iter().map(|t| (t, true)).chain(r.time.iter().map(|t| (t, false))) {
-            let sees = t.detectable_pct <= 5.0 + 1e-9;
-            match t.rounds_to_detect {
-                Some(n) => {
-                    assert_eq!(n <= 8, sees, "{} {}: asks {n} rounds, {t:?}", r.mesh, r.mode);
-                    reach += 1;
+    // Each quantity: its count agrees with its detectable change. Returns how many have a count
+    // that their 8 rounds already meet, how many a larger count, and how many none.
+    let check = |rows: &[CompareRow]| {
+        let (mut met, mut reach, mut out) = (0, 0, 0);
+        for r in rows {
+            for (t, is_ratio) in r.ratio.iter().map(|t| (t, true)).chain(r.time.iter().map(|t| (t, false))) {
+                let sees = t.detectable_pct <= 5.0 + 1e-9;
+                match t.rounds_to_detect {
+                    Some(n) => {
+                        assert_eq!(n <= 8, sees, "{} {}: asks {n} rounds, {t:?}", r.mesh, r.mode);
+                        if sees { met += 1 } else { reach += 1 }
+                    }
+                    None => {
+                        assert!(!sees, "{} {}: {t:?}", r.mesh, r.mode);
+                        out += 1;
+                    }
                 }
-                None => {
-                    assert!(!sees, "{} {}: {t:?}", r.mesh, r.mode);
-                    out += 1;
+                if is_ratio && r.mode.ends_with("-simd") {
+                    assert_eq!(t.rounds_to_detect, None, "{} {}", r.mesh, r.mode);
                 }
-            }
-            if is_ratio && r.mode.ends_with("-simd") {
-                assert_eq!(t.rounds_to_detect, None, "{} {}", r.mesh, r.mode);
             }
         }
-    }
+        (met, reach, out)
+    };
+    let (rows, hint) = judged(0.05, 0.02);
+    let (_, reach, out) = check(&rows);
     assert!(reach > 0 && out > 0, "{reach} in reach, {out} not");
+    // On a quiet machine (0.7 % a round) most already see it, and say so by their count.
+    let (met, _, _) = check(&judged(0.05, 0.007).0);
+    assert!(met >= 20, "{met} quantities see 5 % with the 8 rounds their count asks at most");
     let hint = hint.expect("cells that cannot see 5 %");
     assert!(hint.starts_with("to detect 5 % in the ") && hint.contains("rounds a run (median"), "{hint}");
     // At 2 %, the between-run floors alone (0.4 % for a ratio, 0.5 % for a time, each run's)
     // are wider than the effect allows: no number of rounds.
-    let (rows, hint) = judged(0.02);
+    let (rows, hint) = judged(0.02, 0.02);
     assert!(rows.iter().flat_map(|r| r.ratio.iter().chain(&r.time)).all(|t| t.rounds_to_detect.is_none()));
     let hint = hint.expect("cells that cannot see 2 %");
     assert!(hint.contains("with no number of rounds") && !hint.contains("rounds a run"), "{hint}");
