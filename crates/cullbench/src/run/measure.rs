@@ -88,13 +88,18 @@ fn precise_enough(
     ratios && (yardstick.is_empty() || samples.iter().all(|s| ok(yardstick, s, TAU_FLOOR_TIME)))
 }
 
+/// The level `precision` is judged at: one test of a comparison of the whole run.
+fn precision_alpha(exp: &Experiment, plan: &Plan) -> f64 {
+    crate::analysis::cells::alpha_one(plan.cells.len() * exp.groups().len())
+}
+
 /// A warning when `precision` asks for less than any number of rounds can give: a time's
 /// detectable change cannot go below its between-run floor's (`TAU_FLOOR_TIME` in each run) at
 /// the run's level, so such a run goes on to `max_repetitions` or its time budget.
 pub fn unreachable_precision(exp: &Experiment, plan: &Plan) -> Option<String> {
-    use crate::analysis::cells::{TAU_FLOOR_TIME, alpha_one};
+    use crate::analysis::cells::TAU_FLOOR_TIME;
     let target = exp.precision?.target;
-    let alpha = alpha_one(plan.cells.len() * exp.groups().len());
+    let alpha = precision_alpha(exp, plan);
     let least = crate::analysis::estimate::detectable(std::f64::consts::SQRT_2 * TAU_FLOOR_TIME, alpha).exp_m1();
     (target < least).then(|| {
         format!(
@@ -271,11 +276,11 @@ pub fn measure(g: &Group) -> Result<Measured> {
     let t_start = Instant::now();
     let budget_s = exp.precision.and_then(|p| p.time_budget_s).map(|b| b / g.meshes_to_run.max(1) as f64);
     let max_reps = exp.precision.map_or(exp.repetitions, |p| p.max_repetitions.max(exp.repetitions));
+    let alpha = precision_alpha(exp, plan);
     let mut rep = 0u32;
     while rep < max_reps {
         if rep >= exp.repetitions {
             let Some(p) = exp.precision else { break };
-            let alpha = crate::analysis::cells::alpha_one(plan.cells.len() * exp.groups().len());
             if precise_enough(&plan.ref_of, &samples, &control, &yardstick, alpha, p.target)
                 || budget_s.is_some_and(|b| t_start.elapsed().as_secs_f64() > b)
             {
