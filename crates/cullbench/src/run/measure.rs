@@ -350,8 +350,11 @@ pub fn measure(g: &Group) -> Result<Measured> {
 
 #[cfg(test)]
 mod tests {
-    use super::precise_enough;
+    use super::{precise_enough, unreachable_precision};
     use crate::analysis::cells::alpha_one;
+    use crate::config::experiment::Experiment;
+    use crate::run::plan::Plan;
+    use std::path::Path;
     use tracer::rng::SplitMix64;
 
     /// `n` rounds of a reference (cell 0) and a cell at half its time, both following one
@@ -390,14 +393,6 @@ mod tests {
         let (s, c, y) = rounds(2, 0.0, 0.0);
         assert!(!precise_enough(&ref_of, &s, &c, &y, alpha, 0.05));
     }
-}
-
-#[cfg(test)]
-mod precision_floor {
-    use super::unreachable_precision;
-    use crate::config::experiment::Experiment;
-    use crate::run::plan::Plan;
-    use std::path::Path;
 
     #[test]
     fn a_precision_below_the_time_floor_is_warned_about() {
