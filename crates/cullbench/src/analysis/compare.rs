@@ -16,7 +16,9 @@
 //!   `same` (the interval inside plus or minus the minimum effect), `inconclusive` (with the
 //!   smallest change the comparison could detect at power 0.8), or `not judged (why)`: never an
 //!   unexplained "ok". A cell whose rounds ran on a busy machine (another process's load) in
-//!   more than a third of either run's rounds is inconclusive whatever its numbers.
+//!   more than a third of either run's rounds is inconclusive whatever its numbers. A ratio
+//!   that moved only because its reference did is not the cell's evidence
+//!   ([`attribute_to_references`]).
 //! - **Shared change** per experiment (`shared`): the mean over its meshes of each mesh's median
 //!   absolute-time shift, judged with the spread between meshes; a slowdown of code every cell
 //!   runs shows there at a few percent where no single cell can. Cells whose own evidence agrees
@@ -186,6 +188,9 @@ pub struct CompareRow {
     pub instructions: Option<Timing>,
     /// The experiment's shared change, percent, when the time verdict rests on it (`shared`).
     pub shared_pct: Option<f64>,
+    /// The reference's own time change, percent, when this cell's ratio moved only because its
+    /// reference did ([`attribute_to_references`]): the ratio's verdict is then not the cell's.
+    pub reference_moved_pct: Option<f64>,
 }
 
 impl CompareRow {
@@ -206,6 +211,7 @@ impl CompareRow {
             time: None,
             instructions: None,
             shared_pct: None,
+            reference_moved_pct: None,
         }
     }
 
@@ -226,6 +232,8 @@ impl CompareRow {
         let t = match (self.verdict.as_str(), &self.ratio, &self.time) {
             ("not-judged", ..) => format!("not judged ({})", self.not_judged),
             (v, r, t) => {
+                // A ratio that moved with its reference says nothing of this cell.
+                let r = if self.reference_moved_pct.is_some() { &None } else { r };
                 let caveat = [r, t].iter().flat_map(|x| x.iter()).map(|x| x.caveat.clone()).find(|c| !c.is_empty());
                 match (v, caveat) {
                     ("inconclusive", Some(c)) => format!("inconclusive ({c})"),
@@ -239,6 +247,16 @@ impl CompareRow {
                     },
                 }
             }
+        };
+        let t = match (self.reference_moved_pct, &self.ratio) {
+            (Some(p), Some(r)) if self.verdict != "not-judged" => {
+                let why = format!("its ratio {:+.1} % only because its reference moved {p:+.1} %", r.change_pct);
+                match t.strip_suffix(')') {
+                    Some(head) => format!("{head}; {why})"),
+                    None => format!("{t} ({why})"),
+                }
+            }
+            _ => t,
         };
         parts.push(t);
         parts.join(", ")
@@ -432,6 +450,31 @@ fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
             }
         })
         .collect()
+}
+
+/// Marks the cells whose ratio moved only because their reference did (`reference_moved_pct`),
+/// so that a slower `none` is not read as every cell against it faster (nor a faster one as
+/// them slower): the ratio is called slower or faster; the reference's own time is called the
+/// other way; the ratio's interval holds the move the reference's change alone gives it
+/// (`1 / (1 + change) - 1`); and the cell's own time does not move with the ratio. The ratio
+/// keeps its verdict (the speedup did change); the cell's verdict is then its time's.
+/// `references[i]`: the row of cell `i`'s reference, when it has one in the comparison.
+fn attribute_to_references(rows: &mut [CompareRow], references: &[Option<usize>]) {
+    let opposite = |v: Verdict| match v {
+        Verdict::Slower => Some(Verdict::Faster),
+        Verdict::Faster => Some(Verdict::Slower),
+        _ => None,
+    };
+    for (i, by) in references.iter().enumerate() {
+        let Some(by) = *by else { continue };
+        let (Some(ratio), Some(reference)) = (rows[i].ratio.as_ref(), rows[by].time.as_ref()) else { continue };
+        let Some(against) = opposite(ratio.verdict) else { continue };
+        let implied = 100.0 * (1.0 / (1.0 + reference.change_pct / 100.0) - 1.0);
+        let own_time_agrees = rows[i].time.as_ref().is_some_and(|t| t.verdict == ratio.verdict);
+        if reference.verdict == against && (ratio.low_pct..=ratio.high_pct).contains(&implied) && !own_time_agrees {
+            rows[i].reference_moved_pct = Some(reference.change_pct);
+        }
+    }
 }
 
 /// The combined timing verdict of a cell's quantities: slower if any is, faster if any is and
@@ -648,8 +691,20 @@ pub fn compare_all(
         }
     }
     let shared = if opts.timing && !opts.instructions { apply_shared(&mut rows, &tests, opts) } else { Vec::new() };
+    // Each baseline cell's reference among the rows (which are, so far, the baseline's cells).
+    let references: Vec<Option<usize>> = a
+        .iter()
+        .enumerate()
+        .map(|(i, (r, _))| {
+            let of = |x: &SummaryRow| x.experiment == r.experiment && x.mesh == r.mesh && x.mode == r.reference;
+            a.iter().position(|(x, _)| of(x)).filter(|&j| j != i)
+        })
+        .collect();
+    attribute_to_references(&mut rows, &references);
     for row in &mut rows {
-        let ts: Vec<&Timing> = row.ratio.iter().chain(row.time.iter()).chain(row.instructions.iter()).collect();
+        // A ratio that moved only with its reference is not this cell's evidence.
+        let ratio = row.ratio.iter().filter(|_| row.reference_moved_pct.is_none());
+        let ts: Vec<&Timing> = ratio.chain(row.time.iter()).chain(row.instructions.iter()).collect();
         if ts.is_empty() {
             if row.not_judged.is_empty() {
                 row.not_judged = if opts.timing { "no timing quantity both runs have" } else { "--no-timing" }.into();

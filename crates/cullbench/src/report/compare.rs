@@ -140,6 +140,8 @@ struct CsvRow<'a> {
     detectable_pct: Option<f64>,
     /// The experiment's shared change when the time verdict rests on it.
     shared_pct: Option<f64>,
+    /// The reference's own change when the cell's ratio moved only because of it.
+    reference_moved_pct: Option<f64>,
     image_pixels_differing: Option<u64>,
     counters_changed: &'a str,
 }
@@ -169,6 +171,7 @@ pub fn csv(r: &CompareReport) -> anyhow::Result<Vec<u8>> {
             instructions_verdict: c.instructions.as_ref().map(|t| t.verdict.word()),
             detectable_pct: d,
             shared_pct: c.shared_pct,
+            reference_moved_pct: c.reference_moved_pct,
             image_pixels_differing: c.image_pixels_differing,
             counters_changed: &c.counters_changed,
         })?;

@@ -144,8 +144,9 @@ fn a_a_comparisons_stay_within_the_false_discovery_rate() {
 #[test]
 fn one_cell_five_percent_slower_is_caught() {
     // In copies of runs, one cell at a time made 5 % slower (25 cells, 4 runs): caught in at
-    // least 90 % of the tries, and nothing else called slower (a changed reference's dependents
-    // read faster: their reference slowed).
+    // least 90 % of the tries, and nothing else called slower (a changed reference's dependents'
+    // ratios read faster, and are put down to their reference where its time is seen to move:
+    // `a_reference_that_moved_is_not_read_as_its_cells_moving`).
     let (mut caught, mut tried) = (0, 0);
     for seed in [7, 8, 9, 10] {
         let a = run(seed, 5, &same, &idle);
@@ -184,6 +185,47 @@ fn a_reference_a_shared_and_a_short_render_slowdown_are_caught() {
     // A 4 ms render (the BVH) 10 % slower: judged like any other.
     let rows = slow(&|m, mode| m == "m2" && mode == "bvh");
     assert_eq!(rows.iter().find(|r| r.mesh == "m2" && r.mode == "bvh").unwrap().verdict, "slower");
+}
+
+#[test]
+fn a_reference_that_moved_is_not_read_as_its_cells_moving() {
+    let a = run(13, 8, &same, &idle);
+    let changed = |f: &dyn Fn(&str, &str) -> f64| {
+        let mut b = run(14, 8, &same, &idle);
+        for r in b.1.values_mut().flatten() {
+            r.time_s *= f(&r.mesh, &r.mode);
+        }
+        compare_all(&a.0, &b.0, Ok((&a.1, &b.1)), &Options::default(), |_, _| Some(0)).0
+    };
+    let cell =
+        |rows: &[CompareRow], mode: &str| rows.iter().find(|r| r.mesh == "m1" && r.mode == mode).unwrap().clone();
+    // `none` 10 % slower: `none` is slower; `distance` and `bvh`, whose ratios fell by the 9 % that
+    // gives, are not faster, and say why; the SIMD cells (another reference) are untouched.
+    let rows = changed(&|m, mode| if m == "m1" && mode == "none" { 1.10 } else { 1.0 });
+    assert_eq!(cell(&rows, "none").verdict, "slower");
+    for mode in ["distance", "bvh"] {
+        let c = cell(&rows, mode);
+        assert_eq!(c.ratio.as_ref().unwrap().verdict, Verdict::Faster, "{mode}: the ratio itself did fall");
+        assert!(c.verdict != "faster" && c.verdict != "slower", "{mode}: {}", c.describe());
+        assert!(c.reference_moved_pct.is_some_and(|p| (p - 10.0).abs() < 3.0), "{mode}: {:?}", c.reference_moved_pct);
+        assert!(c.describe().contains("only because its reference moved +"), "{}", c.describe());
+    }
+    assert!(cell(&rows, "distance-simd").reference_moved_pct.is_none());
+    assert!(rows.iter().filter(|r| r.verdict == "faster" || r.verdict == "slower").count() == 1);
+    // `none` 10 % faster: its cells' ratios rose, and none of them is called slower (no exit 1 for
+    // code that did not change).
+    let rows = changed(&|m, mode| if m == "m1" && mode == "none" { 1.0 / 1.10 } else { 1.0 });
+    assert_eq!(cell(&rows, "none").verdict, "faster");
+    assert!(rows.iter().all(|r| r.verdict != "slower"), "{:?}", rows.iter().map(|r| r.describe()).collect::<Vec<_>>());
+    // `none` 10 % slower and `distance` 10 % faster: the ratio moved more than the reference
+    // explains, and the cell's own time moved with it: `distance` is faster.
+    let rows = changed(&|m, mode| match (m, mode) {
+        ("m1", "none") => 1.10,
+        ("m1", "distance") => 1.0 / 1.10,
+        _ => 1.0,
+    });
+    let c = cell(&rows, "distance");
+    assert_eq!((c.verdict.as_str(), c.reference_moved_pct), ("faster", None), "{}", c.describe());
 }
 
 #[test]
