@@ -15,19 +15,29 @@ use std::process::ExitCode;
 /// A finished run folder's manifest, rows and experiment description (empty if the file
 /// moved); an unfinished run is refused, as `compare` refuses it ([`read_finished`]). Every
 /// timing estimate of the rows, and the manifest's A/A control, is computed again from raw.csv
-/// (`analysis::cells`) and written back: a folder made before the paired estimates gets them,
-/// its counters, images and raw samples untouched.
-fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
+/// (`analysis::cells`): a folder made before the paired estimates gets them, its counters,
+/// images and raw samples untouched. With `renders`, the images the folder lacks are drawn again
+/// first ([`remake`]); the digests a row lacks are filled ([`fill_digests`]). summary.csv is
+/// written once, when any of this changed a row.
+fn load(s: &Path, renders: bool) -> Result<(Manifest, Vec<SummaryRow>, String)> {
     let mut m = Manifest::read(s)?;
-    let mut rows = read_finished(s)?;
+    let read = read_finished(s)?;
+    let mut rows = read.clone();
     let raw = read_raw(s)?;
     if !raw.is_empty() {
         crate::analysis::cells::refresh(&mut rows, &raw);
-        crate::results::write_csv(&s.join("summary.csv"), &rows)?;
         if let Some(c) = crate::analysis::cells::aa_control(&raw, crate::analysis::cells::alpha_one(rows.len())) {
             m.aa_control = Some(c);
             m.write(s)?;
         }
+    }
+    if renders {
+        remake(s, &m, &mut rows)?;
+    } else {
+        fill_digests(s, &mut rows);
+    }
+    if rows != read {
+        crate::results::write_csv(&s.join("summary.csv"), &rows)?;
     }
     // The manifest names the file; its description is used only when the file is still the one
     // that ran (same sha256), so a manifest cannot make report read some other file.
@@ -43,20 +53,14 @@ fn load(s: &Path) -> Result<(Manifest, Vec<SummaryRow>, String)> {
 }
 
 /// Each row's `image_sha256` that is empty (a run made before it), from its render where `dir`
-/// has it (an unreadable image is left for `compare` to report); summary.csv is written again
-/// when any was filled. A copy of the folder without its renders then still compares images.
-fn fill_digests(dir: &Path, rows: &mut [SummaryRow]) -> Result<()> {
-    let mut filled = false;
+/// has it (an unreadable image is left for `compare` to report). A copy of the folder without
+/// its renders then still compares images.
+fn fill_digests(dir: &Path, rows: &mut [SummaryRow]) {
     for r in rows.iter_mut().filter(|r| r.image_sha256.is_empty()) {
         if let Some(h) = crate::analysis::image_diff::png_digest(dir, &r.image) {
             r.image_sha256 = h;
-            filled = true;
         }
     }
-    if filled {
-        crate::results::write_csv(&dir.join("summary.csv"), rows)?;
-    }
-    Ok(())
 }
 
 /// `--renders`: the images `dir` lacks, drawn again (`run::renders`), and their digests recorded
@@ -65,14 +69,14 @@ fn fill_digests(dir: &Path, rows: &mut [SummaryRow]) -> Result<()> {
 /// otherwise record its own images' digests as the run's.
 fn remake(dir: &Path, m: &Manifest, rows: &mut [SummaryRow]) -> Result<()> {
     // The run's own images first, before any is drawn again.
-    fill_digests(dir, rows)?;
+    fill_digests(dir, rows);
     let n = crate::run::renders::remake(dir, m, rows)?;
     if n > 0 {
         let shown = crate::results::escape::one_line(&dir.display().to_string()).into_owned();
         eprintln!("cullbench: {shown}: drew {n} cells");
         let b = crate::results::build::BuildInfo::this();
         if b.commit == m.commit && b.tracer_commit == m.commit && b.any_dirty() == m.dirty {
-            fill_digests(dir, rows)?;
+            fill_digests(dir, rows);
         } else {
             eprintln!(
                 "cullbench: {shown}: the renders were drawn by another build ({}) than the run's ({}): their \
@@ -94,12 +98,7 @@ pub fn run(dir: &Path, renders: bool) -> Result<ExitCode> {
     crate::results::atomic::check_output_folders(dir)?;
     if dir.join(crate::results::manifest::FILE).is_file() {
         let _lock = lock_exclusive(dir)?;
-        let (m, mut rows, description) = load(dir)?;
-        if renders {
-            remake(dir, &m, &mut rows)?;
-        } else {
-            fill_digests(dir, &mut rows)?;
-        }
+        let (m, rows, description) = load(dir, renders)?;
         report::write_experiment_outputs(dir, &m.experiment, &description, &rows, &m)?;
         eprintln!(
             "cullbench: rewrote {}",
@@ -113,12 +112,7 @@ pub fn run(dir: &Path, renders: bool) -> Result<ExitCode> {
     let mut _readers = Vec::new();
     for s in subs {
         _readers.push(lock_exclusive(&s)?);
-        let (m, mut rows, description) = load(&s)?;
-        if renders {
-            remake(&s, &m, &mut rows)?;
-        } else {
-            fill_digests(&s, &mut rows)?;
-        }
+        let (m, rows, description) = load(&s, renders)?;
         let prefix = format!("{}/", s.file_name().and_then(|x| x.to_str()).unwrap_or(""));
         data.push((m, rows, description, prefix));
     }
