@@ -39,7 +39,7 @@ pub struct Point {
     pub cull_tests: Option<u64>,
     /// The counters this binary records, `name=value;...` (compared between commits).
     pub counters: String,
-    /// sha256 (first 16 hex digits) of the cell's image pixels.
+    /// The first 16 hex digits of the cell's render digest (size and pixels; [`image_sha`]).
     pub image_sha: String,
     pub counters_changed: bool,
     pub image_changed: bool,
@@ -146,15 +146,19 @@ pub fn read_table(dir: &Path, name: &str) -> Result<Vec<BTreeMap<String, String>
         .collect())
 }
 
-fn image_sha(run_dir: &Path, rel: &str) -> String {
-    use sha2::Digest;
-    if rel.is_empty() || !crate::results::rows::is_safe_image_path(rel) {
-        return String::new();
-    }
-    match crate::results::input::read_image(run_dir, rel) {
-        Ok(img) => sha2::Sha256::digest(img.as_raw()).iter().take(8).map(|b| format!("{b:02x}")).collect(),
-        Err(_) => String::new(),
-    }
+/// The first 16 hex digits of a cell's render digest (`analysis::image_diff::digest`, size and
+/// pixels): summary.csv's `image_sha256` where the run recorded it, so a stored run that keeps no
+/// renders still has one, else its PNG's; empty without either.
+fn image_sha(run_dir: &Path, rel: &str, recorded: &str) -> String {
+    let ok = |d: &str| d.len() == 64 && d.bytes().all(|b| b.is_ascii_hexdigit());
+    let digest = if ok(recorded) {
+        Some(recorded.to_ascii_lowercase())
+    } else if !rel.is_empty() && crate::results::rows::is_safe_image_path(rel) {
+        crate::analysis::image_diff::png_digest(run_dir, rel)
+    } else {
+        None
+    };
+    digest.map(|d| d[..16].to_string()).unwrap_or_default()
 }
 
 /// The stored commits in history order: git's (oldest first) when `repo` knows them, else by date.
@@ -193,7 +197,7 @@ fn cell_points(base: &Point, dir: &Path) -> Result<Vec<Point>> {
             triangle_tests: int("triangle_tests"),
             cull_tests: int("cull_tests"),
             counters: counters.join(";"),
-            image_sha: image_sha(dir, get("image")),
+            image_sha: image_sha(dir, get("image"), get("image_sha256")),
             ..base.clone()
         });
     }
@@ -484,4 +488,28 @@ pub fn write_csv(machines: &[Machine], path: &Path) -> Result<()> {
     let bytes = crate::results::folders::escape_csv(&bytes)?;
     let text = crate::results::escape::terminal(&String::from_utf8_lossy(&bytes)).into_owned();
     crate::results::write_atomic(path, text.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::image_sha;
+
+    #[test]
+    fn a_cells_image_digest_is_the_recorded_one_else_its_renders() {
+        let dir = std::env::temp_dir().join(format!("cullbench-series-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("images")).unwrap();
+        let recorded = "AB".repeat(32);
+        // Recorded in summary.csv: no render needed (a stored run that keeps none).
+        assert_eq!(image_sha(&dir, "images/x.png", &recorded), "abababababababab");
+        // Not a digest, and no render: none, not a made-up one.
+        assert_eq!(image_sha(&dir, "images/x.png", "not-a-digest"), "");
+        // A render: its digest, the one compare and summary.csv use (size and pixels).
+        let img = image::RgbImage::from_pixel(3, 2, image::Rgb([1, 2, 3]));
+        img.save(dir.join("images/x.png")).unwrap();
+        let full = crate::analysis::image_diff::png_digest(&dir, "images/x.png").unwrap();
+        assert_eq!(image_sha(&dir, "images/x.png", ""), full[..16]);
+        // A path outside the folder is not read.
+        assert_eq!(image_sha(&dir, "../x.png", ""), "");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
