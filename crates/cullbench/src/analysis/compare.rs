@@ -250,7 +250,11 @@ impl CompareRow {
         };
         let t = match (self.reference_moved_pct, &self.ratio) {
             (Some(p), Some(r)) if self.verdict != "not-judged" => {
-                let why = format!("its ratio {:+.1} % only because its reference moved {p:+.1} %", r.change_pct);
+                let why = if self.verdict == "same" {
+                    format!("its ratio {:+.1} % only because its reference moved {p:+.1} %", r.change_pct)
+                } else {
+                    format!("its ratio {:+.1} %, what its reference's move of {p:+.1} % alone gives", r.change_pct)
+                };
                 match t.strip_suffix(')') {
                     Some(head) => format!("{head}; {why})"),
                     None => format!("{t} ({why})"),
@@ -456,7 +460,8 @@ fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
 /// so that a slower `none` is not read as every cell against it faster (nor a faster one as
 /// them slower): the ratio is called slower or faster; the reference's own time is called the
 /// other way; the ratio's interval holds the move the reference's change alone gives it
-/// (`1 / (1 + change) - 1`); and the cell's own time does not move with the ratio. The ratio
+/// (`1 / (1 + change) - 1`); and the cell's own time is judged, not called with the ratio, and
+/// its interval holds 0. The ratio
 /// keeps its verdict (the speedup did change); the cell's verdict is then its time's.
 /// `references[i]`: the row of cell `i`'s reference, when it has one in the comparison.
 fn attribute_to_references(rows: &mut [CompareRow], references: &[Option<usize>]) {
@@ -470,8 +475,12 @@ fn attribute_to_references(rows: &mut [CompareRow], references: &[Option<usize>]
         let (Some(ratio), Some(reference)) = (rows[i].ratio.as_ref(), rows[by].time.as_ref()) else { continue };
         let Some(against) = opposite(ratio.verdict) else { continue };
         let implied = 100.0 * (1.0 / (1.0 + reference.change_pct / 100.0) - 1.0);
-        let own_time_agrees = rows[i].time.as_ref().is_some_and(|t| t.verdict == ratio.verdict);
-        if reference.verdict == against && (ratio.low_pct..=ratio.high_pct).contains(&implied) && !own_time_agrees {
+        // The cell's own time is there, not called with the ratio, and its interval holds no change.
+        let own_time_still = rows[i]
+            .time
+            .as_ref()
+            .is_some_and(|t| t.verdict != ratio.verdict && (t.low_pct..=t.high_pct).contains(&0.0));
+        if reference.verdict == against && (ratio.low_pct..=ratio.high_pct).contains(&implied) && own_time_still {
             rows[i].reference_moved_pct = Some(reference.change_pct);
         }
     }
@@ -611,7 +620,7 @@ fn apply_shared(rows: &mut [CompareRow], tests: &[Test], opts: &Options) -> Vec<
         let Some(v @ (Verdict::Slower | Verdict::Faster)) = s.verdict else { continue };
         let against = if v == Verdict::Slower { Verdict::Faster } else { Verdict::Slower };
         for row in rows.iter_mut().filter(|r| r.experiment == s.experiment && !s.left_out.contains(&r.mesh)) {
-            if row.ratio.as_ref().is_some_and(|r| r.verdict == against) {
+            if row.reference_moved_pct.is_none() && row.ratio.as_ref().is_some_and(|r| r.verdict == against) {
                 continue;
             }
             let Some(t) = row.time.as_mut() else { continue };
@@ -690,16 +699,19 @@ pub fn compare_all(
             if t.time { row.time = Some(timing) } else { row.ratio = Some(timing) }
         }
     }
-    let shared = if opts.timing && !opts.instructions { apply_shared(&mut rows, &tests, opts) } else { Vec::new() };
     // Each baseline cell's reference among the rows (which are, so far, the baseline's cells).
     let references: Vec<Option<usize>> = a
         .iter()
         .enumerate()
         .map(|(i, (r, _))| {
             let of = |x: &SummaryRow| x.experiment == r.experiment && x.mesh == r.mesh && x.mode == r.reference;
-            a.iter().position(|(x, _)| of(x)).filter(|&j| j != i)
+            a.iter().position(|(x, d)| of(x) && *d == a[i].1).filter(|&j| j != i)
         })
         .collect();
+    // Before the shared change (whose cells must not be kept from it by a ratio that moved with
+    // its reference), and again after it (a reference it made slower or faster).
+    attribute_to_references(&mut rows, &references);
+    let shared = if opts.timing && !opts.instructions { apply_shared(&mut rows, &tests, opts) } else { Vec::new() };
     attribute_to_references(&mut rows, &references);
     for row in &mut rows {
         // A ratio that moved only with its reference is not this cell's evidence.

@@ -18,11 +18,11 @@ use std::process::ExitCode;
 /// (`analysis::cells`): a folder made before the paired estimates gets them, its counters,
 /// images and raw samples untouched. With `renders`, the images the folder lacks are drawn again
 /// first ([`remake`]); the digests a row lacks are filled ([`fill_digests`]). summary.csv is
-/// written once, when any of this changed a row.
+/// then written once (normalised, its fields escaped for spreadsheets, whether or not a value
+/// changed).
 fn load(s: &Path, renders: bool) -> Result<(Manifest, Vec<SummaryRow>, String)> {
     let mut m = Manifest::read(s)?;
-    let read = read_finished(s)?;
-    let mut rows = read.clone();
+    let mut rows = read_finished(s)?;
     let raw = read_raw(s)?;
     if !raw.is_empty() {
         crate::analysis::cells::refresh(&mut rows, &raw);
@@ -36,9 +36,7 @@ fn load(s: &Path, renders: bool) -> Result<(Manifest, Vec<SummaryRow>, String)> 
     } else {
         fill_digests(s, &mut rows);
     }
-    if rows != read {
-        crate::results::write_csv(&s.join("summary.csv"), &rows)?;
-    }
+    crate::results::write_csv(&s.join("summary.csv"), &rows)?;
     // The manifest names the file; its description is used only when the file is still the one
     // that ran (same sha256), so a manifest cannot make report read some other file.
     let description = match &m.description {

@@ -147,17 +147,13 @@ pub fn read_table(dir: &Path, name: &str) -> Result<Vec<BTreeMap<String, String>
 }
 
 /// The first 16 hex digits of a cell's render digest (`analysis::image_diff::digest`, size and
-/// pixels): summary.csv's `image_sha256` where the run recorded it, so a stored run that keeps no
-/// renders still has one, else its PNG's; empty without either.
+/// pixels): its PNG's, as `compare` prefers it, else summary.csv's `image_sha256` where the run
+/// recorded one (a stored run that keeps no renders); empty without either.
 fn image_sha(run_dir: &Path, rel: &str, recorded: &str) -> String {
-    let ok = |d: &str| d.len() == 64 && d.bytes().all(|b| b.is_ascii_hexdigit());
-    let digest = if ok(recorded) {
-        Some(recorded.to_ascii_lowercase())
-    } else if !rel.is_empty() && crate::results::rows::is_safe_image_path(rel) {
-        crate::analysis::image_diff::png_digest(run_dir, rel)
-    } else {
-        None
-    };
+    let png = (!rel.is_empty() && crate::results::rows::is_safe_image_path(rel))
+        .then(|| crate::analysis::image_diff::png_digest(run_dir, rel))
+        .flatten();
+    let digest = png.or_else(|| crate::results::rows::is_digest(recorded).then(|| recorded.to_string()));
     digest.map(|d| d[..16].to_string()).unwrap_or_default()
 }
 
@@ -498,16 +494,19 @@ mod tests {
     fn a_cells_image_digest_is_the_recorded_one_else_its_renders() {
         let dir = std::env::temp_dir().join(format!("cullbench-series-{}", std::process::id()));
         std::fs::create_dir_all(dir.join("images")).unwrap();
-        let recorded = "AB".repeat(32);
+        let recorded = "ab".repeat(32);
         // Recorded in summary.csv: no render needed (a stored run that keeps none).
         assert_eq!(image_sha(&dir, "images/x.png", &recorded), "abababababababab");
-        // Not a digest, and no render: none, not a made-up one.
+        // Not a digest (upper case is not one either), and no render: none, not a made-up one.
         assert_eq!(image_sha(&dir, "images/x.png", "not-a-digest"), "");
-        // A render: its digest, the one compare and summary.csv use (size and pixels).
+        assert_eq!(image_sha(&dir, "images/x.png", &recorded.to_uppercase()), "");
+        // A render: its digest, the one compare and summary.csv use (size and pixels), before a
+        // recorded one (which a stale or edited summary.csv could make anything).
         let img = image::RgbImage::from_pixel(3, 2, image::Rgb([1, 2, 3]));
         img.save(dir.join("images/x.png")).unwrap();
         let full = crate::analysis::image_diff::png_digest(&dir, "images/x.png").unwrap();
         assert_eq!(image_sha(&dir, "images/x.png", ""), full[..16]);
+        assert_eq!(image_sha(&dir, "images/x.png", &recorded), full[..16]);
         // A path outside the folder is not read.
         assert_eq!(image_sha(&dir, "../x.png", ""), "");
         std::fs::remove_dir_all(&dir).unwrap();

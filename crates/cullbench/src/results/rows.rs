@@ -298,6 +298,12 @@ pub const MAX_TIME_S: f64 = 1e7;
 /// Ratios outside `[1 / MAX_RATIO, MAX_RATIO]` are corrupt for the same reason.
 pub const MAX_RATIO: f64 = 1e9;
 
+/// Whether `s` is a render digest as summary.csv's `image_sha256` holds it: 64 lowercase hex
+/// digits (`analysis::image_diff::digest`).
+pub fn is_digest(s: &str) -> bool {
+    s.len() == 64 && s.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f'))
+}
+
 /// A path a run folder names (an image) that stays inside the folder and is inert in every sink
 /// it reaches (a file name, a Markdown link, an HTML attribute): `images/NAME.png` with NAME of
 /// letters, digits and `. _ @ -`, the characters of the names runs write (mesh slug, condition,
@@ -414,10 +420,7 @@ impl SummaryRow {
         if !(0.0..=1.0).contains(&self.pixels_differing_fraction) {
             return Err(format!("`pixels_differing_fraction` = {} is not in [0, 1]", self.pixels_differing_fraction));
         }
-        if !(self.image_sha256.is_empty()
-            || self.image_sha256.len() == 64
-                && self.image_sha256.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f')))
-        {
+        if !(self.image_sha256.is_empty() || is_digest(&self.image_sha256)) {
             return Err(format!(
                 "`image_sha256` = {:?} is not 64 lowercase hex digits",
                 crate::results::escape::excerpt(&self.image_sha256, 70)
