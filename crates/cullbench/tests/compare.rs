@@ -119,6 +119,20 @@ fn a_reference_a_shared_and_a_short_render_slowdown_exit_1() {
     let b = slowed_copy(&d, &a, "ref", &|m| m == "none" || m == "none-control", 2.0);
     let (code, v, out) = verdict(&b, "none");
     assert_eq!((code, v.as_str()), (Some(1), "slower"), "a reference's slowdown: {out}");
+    // Its cells' ratios halved, their own times untouched: not faster, and each says why (JSON,
+    // CSV and the table).
+    let json: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for mode in ["distance", "bvh"] {
+        let c = json["cells"].as_array().unwrap().iter().find(|c| c["mode"] == mode).unwrap();
+        assert_eq!(c["ratio"]["verdict"], "faster", "{mode}: the ratio itself halved: {out}");
+        assert!(c["verdict"] != "faster" && c["verdict"] != "slower", "{mode}: {out}");
+        assert!((c["reference_moved_pct"].as_f64().unwrap() - 100.0).abs() < 1e-6, "{mode}: {out}");
+    }
+    let (_, csv) = compare(&a, &b, &["--format", "csv"]);
+    assert!(csv.lines().next().unwrap().contains("reference_moved_pct"), "{csv}");
+    let (_, md) = compare(&a, &b, &[]);
+    let why = ["only because its reference moved +100.0 %", "what its reference's move of +100.0 % alone gives"];
+    assert!(why.iter().any(|w| md.contains(w)), "{md}");
     let b = slowed_copy(&d, &a, "shared", &|_| true, 2.0);
     for mode in ["none", "distance", "bvh"] {
         let (code, v, out) = verdict(&b, mode);
