@@ -220,6 +220,12 @@ impl CompareRow {
         !self.differences.is_empty() || self.verdict == "slower"
     }
 
+    /// The ratio as evidence of this cell: none when it moved only because its reference did
+    /// ([`attribute_to_references`]).
+    pub fn own_ratio(&self) -> Option<&Timing> {
+        self.ratio.as_ref().filter(|_| self.reference_moved_pct.is_none())
+    }
+
     /// Whether the cell's time was judged (slower, faster, same or inconclusive).
     pub fn judged(&self) -> bool {
         self.verdict != "not-judged"
@@ -229,11 +235,9 @@ impl CompareRow {
     /// evidence or the reason it was not judged.
     pub fn describe(&self) -> String {
         let mut parts: Vec<String> = self.differences.iter().map(|d| d.to_uppercase()).collect();
-        let t = match (self.verdict.as_str(), &self.ratio, &self.time) {
+        let t = match (self.verdict.as_str(), self.own_ratio(), self.time.as_ref()) {
             ("not-judged", ..) => format!("not judged ({})", self.not_judged),
             (v, r, t) => {
-                // A ratio that moved with its reference says nothing of this cell.
-                let r = if self.reference_moved_pct.is_some() { &None } else { r };
                 let caveat = [r, t].iter().flat_map(|x| x.iter()).map(|x| x.caveat.clone()).find(|c| !c.is_empty());
                 match (v, caveat) {
                     ("inconclusive", Some(c)) => format!("inconclusive ({c})"),
@@ -461,9 +465,9 @@ fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
 /// them slower): the ratio is called slower or faster; the reference's own time is called the
 /// other way; the ratio's interval holds the move the reference's change alone gives it
 /// (`1 / (1 + change) - 1`); and the cell's own time is judged, not called with the ratio, and
-/// its interval holds 0. The ratio
-/// keeps its verdict (the speedup did change); the cell's verdict is then its time's.
-/// `references[i]`: the row of cell `i`'s reference, when it has one in the comparison.
+/// its interval holds 0. The ratio keeps its verdict (the speedup did change); the cell's verdict
+/// is then its time's ([`CompareRow::own_ratio`]). `references[i]`: the row of cell `i`'s
+/// reference, when it has one in the comparison.
 fn attribute_to_references(rows: &mut [CompareRow], references: &[Option<usize>]) {
     let opposite = |v: Verdict| match v {
         Verdict::Slower => Some(Verdict::Faster),
@@ -703,9 +707,9 @@ pub fn compare_all(
     let references: Vec<Option<usize>> = a
         .iter()
         .enumerate()
-        .map(|(i, (r, _))| {
+        .map(|(i, (r, dir))| {
             let of = |x: &SummaryRow| x.experiment == r.experiment && x.mesh == r.mesh && x.mode == r.reference;
-            a.iter().position(|(x, d)| of(x) && *d == a[i].1).filter(|&j| j != i)
+            a.iter().position(|(x, d)| of(x) && d == dir).filter(|&j| j != i)
         })
         .collect();
     // Before the shared change (whose cells must not be kept from it by a ratio that moved with
@@ -714,17 +718,15 @@ pub fn compare_all(
     let shared = if opts.timing && !opts.instructions { apply_shared(&mut rows, &tests, opts) } else { Vec::new() };
     attribute_to_references(&mut rows, &references);
     for row in &mut rows {
-        // A ratio that moved only with its reference is not this cell's evidence.
-        let ratio = row.ratio.iter().filter(|_| row.reference_moved_pct.is_none());
-        let ts: Vec<&Timing> = ratio.chain(row.time.iter()).chain(row.instructions.iter()).collect();
-        if ts.is_empty() {
+        let ts: Vec<&Timing> = row.own_ratio().into_iter().chain(&row.time).chain(&row.instructions).collect();
+        let v = (!ts.is_empty()).then(|| combine(&ts));
+        let Some(v) = v else {
             if row.not_judged.is_empty() {
                 row.not_judged = if opts.timing { "no timing quantity both runs have" } else { "--no-timing" }.into();
             }
             continue;
-        }
+        };
         row.not_judged.clear();
-        let v = combine(&ts);
         row.verdict = v.word().into();
         if row.class == "noise" && matches!(v, Verdict::Slower | Verdict::Faster) {
             row.class = "constant-factor".into();
