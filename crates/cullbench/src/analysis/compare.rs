@@ -469,15 +469,10 @@ fn judge_tests(tests: &[Test], opts: &Options) -> Vec<Timing> {
 /// is then its time's ([`CompareRow::own_ratio`]). `references[i]`: the row of cell `i`'s
 /// reference, when it has one in the comparison.
 fn attribute_to_references(rows: &mut [CompareRow], references: &[Option<usize>]) {
-    let opposite = |v: Verdict| match v {
-        Verdict::Slower => Some(Verdict::Faster),
-        Verdict::Faster => Some(Verdict::Slower),
-        _ => None,
-    };
     for (i, by) in references.iter().enumerate() {
         let Some(by) = *by else { continue };
         let (Some(ratio), Some(reference)) = (rows[i].ratio.as_ref(), rows[by].time.as_ref()) else { continue };
-        let Some(against) = opposite(ratio.verdict) else { continue };
+        let Some(against) = ratio.verdict.opposite() else { continue };
         let implied = 100.0 * (1.0 / (1.0 + reference.change_pct / 100.0) - 1.0);
         // The cell's own time is there, not called with the ratio, and its interval holds no change.
         let own_time_still = rows[i]
@@ -621,8 +616,7 @@ fn apply_shared(rows: &mut [CompareRow], tests: &[Test], opts: &Options) -> Vec<
         .collect();
     let shared = shared_changes(&cells, opts.fdr, opts.min_effect.ln_1p());
     for s in &shared {
-        let Some(v @ (Verdict::Slower | Verdict::Faster)) = s.verdict else { continue };
-        let against = if v == Verdict::Slower { Verdict::Faster } else { Verdict::Slower };
+        let Some((v, against)) = s.verdict.and_then(|v| Some((v, v.opposite()?))) else { continue };
         for row in rows.iter_mut().filter(|r| r.experiment == s.experiment && !s.left_out.contains(&r.mesh)) {
             if row.reference_moved_pct.is_none() && row.ratio.as_ref().is_some_and(|r| r.verdict == against) {
                 continue;

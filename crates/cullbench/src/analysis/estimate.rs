@@ -260,6 +260,16 @@ impl Verdict {
             Verdict::Inconclusive => "inconclusive",
         }
     }
+
+    /// The other direction of a call: faster for slower and slower for faster; `None` for same
+    /// and inconclusive, which have none.
+    pub fn opposite(self) -> Option<Verdict> {
+        match self {
+            Verdict::Slower => Some(Verdict::Faster),
+            Verdict::Faster => Some(Verdict::Slower),
+            Verdict::Same | Verdict::Inconclusive => None,
+        }
+    }
 }
 
 /// The verdict on a shift: `p_adjusted` is its p-value after the caller's multiplicity
